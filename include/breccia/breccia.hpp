@@ -1,0 +1,37 @@
+#ifndef BRECCIA_BRECCIA_HPP
+#define BRECCIA_BRECCIA_HPP
+
+/// Everything breccia offers, in one include.
+
+#include "breccia/version.hpp"
+
+#include "breccia/core/concepts.hpp"
+#include "breccia/core/error.hpp"
+#include "breccia/core/material.hpp"
+#include "breccia/core/neighbor_list.hpp"
+#include "breccia/core/particles.hpp"
+#include "breccia/core/simulation.hpp"
+#include "breccia/core/timestep.hpp"
+#include "breccia/core/types.hpp"
+#include "breccia/core/wall.hpp"
+
+#include "breccia/contact/hertz_mindlin.hpp"
+#include "breccia/contact/none.hpp"
+#include "breccia/contact/restitution.hpp"
+
+#include "breccia/bond/none.hpp"
+
+#include "breccia/drag/none.hpp"
+
+#include "breccia/fluid/none.hpp"
+
+#include "breccia/integrate/motion.hpp"
+#include "breccia/integrate/symplectic_euler.hpp"
+#include "breccia/integrate/velocity_verlet.hpp"
+
+#include "breccia/io/atomic_file.hpp"
+#include "breccia/io/csv.hpp"
+#include "breccia/io/progress.hpp"
+#include "breccia/io/vtk.hpp"
+
+#endif  // BRECCIA_BRECCIA_HPP

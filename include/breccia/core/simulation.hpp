@@ -1,0 +1,817 @@
+#ifndef BRECCIA_CORE_SIMULATION_HPP
+#define BRECCIA_CORE_SIMULATION_HPP
+
+/// The simulation: particles, walls and bonds advanced in time by five policies chosen at compile time.
+///
+///     Simulation<Contact, Bond, Drag, Integrator, Fluid>
+///
+/// Every loop over pairs, bonds and walls is written here once; the laws are evaluated per pair. One
+/// step (see ARCHITECTURE.md):
+///   1. integrator.before_forces       (velocity Verlet: half kick and drift)
+///   2. [drift before forces] walls move
+///   3. scan: stop on a non-finite state; rebuild the neighbour lists if a particle moved more than
+///      half the skin (carrying every contact's history over by pair key)
+///   4. forces: clear, gravity, particle pairs, particle-wall contacts, bonds, fluid coupling; servo walls
+///      set their speed from the force they felt
+///   5. integrator.after_forces        (symplectic Euler: kick and drift; velocity Verlet: half kick)
+///   6. [drift after forces] walls move
+///
+/// Pairs are oriented and ordered by particle id, and each particle's force is summed in that order,
+/// so a run does not depend on how the particles are stored.
+
+#include "breccia/bond/none.hpp"
+#include "breccia/contact/hertz_mindlin.hpp"
+#include "breccia/core/concepts.hpp"
+#include "breccia/core/error.hpp"
+#include "breccia/core/material.hpp"
+#include "breccia/core/neighbor_list.hpp"
+#include "breccia/core/particles.hpp"
+#include "breccia/core/timestep.hpp"
+#include "breccia/core/types.hpp"
+#include "breccia/core/wall.hpp"
+#include "breccia/drag/none.hpp"
+#include "breccia/fluid/none.hpp"
+#include "breccia/integrate/symplectic_euler.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace breccia {
+
+/// Energies of the whole system (J).
+struct Energies {
+  double kinetic_translational = 0.0;  ///< sum 1/2 m v^2
+  double kinetic_rotational = 0.0;     ///< sum 1/2 I omega^2
+  double gravitational = 0.0;          ///< -sum m g.x (zero at the origin)
+  double contact_elastic = 0.0;        ///< energy stored in contacts (pairs and walls)
+  double bond_strain = 0.0;            ///< energy stored in intact bonds
+
+  [[nodiscard]] double kinetic() const noexcept { return kinetic_translational + kinetic_rotational; }
+  [[nodiscard]] double mechanical() const noexcept {
+    return kinetic() + gravitational + contact_elastic + bond_strain;
+  }
+};
+
+template <ContactLaw Contact = contact::HertzMindlin, BondLaw Bond = bond::None, DragLaw Drag = drag::None,
+          Integrator Method = integrate::SymplecticEuler, FluidModel Fluid = fluid::None>
+  requires FluidModelFor<Fluid, Drag>
+class Simulation {
+ public:
+  using contact_law_type = Contact;
+  using bond_law_type = Bond;
+  using drag_law_type = Drag;
+  using integrator_type = Method;
+  using fluid_model_type = Fluid;
+
+  /// One bond between two particles.
+  struct BondRecord {
+    ParticleId id_i;  ///< the lower id
+    ParticleId id_j;
+    std::uint32_t i;  ///< storage index of id_i
+    std::uint32_t j;
+    bool intact;
+    typename Bond::state_type state;
+  };
+
+  explicit Simulation(MaterialTable materials, Contact contact = Contact{}, Bond bond = Bond{}, Drag drag = Drag{},
+                      Method integrator = Method{}, Fluid fluid = Fluid{})
+      : materials_(std::move(materials)),
+        contact_(std::move(contact)),
+        bond_(std::move(bond)),
+        drag_(std::move(drag)),
+        method_(std::move(integrator)),
+        fluid_(std::move(fluid)) {
+    if (materials_.empty()) {
+      throw InputError("breccia: Simulation: the material table is empty; add at least one material");
+    }
+    contact_.bind(materials_);
+  }
+
+  // ---------------------------------------------------------------- set-up
+
+  /// Adds a particle; returns its storage index (its id is particles().id()[index]).
+  std::size_t add_particle(const ParticleInit& init) { return particles_.add(init, materials_); }
+
+  /// Adds a wall; returns its index.
+  std::size_t add_wall(const PlaneWall& wall) {
+    materials_.check_index("wall " + std::to_string(walls_.size()) + " material", wall.material());
+    walls_.push_back(wall);
+    wall_contacts_.emplace_back();
+    structure_dirty_ = true;
+    checked_version_ = ~std::uint64_t{0};  // the wall's material enters the contact-time limit
+    return walls_.size() - 1;
+  }
+
+  /// Gravitational acceleration (m/s^2).
+  void set_gravity(const Vec3& gravity) {
+    for (int k = 0; k < 3; ++k) {
+      require_finite("gravity[" + std::to_string(k) + "]", gravity[k]);
+    }
+    gravity_ = gravity;
+  }
+  [[nodiscard]] const Vec3& gravity() const noexcept { return gravity_; }
+
+  /// Sets the time step (s). Throws InputError unless 0 < dt <= timestep_limits().critical(). The check
+  /// is repeated when particles or walls are added later.
+  void set_timestep(double dt) {
+    check_timestep(dt, timestep_limits());
+    dt_ = dt;
+    checked_version_ = particles_.structure_version();
+  }
+  [[nodiscard]] double timestep() const noexcept { return dt_; }
+
+  /// The fastest impact the run is expected to see (m/s), for the Hertz contact-time limit. Without it,
+  /// twice the fastest particle speed plus the fastest wall speed at the time of the check is used.
+  void set_expected_impact_speed(double speed) {
+    require_non_negative("expected impact speed", speed);
+    expected_impact_speed_ = speed;
+    checked_version_ = ~std::uint64_t{0};
+  }
+
+  /// Skin of the neighbour lists (m). Default: 0.3 times the mean radius at the first build.
+  void set_neighbor_skin(double skin) {
+    neighbors_.set_skin(skin);
+    skin_set_ = true;
+    structure_dirty_ = true;
+  }
+
+  /// Bonds every pair whose gap is below search_gap and that the bond law accepts; returns the number
+  /// of new bonds. Pairs already bonded are skipped.
+  std::size_t create_bonds(double search_gap)
+    requires(Bond::enabled)
+  {
+    require_positive("bond search gap", search_gap);
+    VerletList search(search_gap);
+    search.build(particles_);
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    const auto material = particles_.material();
+    const auto id = particles_.id();
+    std::vector<BondRecord> added;
+    std::size_t existing = 0;
+    const auto pairs = search.pairs();
+    const auto keys = search.keys();
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      while (existing < bonds_.size() && pair_key(bonds_[existing].id_i, bonds_[existing].id_j) < keys[p]) {
+        ++existing;
+      }
+      if (existing < bonds_.size() && pair_key(bonds_[existing].id_i, bonds_[existing].id_j) == keys[p]) {
+        continue;
+      }
+      const auto [i, j] = pairs[p];
+      const BondCandidate candidate{x[i], x[j], radius[i], radius[j], material[i], material[j]};
+      if (bond_.creates(candidate)) {
+        added.push_back({id[i], id[j], i, j, true, bond_.create(candidate)});
+      }
+    }
+    const std::size_t count = added.size();
+    bonds_.insert(bonds_.end(), std::make_move_iterator(added.begin()), std::make_move_iterator(added.end()));
+    std::sort(bonds_.begin(), bonds_.end(), [](const BondRecord& l, const BondRecord& r) {
+      return pair_key(l.id_i, l.id_j) < pair_key(r.id_i, r.id_j);
+    });
+    structure_dirty_ = true;
+    return count;
+  }
+
+  // ---------------------------------------------------------------- access
+
+  [[nodiscard]] ParticleStore& particles() noexcept { return particles_; }
+  [[nodiscard]] const ParticleStore& particles() const noexcept { return particles_; }
+  [[nodiscard]] std::span<PlaneWall> walls() noexcept { return walls_; }
+  [[nodiscard]] std::span<const PlaneWall> walls() const noexcept { return walls_; }
+  [[nodiscard]] const MaterialTable& materials() const noexcept { return materials_; }
+  [[nodiscard]] std::span<const BondRecord> bonds() const noexcept { return bonds_; }
+  [[nodiscard]] std::size_t intact_bond_count() const noexcept {
+    return static_cast<std::size_t>(std::count_if(bonds_.begin(), bonds_.end(), [](const BondRecord& b) { return b.intact; }));
+  }
+
+  [[nodiscard]] Contact& contact_law() noexcept { return contact_; }
+  [[nodiscard]] const Contact& contact_law() const noexcept { return contact_; }
+  [[nodiscard]] Bond& bond_law() noexcept { return bond_; }
+  [[nodiscard]] const Bond& bond_law() const noexcept { return bond_; }
+  [[nodiscard]] Drag& drag_law() noexcept { return drag_; }
+  [[nodiscard]] const Drag& drag_law() const noexcept { return drag_; }
+  [[nodiscard]] Method& integrator() noexcept { return method_; }
+  [[nodiscard]] const Method& integrator() const noexcept { return method_; }
+  [[nodiscard]] Fluid& fluid() noexcept { return fluid_; }
+  [[nodiscard]] const Fluid& fluid() const noexcept { return fluid_; }
+
+  [[nodiscard]] const VerletList& neighbor_list() const noexcept { return neighbors_; }
+  [[nodiscard]] double time() const noexcept { return time_; }
+  [[nodiscard]] std::uint64_t step_count() const noexcept { return step_; }
+  /// Touching particle pairs (not walls) in the last force evaluation.
+  [[nodiscard]] std::size_t contact_count() const noexcept { return contact_count_; }
+
+  /// The time-step limits for the present particles, walls and expected impact speed.
+  [[nodiscard]] TimestepLimits timestep_limits() const {
+    TimestepLimits limits;
+    const std::size_t n = particles_.size();
+    const auto radius = particles_.radius();
+    const auto mass = particles_.mass();
+    const auto material = particles_.material();
+    const auto velocity = particles_.velocity();
+    // Smallest particle of each material (the Hertz time scales with R).
+    std::vector<std::size_t> smallest(materials_.size(), n);
+    double fastest = 0.0;
+    for (std::size_t a = 0; a < n; ++a) {
+      const Material& m = materials_[material[a]];
+      const double density = mass[a] / (4.0 / 3.0 * pi * radius[a] * radius[a] * radius[a]);
+      const double t = rayleigh_time(radius[a], density, m.shear_modulus(), m.poisson_ratio);
+      if (t < limits.rayleigh) {
+        limits.rayleigh = t;
+        limits.rayleigh_source = "material '" + m.name + "', radius " + detail::format_number(radius[a]) + " m";
+      }
+      if (smallest[material[a]] == n || radius[a] < radius[smallest[material[a]]]) {
+        smallest[material[a]] = a;
+      }
+      fastest = std::max(fastest, velocity[a].norm());
+    }
+    double wall_speed = 0.0;
+    for (const PlaneWall& wall : walls_) {
+      wall_speed = std::max(wall_speed, wall.mode() == WallMode::servo ? wall.servo_control().max_speed : wall.velocity().norm());
+    }
+    const double speed = expected_impact_speed_ >= 0.0 ? expected_impact_speed_ : 2.0 * fastest + wall_speed;
+    const auto consider = [&](double m_star, double r_star, double e_star, const std::string& what) {
+      const double t = hertz_contact_time(m_star, r_star, e_star, speed);
+      if (t < limits.contact) {
+        limits.contact = t;
+        limits.contact_source = what + " at " + detail::format_number(speed) + " m/s";
+      }
+    };
+    for (std::size_t ma = 0; ma < materials_.size(); ++ma) {
+      if (smallest[ma] == n) {
+        continue;
+      }
+      const std::size_t a = smallest[ma];
+      const auto ia = static_cast<MaterialIndex>(ma);
+      for (std::size_t mb = ma; mb < materials_.size(); ++mb) {
+        if (smallest[mb] == n) {
+          continue;
+        }
+        const std::size_t b = smallest[mb];
+        consider(mass[a] * mass[b] / (mass[a] + mass[b]), radius[a] * radius[b] / (radius[a] + radius[b]),
+                 effective_youngs_modulus(materials_[ia], materials_[static_cast<MaterialIndex>(mb)]),
+                 "smallest particles of '" + materials_[ia].name + "' and '" +
+                     materials_[static_cast<MaterialIndex>(mb)].name + "'");
+      }
+      for (const PlaneWall& wall : walls_) {
+        consider(mass[a], radius[a], effective_youngs_modulus(materials_[ia], materials_[wall.material()]),
+                 "smallest particle of '" + materials_[ia].name + "' on a wall of '" +
+                     materials_[wall.material()].name + "'");
+      }
+    }
+    return limits;
+  }
+
+  // ---------------------------------------------------------------- running
+
+  /// Advances the system by one time step.
+  void step() {
+    prepare();
+    method_.before_forces(particles_, dt_);
+    if constexpr (Method::drift_phase == DriftPhase::before_forces) {
+      move_walls();
+    }
+    refresh();
+    compute_forces();
+    method_.after_forces(particles_, dt_);
+    if constexpr (Method::drift_phase == DriftPhase::after_forces) {
+      move_walls();
+    }
+    ++step_;
+    time_ += dt_;
+  }
+
+  void run(std::uint64_t steps) {
+    for (std::uint64_t s = 0; s < steps; ++s) {
+      step();
+    }
+  }
+
+  /// Runs `steps` steps and calls observe(*this) after each.
+  template <class Observer>
+  void run(std::uint64_t steps, Observer&& observe) {
+    for (std::uint64_t s = 0; s < steps; ++s) {
+      step();
+      observe(*this);
+    }
+  }
+
+  /// Evaluates the forces for the present state without advancing it (forces(), wall forces).
+  void evaluate_forces() {
+    prepare();
+    refresh();
+    compute_forces();
+  }
+
+  // ---------------------------------------------------------------- diagnostics
+
+  [[nodiscard]] Energies energies() const {
+    Energies e;
+    const std::size_t n = particles_.size();
+    const auto x = particles_.position();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    const auto mass = particles_.mass();
+    const auto inertia = particles_.inertia();
+    const auto motion = particles_.motion();
+    for (std::size_t a = 0; a < n; ++a) {
+      if (motion[a] == Motion::fixed) {
+        continue;
+      }
+      e.kinetic_translational += 0.5 * mass[a] * v[a].squaredNorm();
+      e.kinetic_rotational += 0.5 * inertia[a] * w[a].squaredNorm();
+      e.gravitational -= mass[a] * gravity_.dot(x[a]);
+    }
+    if constexpr (Contact::enabled) {
+      e.contact_elastic = contact_energy();
+    }
+    if constexpr (Bond::enabled) {
+      for (const BondRecord& b : bonds_) {
+        if (b.intact) {
+          e.bond_strain += bond_.strain_energy(b.state);
+        }
+      }
+    }
+    return e;
+  }
+
+ private:
+  struct WallContact {
+    std::uint32_t index;  ///< storage index of the particle
+    ParticleId id;
+    typename Contact::state_type state;
+  };
+
+  /// Elastic energy of all touching pairs and wall contacts. Uses the neighbour lists and contact
+  /// histories when they are current; before the first step (or right after a structural change) it
+  /// finds the touching pairs afresh, with zero tangential history.
+  [[nodiscard]] double contact_energy() const {
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    const auto material = particles_.material();
+    const bool current = neighbors_.build_count() > 0 && !structure_dirty_ &&
+                         built_version_ == particles_.structure_version() && neighbors_.size() == pair_state_.size();
+    VerletList fresh_list;
+    if (!current) {
+      fresh_list.set_skin(std::numeric_limits<double>::min());
+      fresh_list.build(particles_);
+    }
+    const VerletList& list = current ? neighbors_ : fresh_list;
+    const typename Contact::state_type fresh{};
+    double energy = 0.0;
+    const auto pairs = list.pairs();
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      if (current && is_excluded(p)) {
+        continue;
+      }
+      const auto [i, j] = pairs[p];
+      if (!current && bonded(list.keys()[p])) {
+        continue;
+      }
+      const Vec3 d = x[j] - x[i];
+      const double reach = radius[i] + radius[j];
+      if (d.squaredNorm() >= reach * reach) {
+        continue;
+      }
+      const double distance = d.norm();
+      const ContactKinematics k = pair_kinematics(i, j, d / distance, reach - distance);
+      energy += contact_.elastic_energy(k, parameters(i, j), current ? pair_state_[p] : fresh);
+    }
+    for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+      const PlaneWall& wall = walls_[wi];
+      const auto wall_energy = [&](std::uint32_t a, const typename Contact::state_type& state) {
+        const double overlap = radius[a] - wall.distance(x[a]);
+        if (overlap > 0.0) {
+          energy += contact_.elastic_energy(wall_kinematics(a, wall, overlap), contact_.parameters(material[a], wall.material()),
+                                            state);
+        }
+      };
+      if (current && wi < wall_contacts_.size()) {
+        for (const WallContact& c : wall_contacts_[wi]) {
+          wall_energy(c.index, c.state);
+        }
+      } else {
+        for (std::size_t a = 0; a < particles_.size(); ++a) {
+          wall_energy(static_cast<std::uint32_t>(a), fresh);
+        }
+      }
+    }
+    return energy;
+  }
+
+  /// Whether an intact bond joins the pair with this key.
+  [[nodiscard]] bool bonded(std::uint64_t key) const noexcept {
+    if constexpr (Bond::enabled) {
+      const auto found = std::lower_bound(bonds_.begin(), bonds_.end(), key, [](const BondRecord& b, std::uint64_t k) {
+        return pair_key(b.id_i, b.id_j) < k;
+      });
+      return found != bonds_.end() && pair_key(found->id_i, found->id_j) == key && found->intact;
+    } else {
+      return false;
+    }
+  }
+
+  void prepare() {
+    if (!(dt_ > 0.0)) {
+      throw InputError("breccia: time step = " + detail::format_number(dt_) +
+                       " s is outside the allowed range (0, critical]: call set_timestep first (critical step now " +
+                       detail::format_number(timestep_limits().critical()) + " s)");
+    }
+    if (checked_version_ != particles_.structure_version()) {
+      check_timestep(dt_, timestep_limits());
+      checked_version_ = particles_.structure_version();
+    }
+    if constexpr (Method::needs_initial_forces) {
+      if (!forces_current_ || structure_dirty_ || built_version_ != particles_.structure_version()) {
+        refresh();
+        compute_forces();
+      }
+    }
+  }
+
+  void move_walls() {
+    for (PlaneWall& wall : walls_) {
+      wall.advance(dt_);
+    }
+  }
+
+  /// Stops on a non-finite state, and rebuilds the neighbour lists when they may have gone stale.
+  void refresh() {
+    const std::size_t n = particles_.size();
+    const auto x = particles_.position();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    for (std::size_t a = 0; a < n; ++a) {
+      if (!std::isfinite(x[a].sum() + v[a].sum() + w[a].sum())) {
+        throw InstabilityError(describe_nonfinite(a), step_, particles_.id()[a]);
+      }
+    }
+    if constexpr (Contact::enabled) {
+      bool rebuild = structure_dirty_ || neighbors_.build_count() == 0 || built_version_ != particles_.structure_version();
+      if (!rebuild) {
+        const double moved = neighbors_.max_displacement(x);
+        double wall_moved = 0.0;
+        for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+          wall_moved = std::max(wall_moved, (walls_[wi].point() - wall_reference_[wi]).norm());
+        }
+        rebuild = moved > 0.5 * neighbors_.skin() || moved + wall_moved > neighbors_.skin();
+      }
+      if (rebuild) {
+        rebuild_neighbors();
+      }
+    } else if constexpr (Bond::enabled) {
+      if (structure_dirty_ || built_version_ != particles_.structure_version()) {
+        remap_bonds();
+      }
+    }
+    built_version_ = particles_.structure_version();
+    structure_dirty_ = false;
+  }
+
+  [[nodiscard]] std::string describe_nonfinite(std::size_t a) const {
+    return "breccia: unstable run: particle " + std::to_string(particles_.id()[a]) +
+           " has a non-finite position, velocity or angular velocity at step " + std::to_string(step_) +
+           " (t = " + detail::format_number(time_) + " s); the time step " + detail::format_number(dt_) +
+           " s may be too large (critical now " + detail::format_number(timestep_limits().critical()) + " s)";
+  }
+
+  void rebuild_neighbors() {
+    if (!skin_set_) {
+      double sum = 0.0;
+      for (const double r : particles_.radius()) {
+        sum += r;
+      }
+      if (!particles_.empty()) {
+        neighbors_.set_skin(0.3 * sum / static_cast<double>(particles_.size()));
+      }
+      skin_set_ = true;
+    }
+    if constexpr (Bond::enabled) {
+      remap_bonds();
+    }
+    // Pairs: carry each contact's history over by key (both lists are sorted by key).
+    old_keys_.assign(neighbors_.keys().begin(), neighbors_.keys().end());
+    old_states_.swap(pair_state_);
+    neighbors_.build(particles_);
+    const auto keys = neighbors_.keys();
+    pair_state_.assign(keys.size(), typename Contact::state_type{});
+    for (std::size_t p = 0, q = 0; p < keys.size() && q < old_keys_.size();) {
+      if (keys[p] == old_keys_[q]) {
+        pair_state_[p] = old_states_[q];
+        ++p;
+        ++q;
+      } else if (keys[p] < old_keys_[q]) {
+        ++p;
+      } else {
+        ++q;
+      }
+    }
+    if constexpr (Bond::enabled) {
+      // Intact bonds keep their pairs out of the contact law.
+      excluded_.assign(keys.size(), 0);
+      for (std::size_t p = 0, b = 0; p < keys.size() && b < bonds_.size();) {
+        const std::uint64_t bond_key = pair_key(bonds_[b].id_i, bonds_[b].id_j);
+        if (keys[p] == bond_key) {
+          excluded_[p] = bonds_[b].intact ? 1 : 0;
+          ++p;
+          ++b;
+        } else if (keys[p] < bond_key) {
+          ++p;
+        } else {
+          ++b;
+        }
+      }
+    }
+    // Walls: particles within the skin of each wall, ordered by id, histories carried over by id.
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    const auto id = particles_.id();
+    wall_reference_.resize(walls_.size());
+    for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+      wall_reference_[wi] = walls_[wi].point();
+      std::vector<WallContact> fresh;
+      for (std::size_t a = 0; a < particles_.size(); ++a) {
+        if (walls_[wi].distance(x[a]) < radius[a] + neighbors_.skin()) {
+          fresh.push_back({static_cast<std::uint32_t>(a), id[a], typename Contact::state_type{}});
+        }
+      }
+      std::sort(fresh.begin(), fresh.end(), [](const WallContact& l, const WallContact& r) { return l.id < r.id; });
+      const std::vector<WallContact>& old = wall_contacts_[wi];
+      for (std::size_t p = 0, q = 0; p < fresh.size() && q < old.size();) {
+        if (fresh[p].id == old[q].id) {
+          fresh[p].state = old[q].state;
+          ++p;
+          ++q;
+        } else if (fresh[p].id < old[q].id) {
+          ++p;
+        } else {
+          ++q;
+        }
+      }
+      wall_contacts_[wi] = std::move(fresh);
+    }
+    built_version_ = particles_.structure_version();
+  }
+
+  /// Storage indices of the bonds' particles after the particles were added to or reordered.
+  void remap_bonds() {
+    if (bonds_.empty()) {
+      return;
+    }
+    const auto id = particles_.id();
+    ParticleId largest = 0;
+    for (const ParticleId value : id) {
+      largest = std::max(largest, value);
+    }
+    std::vector<std::uint32_t> index_of(static_cast<std::size_t>(largest) + 1, ~std::uint32_t{0});
+    for (std::size_t a = 0; a < id.size(); ++a) {
+      index_of[id[a]] = static_cast<std::uint32_t>(a);
+    }
+    for (BondRecord& b : bonds_) {
+      b.i = index_of[b.id_i];
+      b.j = index_of[b.id_j];
+    }
+  }
+
+  [[nodiscard]] bool is_excluded(std::size_t p) const noexcept {
+    if constexpr (Bond::enabled) {
+      return excluded_[p] != 0;
+    } else {
+      return false;
+    }
+  }
+
+  [[nodiscard]] const typename Contact::pair_parameters& parameters(std::uint32_t i, std::uint32_t j) const noexcept {
+    const auto material = particles_.material();
+    return contact_.parameters(material[i], material[j]);
+  }
+
+  [[nodiscard]] ContactKinematics pair_kinematics(std::uint32_t i, std::uint32_t j, const Vec3& normal,
+                                                  double overlap) const noexcept {
+    const auto radius = particles_.radius();
+    const auto mass = particles_.mass();
+    return {normal,
+            overlap,
+            radius[i] * radius[j] / (radius[i] + radius[j]),
+            mass[i] * mass[j] / (mass[i] + mass[j]),
+            radius[i] - 0.5 * overlap,
+            radius[j] - 0.5 * overlap,
+            particles_.velocity()[i],
+            particles_.velocity()[j],
+            particles_.angular_velocity()[i],
+            particles_.angular_velocity()[j]};
+  }
+
+  [[nodiscard]] ContactKinematics wall_kinematics(std::uint32_t a, const PlaneWall& wall, double overlap) const noexcept {
+    const double radius = particles_.radius()[a];
+    return {-wall.normal(),
+            overlap,
+            radius,
+            particles_.mass()[a],
+            radius - 0.5 * overlap,
+            0.0,
+            particles_.velocity()[a],
+            wall.velocity(),
+            particles_.angular_velocity()[a],
+            Vec3::Zero()};
+  }
+
+  [[noreturn]] void fail_overlap(std::uint32_t i, std::uint32_t j, double overlap) const {
+    const auto id = particles_.id();
+    const double smaller = std::min(particles_.radius()[i], particles_.radius()[j]);
+    throw InstabilityError("breccia: unstable run: particles " + std::to_string(id[i]) + " and " + std::to_string(id[j]) +
+                               " overlap by " + detail::format_number(overlap) + " m, more than the smaller radius " +
+                               detail::format_number(smaller) + " m, at step " + std::to_string(step_) + " (t = " +
+                               detail::format_number(time_) + " s); reduce the time step " +
+                               detail::format_number(dt_) + " s",
+                           step_, id[i]);
+  }
+
+  [[noreturn]] void fail_wall_overlap(std::uint32_t a, std::size_t wall, double overlap) const {
+    const auto id = particles_.id();
+    throw InstabilityError("breccia: unstable run: particle " + std::to_string(id[a]) + " overlaps wall " +
+                               std::to_string(wall) + " by " + detail::format_number(overlap) +
+                               " m, more than its radius " + detail::format_number(particles_.radius()[a]) +
+                               " m, at step " + std::to_string(step_) + " (t = " + detail::format_number(time_) +
+                               " s); reduce the time step " + detail::format_number(dt_) + " s",
+                           step_, id[a]);
+  }
+
+  void compute_forces() {
+    const std::size_t n = particles_.size();
+    auto force = particles_.force();
+    auto torque = particles_.torque();
+    auto rolling = particles_.rolling_resistance();
+    const auto mass = particles_.mass();
+    for (std::size_t a = 0; a < n; ++a) {
+      force[a] = mass[a] * gravity_;
+      torque[a].setZero();
+      rolling[a] = 0.0;
+    }
+    for (PlaneWall& wall : walls_) {
+      wall.begin_force_sum();
+    }
+    contact_count_ = 0;
+    if constexpr (Contact::enabled) {
+      pair_forces();
+      wall_forces();
+    }
+    if constexpr (Bond::enabled) {
+      bond_forces();
+    }
+    if constexpr (Fluid::enabled) {
+      fluid_.couple(particles_, drag_, time_, dt_);
+    }
+    for (PlaneWall& wall : walls_) {
+      wall.update_servo(dt_);
+    }
+    forces_current_ = true;
+  }
+
+  void pair_forces() {
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    auto force = particles_.force();
+    auto torque = particles_.torque();
+    auto rolling = particles_.rolling_resistance();
+    const auto pairs = neighbors_.pairs();
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      if (is_excluded(p)) {
+        continue;
+      }
+      const auto [i, j] = pairs[p];
+      const Vec3 d = x[j] - x[i];
+      const double reach = radius[i] + radius[j];
+      const double squared = d.squaredNorm();
+      if (squared >= reach * reach) {
+        pair_state_[p] = typename Contact::state_type{};
+        continue;
+      }
+      const double distance = std::sqrt(squared);
+      const double overlap = reach - distance;
+      if (overlap > std::min(radius[i], radius[j])) {
+        fail_overlap(i, j, overlap);
+      }
+      const ContactKinematics k = pair_kinematics(i, j, d / distance, overlap);
+      const ContactForces f = contact_.evaluate(k, parameters(i, j), pair_state_[p], dt_);
+      force[i] -= f.force;
+      force[j] += f.force;
+      torque[i] += f.torque_i;
+      torque[j] += f.torque_j;
+      rolling[i] += f.rolling_i;
+      rolling[j] += f.rolling_j;
+      ++contact_count_;
+    }
+  }
+
+  void wall_forces() {
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    const auto material = particles_.material();
+    auto force = particles_.force();
+    auto torque = particles_.torque();
+    auto rolling = particles_.rolling_resistance();
+    for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+      PlaneWall& wall = walls_[wi];
+      for (WallContact& c : wall_contacts_[wi]) {
+        const std::uint32_t a = c.index;
+        const double overlap = radius[a] - wall.distance(x[a]);
+        if (overlap <= 0.0) {
+          c.state = typename Contact::state_type{};
+          continue;
+        }
+        if (overlap > radius[a]) {
+          fail_wall_overlap(a, wi, overlap);
+        }
+        const ContactKinematics k = wall_kinematics(a, wall, overlap);
+        const ContactForces f = contact_.evaluate(k, contact_.parameters(material[a], wall.material()), c.state, dt_);
+        force[a] -= f.force;
+        torque[a] += f.torque_i;
+        rolling[a] += f.rolling_i;
+        wall.add_contact(f.force, f.normal_stiffness);
+      }
+    }
+  }
+
+  void bond_forces()
+    requires(Bond::enabled)
+  {
+    const auto x = particles_.position();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    auto force = particles_.force();
+    auto torque = particles_.torque();
+    for (BondRecord& b : bonds_) {
+      if (!b.intact) {
+        continue;
+      }
+      const BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+      const BondForces f = bond_.evaluate(k, b.state, dt_);
+      if (f.broken) {
+        b.intact = false;
+        release_pair(pair_key(b.id_i, b.id_j));
+        continue;
+      }
+      force[b.i] -= f.force;
+      force[b.j] += f.force;
+      torque[b.i] += f.torque_i;
+      torque[b.j] += f.torque_j;
+    }
+  }
+
+  /// A broken bond hands its pair to the contact law with a fresh history.
+  void release_pair(std::uint64_t key) {
+    if constexpr (Contact::enabled) {
+      const auto keys = neighbors_.keys();
+      const auto found = std::lower_bound(keys.begin(), keys.end(), key);
+      if (found != keys.end() && *found == key) {
+        const auto p = static_cast<std::size_t>(found - keys.begin());
+        excluded_[p] = 0;
+        pair_state_[p] = typename Contact::state_type{};
+      }
+    }
+  }
+
+  MaterialTable materials_;
+  [[no_unique_address]] Contact contact_;
+  [[no_unique_address]] Bond bond_;
+  [[no_unique_address]] Drag drag_;
+  [[no_unique_address]] Method method_;
+  [[no_unique_address]] Fluid fluid_;
+
+  ParticleStore particles_;
+  std::vector<PlaneWall> walls_;
+  std::vector<BondRecord> bonds_;
+
+  VerletList neighbors_;
+  bool skin_set_ = false;
+  std::vector<typename Contact::state_type> pair_state_;
+  std::vector<std::uint8_t> excluded_;
+  std::vector<std::uint64_t> old_keys_;
+  std::vector<typename Contact::state_type> old_states_;
+  std::vector<std::vector<WallContact>> wall_contacts_;
+  std::vector<Vec3> wall_reference_;
+
+  Vec3 gravity_ = Vec3::Zero();
+  double dt_ = 0.0;
+  double time_ = 0.0;
+  std::uint64_t step_ = 0;
+  double expected_impact_speed_ = -1.0;
+  std::uint64_t checked_version_ = ~std::uint64_t{0};
+  std::uint64_t built_version_ = ~std::uint64_t{0};
+  bool structure_dirty_ = true;
+  bool forces_current_ = false;
+  std::size_t contact_count_ = 0;
+};
+
+}  // namespace breccia
+
+#endif  // BRECCIA_CORE_SIMULATION_HPP

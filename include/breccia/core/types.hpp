@@ -1,0 +1,37 @@
+#ifndef BRECCIA_CORE_TYPES_HPP
+#define BRECCIA_CORE_TYPES_HPP
+
+/// Basic types shared by every part of breccia. All quantities are SI (m, kg, s, N, Pa).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <limits>
+
+namespace breccia {
+
+using Vec3 = Eigen::Vector3d;
+using Quaternion = Eigen::Quaterniond;
+
+/// A particle's permanent label. It stays with the particle when storage is reordered, and it decides
+/// the orientation of every pair (the lower id is side i), so results never depend on storage order.
+using ParticleId = std::uint32_t;
+
+/// Index of a material in a MaterialTable.
+using MaterialIndex = std::uint32_t;
+
+inline constexpr double pi = 3.14159265358979323846;
+inline constexpr double infinity = std::numeric_limits<double>::infinity();
+
+/// Key of an unordered pair of particles: lower id in the high 32 bits. Sorting pairs by key gives an
+/// order that depends on ids only.
+[[nodiscard]] constexpr std::uint64_t pair_key(ParticleId a, ParticleId b) noexcept {
+  const ParticleId lo = a < b ? a : b;
+  const ParticleId hi = a < b ? b : a;
+  return (static_cast<std::uint64_t>(lo) << 32U) | static_cast<std::uint64_t>(hi);
+}
+
+}  // namespace breccia
+
+#endif  // BRECCIA_CORE_TYPES_HPP

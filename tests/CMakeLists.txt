@@ -1,0 +1,64 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+add_library(breccia_test_main OBJECT main.cpp)
+target_link_libraries(breccia_test_main PUBLIC doctest::doctest)
+breccia_set_warnings(breccia_test_main)
+
+# breccia_add_test(<name> [SLOW]): one executable per file; each TEST_CASE becomes its own ctest test.
+# SLOW tests carry the label "slow" (the sanitizer preset skips them).
+function(breccia_add_test name)
+  cmake_parse_arguments(ARG "SLOW" "" "" ${ARGN})
+  add_executable(${name} ${name}.cpp $<TARGET_OBJECTS:breccia_test_main>)
+  target_link_libraries(${name} PRIVATE breccia::breccia doctest::doctest)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  breccia_set_warnings(${name})
+  set(labels unit)
+  if(ARG_SLOW)
+    set(labels slow)
+  endif()
+  doctest_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS "${labels}"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+
+breccia_add_test(test_hertz_mindlin)
+breccia_add_test(test_collisions)
+breccia_add_test(test_rolling)
+breccia_add_test(test_walls)
+breccia_add_test(test_neighbor_list)
+breccia_add_test(test_gas)
+breccia_add_test(test_pile SLOW)
+breccia_add_test(test_storage_order)
+breccia_add_test(test_bad_input)
+breccia_add_test(test_integrators)
+breccia_add_test(test_policies)
+breccia_add_test(test_output)
+
+# Every public header compiles on its own (and twice in one unit: include guards).
+file(GLOB_RECURSE breccia_public_headers RELATIVE "${PROJECT_SOURCE_DIR}/include" CONFIGURE_DEPENDS
+  "${PROJECT_SOURCE_DIR}/include/breccia/*.hpp")
+set(header_check_sources "")
+foreach(header IN LISTS breccia_public_headers)
+  string(MAKE_C_IDENTIFIER "${header}" header_id)
+  set(source "${CMAKE_CURRENT_BINARY_DIR}/header_check/${header_id}.cpp")
+  file(CONFIGURE OUTPUT "${source}" CONTENT "#include <${header}>\n#include <${header}>\n")
+  list(APPEND header_check_sources "${source}")
+endforeach()
+add_library(breccia_header_check OBJECT ${header_check_sources})
+target_link_libraries(breccia_header_check PRIVATE breccia::breccia)
+breccia_set_warnings(breccia_header_check)
+list(LENGTH breccia_public_headers breccia_public_header_count)
+add_test(NAME "headers: each of ${breccia_public_header_count} public headers compiles alone"
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target breccia_header_check)
+set_tests_properties("headers: each of ${breccia_public_header_count} public headers compiles alone"
+  PROPERTIES LABELS unit)
+
+# The installed package works with find_package, and add_subdirectory works without switches.
+add_test(NAME "package: find_package after install, and add_subdirectory"
+  COMMAND ${CMAKE_COMMAND}
+    -DBRECCIA_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBRECCIA_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
+set_tests_properties("package: find_package after install, and add_subdirectory" PROPERTIES LABELS unit)

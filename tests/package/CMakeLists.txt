@@ -1,0 +1,23 @@
+# A user's project. BRECCIA_CONSUMER_MODE is "find_package" (breccia installed under CMAKE_PREFIX_PATH)
+# or "add_subdirectory" (breccia's sources at BRECCIA_SOURCE_DIR).
+cmake_minimum_required(VERSION 3.21)
+project(breccia_consumer LANGUAGES CXX)
+
+if(BRECCIA_CONSUMER_MODE STREQUAL "find_package")
+  find_package(breccia 0.1 REQUIRED)
+elseif(BRECCIA_CONSUMER_MODE STREQUAL "add_subdirectory")
+  add_subdirectory(${BRECCIA_SOURCE_DIR} breccia)
+  foreach(option BRECCIA_BUILD_TESTS BRECCIA_BUILD_EXAMPLES BRECCIA_BUILD_BENCHMARKS)
+    if(${option})
+      message(FATAL_ERROR "${option} is ON in a project that is not breccia's own")
+    endif()
+  endforeach()
+  if(TARGET test_hertz_mindlin OR TARGET settling_pile)
+    message(FATAL_ERROR "breccia's tests or examples were added to a consumer project")
+  endif()
+else()
+  message(FATAL_ERROR "BRECCIA_CONSUMER_MODE must be find_package or add_subdirectory")
+endif()
+
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE breccia::breccia)

@@ -1,0 +1,218 @@
+// Bad input fails with a message that names the parameter, its value and the allowed range;
+// an unstable run stops with a message that names the particle and the step.
+#include "breccia/breccia.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+using namespace breccia;
+
+namespace {
+
+const double not_a_number = std::numeric_limits<double>::quiet_NaN();
+const double inf = std::numeric_limits<double>::infinity();
+
+Material good() {
+  return {.name = "rock", .youngs_modulus = 4e10, .poisson_ratio = 0.28, .density = 2500, .restitution = 0.5,
+          .sliding_friction = 0.5, .rolling_friction = 0.1};
+}
+
+// Runs f, expects an InputError whose message contains every fragment.
+void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+    FAIL("no exception; expected one mentioning " << fragments.front());
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    for (const std::string& fragment : fragments) {
+      INFO("message: " << message);
+      CHECK(message.find(fragment) != std::string::npos);
+    }
+  }
+}
+
+void add_material(Material m) {
+  MaterialTable table;
+  table.add(std::move(m));
+}
+
+}  // namespace
+
+TEST_CASE("materials out of range are rejected with parameter, value and range") {
+  Material m = good();
+  m.youngs_modulus = 0.0;
+  expect_input_error([&] { add_material(m); }, {"youngs_modulus", "= 0", "(0, inf)"});
+  m = good();
+  m.youngs_modulus = -3e9;
+  expect_input_error([&] { add_material(m); }, {"youngs_modulus", "-3e+09", "(0, inf)"});
+  for (const double nu : {0.5, 0.7, -1.0, -2.0}) {
+    m = good();
+    m.poisson_ratio = nu;
+    expect_input_error([&] { add_material(m); }, {"poisson_ratio", "(-1, 0.5)"});
+  }
+  for (const double e : {0.0, -0.1, 1.2}) {
+    m = good();
+    m.restitution = e;
+    expect_input_error([&] { add_material(m); }, {"restitution", "(0, 1]"});
+  }
+  m = good();
+  m.sliding_friction = -0.1;
+  expect_input_error([&] { add_material(m); }, {"sliding_friction", "-0.1", "[0, inf)"});
+  m = good();
+  m.rolling_friction = -1e-3;
+  expect_input_error([&] { add_material(m); }, {"rolling_friction", "-0.001", "[0, inf)"});
+  m = good();
+  m.density = 0.0;
+  expect_input_error([&] { add_material(m); }, {"density", "(0, inf)"});
+  // Names the material too.
+  m = good();
+  m.name = "sandstone";
+  m.poisson_ratio = 0.6;
+  expect_input_error([&] { add_material(m); }, {"'sandstone'", "poisson_ratio = 0.6"});
+}
+
+TEST_CASE("NaN and infinity are rejected everywhere") {
+  for (const double bad : {not_a_number, inf, -inf}) {
+    Material m = good();
+    m.youngs_modulus = bad;
+    expect_input_error([&] { add_material(m); }, {"youngs_modulus"});
+    m = good();
+    m.poisson_ratio = bad;
+    expect_input_error([&] { add_material(m); }, {"poisson_ratio"});
+    m = good();
+    m.density = bad;
+    expect_input_error([&] { add_material(m); }, {"density"});
+    m = good();
+    m.restitution = bad;
+    expect_input_error([&] { add_material(m); }, {"restitution"});
+    m = good();
+    m.sliding_friction = bad;
+    expect_input_error([&] { add_material(m); }, {"sliding_friction"});
+    MaterialTable table;
+    table.add(good());
+    expect_input_error([&] { table.set_interaction(0, 0, {.restitution = 0.5, .sliding_friction = bad}); },
+                       {"sliding_friction"});
+    Simulation<> sim(table);
+    expect_input_error([&] { sim.add_particle({.position = Vec3(0, bad, 0), .radius = 1e-3}); }, {"position[1]"});
+    expect_input_error([&] { sim.add_particle({.radius = 1e-3, .velocity = Vec3(bad, 0, 0)}); }, {"velocity[0]"});
+    expect_input_error([&] { sim.add_particle({.radius = 1e-3, .angular_velocity = Vec3(0, 0, bad)}); },
+                       {"angular_velocity[2]"});
+    expect_input_error([&] { sim.add_particle({.radius = bad}); }, {"radius", "(0, inf)"});
+    expect_input_error([&] { sim.set_gravity(Vec3(0, 0, bad)); }, {"gravity[2]"});
+    expect_input_error([&] { sim.set_timestep(bad); }, {"time step", "allowed range"});
+    expect_input_error([&] { sim.add_wall(PlaneWall::fixed(Vec3(bad, 0, 0), Vec3::UnitZ(), 0)); }, {"point[0]"});
+    expect_input_error([&] { sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3(0, 0, bad), 0)); }, {"normal[2]"});
+    expect_input_error([&] { sim.set_neighbor_skin(bad); }, {"skin"});
+    expect_input_error([&] { sim.set_expected_impact_speed(bad); }, {"impact speed"});
+    expect_input_error([&] { integrate::SymplecticEuler{bad}; }, {"global_damping", "[0, 1)"});
+  }
+}
+
+TEST_CASE("radius, material index, wall and servo parameters are checked") {
+  MaterialTable table;
+  table.add(good());
+  Simulation<> sim(table);
+  expect_input_error([&] { sim.add_particle({.radius = 0.0}); }, {"particle 0 radius", "= 0", "(0, inf)"});
+  expect_input_error([&] { sim.add_particle({.radius = -1e-3}); }, {"radius = -0.001"});
+  expect_input_error([&] { sim.add_particle({.radius = 1e-3, .material = 3}); }, {"material index = 3", "[0, 1)"});
+  expect_input_error([&] { sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::Zero(), 0)); }, {"normal length", "= 0"});
+  expect_input_error([&] { sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 2)); }, {"wall 0 material", "= 2"});
+  expect_input_error(
+      [&] { (void)PlaneWall::servo(Vec3::Zero(), Vec3::UnitZ(), 0, {.target_stress = -1, .area = 1, .max_speed = 1}); },
+      {"target_stress = -1", "[0, inf)"});
+  expect_input_error(
+      [&] { (void)PlaneWall::servo(Vec3::Zero(), Vec3::UnitZ(), 0, {.target_stress = 1, .area = 0, .max_speed = 1}); },
+      {"area = 0"});
+  expect_input_error([&] {
+    (void)PlaneWall::servo(Vec3::Zero(), Vec3::UnitZ(), 0,
+                           {.target_stress = 1, .area = 1, .max_speed = 1, .relaxation = 1.5});
+  }, {"relaxation = 1.5", "(0, 1]"});
+  expect_input_error([&] { Simulation<> empty{MaterialTable{}}; }, {"material table is empty"});
+}
+
+TEST_CASE("a time step <= 0 or above the critical step is rejected") {
+  MaterialTable table;
+  table.add(good());
+  Simulation<> sim(table);
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = 0.5e-3});
+  sim.add_particle({.position = Vec3(5e-3, 0, 0), .radius = 2e-3});
+  const TimestepLimits limits = sim.timestep_limits();
+  // Rayleigh time of the smallest particle, computed here from its definition.
+  const double g_modulus = 4e10 / (2 * 1.28);
+  const double t_r = pi * 0.5e-3 * std::sqrt(2500 / g_modulus) / (0.1631 * 0.28 + 0.8766);
+  CHECK(limits.rayleigh == doctest::Approx(t_r).epsilon(1e-12));
+  CHECK(limits.critical() == doctest::Approx(0.4 * t_r).epsilon(1e-12));
+  expect_input_error([&] { sim.set_timestep(0.0); }, {"time step = 0", "allowed range (0,"});
+  expect_input_error([&] { sim.set_timestep(-1e-7); }, {"time step = -1e-07"});
+  expect_input_error([&] { sim.set_timestep(1.01 * limits.critical()); },
+                     {"exceeds the critical step", "Rayleigh", "material 'rock'", "recommended step"});
+  sim.set_timestep(limits.critical());  // the critical step itself is allowed
+  // A fast impact shortens the contact time: the same step becomes too large.
+  sim.set_expected_impact_speed(500.0);
+  expect_input_error([&] { sim.step(); }, {"exceeds the critical step", "Hertz contact time", "500 m/s"});
+  // Stepping before a time step is set is an error, too.
+  Simulation<> unset(table);
+  unset.add_particle({.radius = 1e-3});
+  expect_input_error([&] { unset.step(); }, {"time step = 0", "set_timestep"});
+}
+
+TEST_CASE("an unstable run stops with the particle and the step") {
+  MaterialTable table;
+  table.add(good());
+  SUBCASE("a non-finite state") {
+    Simulation<> sim(table);
+    sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3});
+    sim.add_particle({.position = Vec3(1, 0, 0), .radius = 1e-3});
+    sim.set_timestep(1e-8);
+    sim.run(5);
+    sim.particles().velocity()[1].x() = not_a_number;  // as if a force had blown up
+    try {
+      sim.run(5);
+      FAIL("no exception");
+    } catch (const InstabilityError& error) {
+      const std::string message = error.what();
+      CHECK(message.find("particle 1") != std::string::npos);
+      CHECK(message.find("step 5") != std::string::npos);
+      CHECK(error.particle_id() == 1);
+      CHECK(error.step() == 5);
+    }
+  }
+  SUBCASE("an overlap larger than a radius (as left by a step that was far too large)") {
+    Simulation<> sim(table);
+    sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3});
+    sim.add_particle({.position = Vec3(3e-3, 0, 0), .radius = 1e-3});
+    sim.add_particle({.position = Vec3(3.7e-3, 0, 0), .radius = 1.5e-3});  // overlaps particle 1 by 1.8 mm
+    sim.set_timestep(1e-8);
+    try {
+      sim.step();
+      FAIL("no exception");
+    } catch (const InstabilityError& error) {
+      const std::string message = error.what();
+      INFO(message);
+      CHECK(message.find("particles 1 and 2 overlap by 0.0018") != std::string::npos);
+      CHECK(message.find("more than the smaller radius 0.001") != std::string::npos);
+      CHECK(message.find("at step 0") != std::string::npos);
+      CHECK(error.particle_id() == 1);
+    }
+  }
+  SUBCASE("a particle pushed through a wall") {
+    Simulation<> sim(table);
+    sim.add_particle({.position = Vec3(0, 0, -0.2e-3), .radius = 1e-3});
+    sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
+    sim.set_timestep(1e-8);
+    try {
+      sim.step();
+      FAIL("no exception");
+    } catch (const InstabilityError& error) {
+      const std::string message = error.what();
+      INFO(message);
+      CHECK(message.find("particle 0 overlaps wall 0") != std::string::npos);
+      CHECK(message.find("at step 0") != std::string::npos);
+    }
+  }
+}

@@ -1,0 +1,143 @@
+// The integrators against exact solutions and their order of accuracy.
+#include "breccia/breccia.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+using namespace breccia;
+
+namespace {
+
+MaterialTable elastic_table() {
+  MaterialTable table;
+  table.add({.name = "elastic", .youngs_modulus = 1e8, .poisson_ratio = 0.3, .density = 2500, .restitution = 1.0,
+             .sliding_friction = 0.0, .rolling_friction = 0.0});
+  return table;
+}
+
+// Very soft, so that the Rayleigh limit allows the large steps of the exact-solution checks.
+MaterialTable soft_table() {
+  MaterialTable table;
+  table.add({.name = "soft", .youngs_modulus = 1e6, .poisson_ratio = 0.3, .density = 2500});
+  return table;
+}
+
+// Largest relative energy error of a sphere oscillating in the Hertz well of a floor under gravity,
+// released at 1.5 times its static overlap (it never leaves the floor), over five periods.
+template <class Method>
+double oscillation_energy_error(double steps_per_period) {
+  const MaterialTable table = elastic_table();
+  Simulation<contact::HertzMindlin, bond::None, drag::None, Method> sim(table);
+  const double radius = 2e-3;
+  const double g = 9.81;
+  const double mass = 2500 * 4.0 / 3.0 * pi * radius * radius * radius;
+  const double e_star = effective_youngs_modulus(table[0], table[0]);
+  const double k = 4.0 / 3.0 * e_star * std::sqrt(radius);
+  const double rest = std::pow(mass * g / k, 2.0 / 3.0);
+  sim.add_particle({.position = Vec3(0, 0, radius - 1.5 * rest), .radius = radius});
+  sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
+  sim.set_gravity(Vec3(0, 0, -g));
+  const double omega = std::sqrt(1.5 * k * std::sqrt(rest) / mass);  // linearised about the rest overlap
+  const double period = 2 * pi / omega;
+  sim.set_timestep(period / steps_per_period);
+  const double initial = sim.energies().mechanical();
+  const double scale = 0.4 * k * std::pow(1.5 * rest, 2.5);  // elastic energy at release
+  double worst = 0.0;
+  while (sim.time() < 5 * period) {
+    sim.step();
+    worst = std::max(worst, std::abs(sim.energies().mechanical() - initial) / scale);
+    REQUIRE(sim.walls()[0].contact_count() == 1);
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("symplectic Euler is first order and velocity Verlet second order in the energy error") {
+  const double se_coarse = oscillation_energy_error<integrate::SymplecticEuler>(60);
+  const double se_fine = oscillation_energy_error<integrate::SymplecticEuler>(120);
+  const double vv_coarse = oscillation_energy_error<integrate::VelocityVerlet>(60);
+  const double vv_fine = oscillation_energy_error<integrate::VelocityVerlet>(120);
+  MESSAGE("energy error, 60 and 120 steps per period: symplectic Euler " << se_coarse << ", " << se_fine << " (ratio "
+                                                                       << se_coarse / se_fine << "); velocity Verlet "
+                                                                       << vv_coarse << ", " << vv_fine << " (ratio "
+                                                                       << vv_coarse / vv_fine << ")");
+  CHECK(se_coarse / se_fine == doctest::Approx(2.0).epsilon(0.2));
+  CHECK(vv_coarse / vv_fine == doctest::Approx(4.0).epsilon(0.2));
+  CHECK(vv_fine < se_fine);
+}
+
+TEST_CASE("free fall: both integrators reproduce their exact discrete solutions") {
+  const double g = 9.81;
+  const double dt = 1e-4;
+  const int n = 1000;
+  // Symplectic Euler: z_n = -g dt^2 n (n + 1)/2. Velocity Verlet is exact for a constant force: z = -g t^2/2.
+  Simulation<> euler(soft_table());
+  euler.add_particle({.position = Vec3::Zero(), .radius = 1e-3});
+  euler.set_gravity(Vec3(0, 0, -g));
+  euler.set_timestep(dt);
+  euler.run(n);
+  CHECK(euler.particles().position()[0].z() == doctest::Approx(-g * dt * dt * n * (n + 1) / 2.0).epsilon(1e-12));
+  CHECK(euler.particles().velocity()[0].z() == doctest::Approx(-g * dt * n).epsilon(1e-12));
+  Simulation<contact::HertzMindlin, bond::None, drag::None, integrate::VelocityVerlet> verlet(soft_table());
+  verlet.add_particle({.position = Vec3::Zero(), .radius = 1e-3});
+  verlet.set_gravity(Vec3(0, 0, -g));
+  verlet.set_timestep(dt);
+  verlet.run(n);
+  const double t = n * dt;
+  CHECK(verlet.particles().position()[0].z() == doctest::Approx(-0.5 * g * t * t).epsilon(1e-12));
+  CHECK(verlet.particles().velocity()[0].z() == doctest::Approx(-g * t).epsilon(1e-12));
+}
+
+TEST_CASE("orientation follows a constant spin exactly") {
+  Simulation<> sim(soft_table());
+  const Vec3 spin(10.0, 20.0, -5.0);
+  sim.add_particle({.position = Vec3::Zero(), .radius = 1e-3, .angular_velocity = spin});
+  sim.set_timestep(1e-4);
+  sim.run(3000);
+  const Quaternion expected(Eigen::AngleAxisd(spin.norm() * sim.time(), spin.normalized()));
+  const Quaternion q = sim.particles().orientation()[0];
+  CHECK(std::abs(std::abs(q.dot(expected)) - 1.0) < 1e-12);
+  CHECK(q.norm() == doctest::Approx(1.0).epsilon(1e-14));
+  CHECK((sim.particles().angular_velocity()[0] - spin).norm() == 0.0);
+}
+
+TEST_CASE("global (Cundall) damping reduces a constant force by the factor 1 - alpha") {
+  // From rest: the first kick sees v = 0 (no damping), every later one (1 - alpha) g.
+  const double g = 9.81;
+  const double dt = 1e-4;
+  const int n = 500;
+  for (const double alpha : {0.1, 0.7}) {
+    Simulation<> sim(soft_table(), contact::HertzMindlin{}, bond::None{}, drag::None{},
+                     integrate::SymplecticEuler{alpha});
+    sim.add_particle({.position = Vec3::Zero(), .radius = 1e-3});
+    sim.set_gravity(Vec3(0, 0, -g));
+    sim.set_timestep(dt);
+    sim.run(n);
+    CHECK(sim.particles().velocity()[0].z() == doctest::Approx(-g * dt * (1 + (n - 1) * (1 - alpha))).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("fixed particles stay put and prescribed ones keep their velocity, while both feel forces") {
+  Simulation<> sim(elastic_table());
+  const double r = 1e-3;
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .motion = Motion::fixed});
+  sim.add_particle({.position = Vec3(-2.5 * r, 0, 0), .radius = r, .velocity = Vec3(0.2, 0, 0),
+                    .angular_velocity = Vec3(0, 0, 3), .motion = Motion::prescribed});
+  sim.set_gravity(Vec3(0, 0, -9.81));
+  sim.set_expected_impact_speed(0.2);
+  sim.set_timestep(sim.timestep_limits().recommended());
+  double largest_push = 0.0;
+  const int steps = static_cast<int>(0.6 * r / 0.2 / sim.timestep());
+  for (int s = 0; s < steps; ++s) {
+    sim.step();
+    largest_push = std::max(largest_push, sim.particles().force()[0].x());
+  }
+  CHECK(sim.particles().position()[0] == Vec3(0, 0, 0));
+  CHECK(sim.particles().velocity()[0] == Vec3(0, 0, 0));
+  CHECK(sim.particles().velocity()[1] == Vec3(0.2, 0, 0));
+  CHECK(sim.particles().position()[1].x() == doctest::Approx(-2.5 * r + 0.2 * sim.time()).epsilon(1e-12));
+  CHECK(sim.particles().position()[1].z() == 0.0);  // gravity does not act on a prescribed particle
+  CHECK(largest_push > 0.0);                        // but the fixed one felt the prescribed one push it
+}

@@ -1,0 +1,146 @@
+// Output files: VTK .vtu read back byte for byte, the .pvd series, CSV rows and the progress line.
+#include "breccia/breccia.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace breccia;
+
+namespace {
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// A minimal reader of breccia's appended-raw .vtu: array name -> bytes.
+std::map<std::string, std::vector<unsigned char>> read_vtu(const std::string& file) {
+  const std::size_t marker = file.find("<AppendedData encoding=\"raw\">");
+  REQUIRE(marker != std::string::npos);
+  const std::size_t data = file.find('_', marker) + 1;
+  std::map<std::string, std::vector<unsigned char>> out;
+  const std::regex tag(R"re(<DataArray type="(\w+)" Name="(\w+)" NumberOfComponents="(\d+)" format="appended" offset="(\d+)"/>)re");
+  const std::string header = file.substr(0, marker);
+  for (auto it = std::sregex_iterator(header.begin(), header.end(), tag); it != std::sregex_iterator(); ++it) {
+    const std::size_t at = data + std::stoull((*it)[4].str());
+    std::uint64_t bytes = 0;
+    std::memcpy(&bytes, file.data() + at, sizeof bytes);
+    REQUIRE(at + sizeof bytes + bytes <= file.size());
+    out[(*it)[2].str()] = std::vector<unsigned char>(file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes),
+                                                     file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes + bytes));
+  }
+  return out;
+}
+
+template <class T>
+std::vector<T> as(const std::vector<unsigned char>& bytes) {
+  std::vector<T> out(bytes.size() / sizeof(T));
+  std::memcpy(out.data(), bytes.data(), out.size() * sizeof(T));
+  return out;
+}
+
+const std::filesystem::path scratch = std::filesystem::temp_directory_path() / "breccia_test_output";
+
+}  // namespace
+
+TEST_CASE("particles written to .vtu read back exactly") {
+  std::filesystem::remove_all(scratch);
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500});
+  table.add({.name = "steel", .youngs_modulus = 2e11, .poisson_ratio = 0.3, .density = 7850});
+  ParticleStore particles;
+  for (int a = 0; a < 7; ++a) {
+    particles.add({.position = Vec3(0.1 * a, -0.2 * a, 1e-3 * a * a), .radius = 1e-3 * (1 + a),
+                   .material = static_cast<MaterialIndex>(a % 2), .velocity = Vec3(a, 2 * a, 3 * a),
+                   .angular_velocity = Vec3(-a, 0, a), .motion = a == 3 ? Motion::fixed : Motion::free},
+                  table);
+    particles.force()[static_cast<std::size_t>(a)] = Vec3(1.5 * a, 0, -a);
+  }
+  const std::filesystem::path path = scratch / "particles.vtu";
+  io::particle_grid(particles).write(path);
+  CHECK(!std::filesystem::exists(scratch / "particles.vtu.tmp"));
+  const std::string file = slurp(path);
+  CHECK(file.find("<Piece NumberOfPoints=\"7\" NumberOfCells=\"7\">") != std::string::npos);
+  const auto arrays = read_vtu(file);
+  const auto points = as<double>(arrays.at("Points"));
+  const auto radius = as<double>(arrays.at("radius"));
+  const auto velocity = as<double>(arrays.at("velocity"));
+  const auto force = as<double>(arrays.at("force"));
+  const auto id = as<std::uint32_t>(arrays.at("id"));
+  const auto material = as<std::uint32_t>(arrays.at("material"));
+  const auto motion = as<std::uint8_t>(arrays.at("motion"));
+  const auto types = as<std::uint8_t>(arrays.at("types"));
+  const auto offsets = as<std::int64_t>(arrays.at("offsets"));
+  REQUIRE(points.size() == 21);
+  for (std::size_t a = 0; a < 7; ++a) {
+    for (int k = 0; k < 3; ++k) {
+      CHECK(points[3 * a + k] == particles.position()[a][k]);
+      CHECK(velocity[3 * a + k] == particles.velocity()[a][k]);
+      CHECK(force[3 * a + k] == particles.force()[a][k]);
+    }
+    CHECK(radius[a] == particles.radius()[a]);
+    CHECK(id[a] == a);
+    CHECK(material[a] == a % 2);
+    CHECK(motion[a] == (a == 3 ? 1 : 0));
+    CHECK(types[a] == 1);  // VTK_VERTEX
+    CHECK(offsets[a] == static_cast<std::int64_t>(a + 1));
+  }
+  CHECK(arrays.count("angular_velocity") == 1);
+  CHECK(arrays.count("torque") == 1);
+}
+
+TEST_CASE("a .pvd series lists exactly the frames written, with their times and parts") {
+  std::filesystem::remove_all(scratch);
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500});
+  Simulation<> sim(table);
+  sim.add_particle({.position = Vec3(0, 0, 1e-3), .radius = 1e-3});
+  sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
+  sim.set_timestep(1e-6);
+  io::PvdSeries series(scratch / "run", "pile");
+  for (int frame = 0; frame < 3; ++frame) {
+    sim.run(10);
+    series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
+                                    {"walls", io::wall_grid(sim.walls(), 0.01)}});
+  }
+  const std::string pvd = slurp(series.collection_path());
+  CHECK(series.frame_count() == 3);
+  CHECK(pvd.find("<VTKFile type=\"Collection\"") != std::string::npos);
+  for (const char* file : {"pile_particles_000000.vtu", "pile_walls_000000.vtu", "pile_particles_000002.vtu"}) {
+    CHECK(pvd.find(std::string("file=\"") + file + "\"") != std::string::npos);
+    CHECK(std::filesystem::exists(scratch / "run" / file));
+  }
+  CHECK(pvd.find("timestep=\"3.00000000000000") != std::string::npos);
+  CHECK(pvd.find("part=\"1\" file=\"pile_walls_000002.vtu\"") != std::string::npos);
+  const auto walls = read_vtu(slurp(scratch / "run" / "pile_walls_000000.vtu"));
+  CHECK(as<std::uint8_t>(walls.at("types")) == std::vector<std::uint8_t>{9});  // one VTK_QUAD
+  CHECK(as<double>(walls.at("Points")).size() == 12);
+}
+
+TEST_CASE("CSV rows are complete lines with one value per column, flushed as written") {
+  std::filesystem::remove_all(scratch);
+  const std::filesystem::path path = scratch / "series.csv";
+  io::CsvWriter csv(path, {"time_s", "kinetic_J", "wall_force_N"});
+  csv.write_row({0.0, 1.5, -2.25e-7});
+  csv.write_row({1e-3, 0.125, 3.0});
+  CHECK(slurp(path) == "time_s,kinetic_J,wall_force_N\n0,1.5,-2.25e-07\n0.001,0.125,3\n");  // readable before close
+  CHECK_THROWS_AS(csv.write_row({1.0}), std::invalid_argument);
+}
+
+TEST_CASE("the progress line gives step, simulated time, steps per second and time left") {
+  io::ProgressLine progress(1000);
+  const std::string line = progress.format(250, 2.5e-3, 5.0);
+  CHECK(line == "step 250/1000 (25%)  t = 0.0025 s  50 steps/s  15 s left");
+  CHECK(io::ProgressLine::duration(3725.0) == "1 h 02 min");
+  CHECK(io::ProgressLine::duration(125.0) == "2 min 05 s");
+}
