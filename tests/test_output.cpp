@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -29,15 +28,20 @@ std::map<std::string, std::vector<unsigned char>> read_vtu(const std::string& fi
   REQUIRE(marker != std::string::npos);
   const std::size_t data = file.find('_', marker) + 1;
   std::map<std::string, std::vector<unsigned char>> out;
-  const std::regex tag(R"re(<DataArray type="(\w+)" Name="(\w+)" NumberOfComponents="(\d+)" format="appended" offset="(\d+)"/>)re");
   const std::string header = file.substr(0, marker);
-  for (auto it = std::sregex_iterator(header.begin(), header.end(), tag); it != std::sregex_iterator(); ++it) {
-    const std::size_t at = data + std::stoull((*it)[4].str());
+  const auto attribute = [&](std::size_t from, const std::string& name) {
+    const std::size_t at = header.find(name + "=\"", from) + name.size() + 2;
+    return header.substr(at, header.find('"', at) - at);
+  };
+  for (std::size_t tag = header.find("<DataArray"); tag != std::string::npos; tag = header.find("<DataArray", tag + 1)) {
+    REQUIRE(attribute(tag, "format") == "appended");
+    const std::size_t at = data + std::stoull(attribute(tag, "offset"));
     std::uint64_t bytes = 0;
     std::memcpy(&bytes, file.data() + at, sizeof bytes);
     REQUIRE(at + sizeof bytes + bytes <= file.size());
-    out[(*it)[2].str()] = std::vector<unsigned char>(file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes),
-                                                     file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes + bytes));
+    out[attribute(tag, "Name")] = std::vector<unsigned char>(
+        file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes),
+        file.begin() + static_cast<std::ptrdiff_t>(at + sizeof bytes + bytes));
   }
   return out;
 }

@@ -1,0 +1,28 @@
+# Example programs. Pictures are written with stb (Debian's libstb-dev, header-only).
+find_path(BRECCIA_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb
+  DOC "directory holding stb_image_write.h (Debian: libstb-dev)")
+if(NOT BRECCIA_STB_INCLUDE_DIR)
+  message(FATAL_ERROR "stb_image_write.h not found: install libstb-dev (./scripts/setup-environment does), "
+                      "or configure with -DBRECCIA_BUILD_EXAMPLES=OFF")
+endif()
+
+add_library(breccia_examples_common STATIC common/image.cpp)
+target_include_directories(breccia_examples_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(breccia_examples_common SYSTEM PRIVATE ${BRECCIA_STB_INCLUDE_DIR})
+target_link_libraries(breccia_examples_common PUBLIC breccia::breccia)
+breccia_set_warnings(breccia_examples_common)
+
+function(breccia_add_example name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE breccia_examples_common)
+  breccia_set_warnings(${name})
+endfunction()
+
+breccia_add_example(settling_pile)
+
+if(BRECCIA_BUILD_TESTS)
+  # The main example at a reduced size, as CI runs it: it must come to rest and write its outputs.
+  add_test(NAME "example: settling_pile comes to rest (300 spheres)"
+    COMMAND settling_pile --particles 300 --output ${CMAKE_CURRENT_BINARY_DIR}/settling_pile_test)
+  set_tests_properties("example: settling_pile comes to rest (300 spheres)" PROPERTIES LABELS example)
+endif()
