@@ -319,7 +319,7 @@ int main(int argc, char** argv) try {
               ratio < rest_ratio ? "below" : "NOT below", rest_ratio);
   std::printf("  force balance:      walls carry %.6f N of the weight %.6f N (%.2e relative)\n", carried, weight,
               carried / weight - 1);
-  std::printf("  floor / side walls: %.1f %% / %.1f %% of the weight (the side walls hold it by friction)\n",
+  std::printf("  floor / side walls: %.1f %% / %.1f %% of the weight (the side walls by friction)\n",
               100 * sim.walls()[0].normal_force() / weight, 100 * (1 - sim.walls()[0].normal_force() / weight));
   std::printf("  solid fraction:     %.3f in the core of the bed (bed height %.1f mm)\n", fraction, bed * 1e3);
   std::printf("  coordination:       %.2f contacts per particle (%zu particle contacts)\n",

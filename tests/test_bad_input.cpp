@@ -161,6 +161,26 @@ TEST_CASE("a time step <= 0 or above the critical step is rejected") {
   expect_input_error([&] { unset.step(); }, {"time step = 0", "set_timestep"});
 }
 
+namespace {
+
+// Runs f, expects an InstabilityError whose message contains every fragment; returns it.
+InstabilityError expect_instability(const std::function<void()>& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+  } catch (const InstabilityError& error) {
+    const std::string message = error.what();
+    INFO("message: " << message);
+    for (const std::string& fragment : fragments) {
+      CHECK(message.find(fragment) != std::string::npos);
+    }
+    return error;
+  }
+  FAIL("no InstabilityError; expected one mentioning " << fragments.front());
+  return InstabilityError("", 0, 0);
+}
+
+}  // namespace
+
 TEST_CASE("an unstable run stops with the particle and the step") {
   MaterialTable table;
   table.add(good());
@@ -171,16 +191,9 @@ TEST_CASE("an unstable run stops with the particle and the step") {
     sim.set_timestep(1e-8);
     sim.run(5);
     sim.particles().velocity()[1].x() = not_a_number;  // as if a force had blown up
-    try {
-      sim.run(5);
-      FAIL("no exception");
-    } catch (const InstabilityError& error) {
-      const std::string message = error.what();
-      CHECK(message.find("particle 1") != std::string::npos);
-      CHECK(message.find("step 5") != std::string::npos);
-      CHECK(error.particle_id() == 1);
-      CHECK(error.step() == 5);
-    }
+    const InstabilityError error = expect_instability([&] { sim.run(5); }, {"particle 1", "non-finite", "step 5"});
+    CHECK(error.particle_id() == 1);
+    CHECK(error.step() == 5);
   }
   SUBCASE("an overlap larger than a radius (as left by a step that was far too large)") {
     Simulation<> sim(table);
@@ -188,31 +201,16 @@ TEST_CASE("an unstable run stops with the particle and the step") {
     sim.add_particle({.position = Vec3(3e-3, 0, 0), .radius = 1e-3});
     sim.add_particle({.position = Vec3(3.7e-3, 0, 0), .radius = 1.5e-3});  // overlaps particle 1 by 1.8 mm
     sim.set_timestep(1e-8);
-    try {
-      sim.step();
-      FAIL("no exception");
-    } catch (const InstabilityError& error) {
-      const std::string message = error.what();
-      INFO(message);
-      CHECK(message.find("particles 1 and 2 overlap by 0.0018") != std::string::npos);
-      CHECK(message.find("more than the smaller radius 0.001") != std::string::npos);
-      CHECK(message.find("at step 0") != std::string::npos);
-      CHECK(error.particle_id() == 1);
-    }
+    const InstabilityError error = expect_instability(
+        [&] { sim.step(); },
+        {"particles 1 and 2 overlap by 0.0018", "more than the smaller radius 0.001", "at step 0"});
+    CHECK(error.particle_id() == 1);
   }
   SUBCASE("a particle pushed through a wall") {
     Simulation<> sim(table);
     sim.add_particle({.position = Vec3(0, 0, -0.2e-3), .radius = 1e-3});
     sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
     sim.set_timestep(1e-8);
-    try {
-      sim.step();
-      FAIL("no exception");
-    } catch (const InstabilityError& error) {
-      const std::string message = error.what();
-      INFO(message);
-      CHECK(message.find("particle 0 overlaps wall 0") != std::string::npos);
-      CHECK(message.find("at step 0") != std::string::npos);
-    }
+    expect_instability([&] { sim.step(); }, {"particle 0 overlaps wall 0", "at step 0"});
   }
 }
