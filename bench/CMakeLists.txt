@@ -7,6 +7,6 @@ breccia_set_warnings(bench_kernels)
 
 if(BRECCIA_BUILD_TESTS)
   # Smoke run: every benchmark runs once, briefly (the figures come from full runs, see README).
-  add_test(NAME "bench: kernels run" COMMAND bench_kernels --benchmark_min_time=0.01 --benchmark_filter=/2000)
+  add_test(NAME "bench: kernels run" COMMAND bench_kernels --benchmark_min_time=0.01 --benchmark_filter=/2000$)
   set_tests_properties("bench: kernels run" PROPERTIES LABELS bench)
 endif()

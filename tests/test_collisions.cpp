@@ -141,6 +141,10 @@ TEST_CASE("oblique sphere-sphere impact in the sliding regime conserves momentum
   const auto w = sim.particles().angular_velocity();
   const double m = sim.particles().mass()[0];
   const double normal_impulse = 0.5 * m * (1 + e) * vn;
+  MESSAGE("sphere-sphere: normal separation " << v[1].x() - v[0].x() << " (theory " << e * vn << "), struck sphere vt' "
+                                              << v[1].y() << " (theory " << mu * normal_impulse / m << "), spin "
+                                              << w[0].z() << " (theory "
+                                              << -radius * mu * normal_impulse / (0.4 * m * radius * radius) << ")");
   CHECK(v[1].x() - v[0].x() == doctest::Approx(e * vn).epsilon(0.01));
   CHECK(v[1].y() == doctest::Approx(mu * normal_impulse / m).epsilon(0.02));
   CHECK(v[0].y() == doctest::Approx(vt - mu * normal_impulse / m).epsilon(0.02));

@@ -14,11 +14,12 @@ using namespace breccia;
 
 namespace {
 
-Simulation<> make_box(std::uint64_t seed) {
+template <class Method = integrate::SymplecticEuler>
+Simulation<contact::HertzMindlin, bond::None, drag::None, Method> make_box(std::uint64_t seed) {
   MaterialTable table;
   table.add({.name = "grain", .youngs_modulus = 5e7, .poisson_ratio = 0.3, .density = 2500, .restitution = 0.6,
              .sliding_friction = 0.4, .rolling_friction = 0.05});
-  Simulation<> sim(table);
+  Simulation<contact::HertzMindlin, bond::None, drag::None, Method> sim(table);
   const Vec3 box(0.015, 0.015, 0.03);
   const auto spheres = testing::random_spheres(150, 0.5e-3, 2e-3, Vec3::Zero(), box, seed);
   std::mt19937_64 rng(seed + 1);
@@ -54,9 +55,10 @@ std::vector<double> state_by_id(const ParticleStore& p) {
 
 }  // namespace
 
-TEST_CASE("swapping two particles in storage gives the same trajectories, to the last bit") {
-  Simulation<> reference = make_box(31);
-  Simulation<> swapped = make_box(31);
+TEST_CASE_TEMPLATE("swapping two particles in storage gives the same trajectories, to the last bit", Method,
+                   integrate::SymplecticEuler, integrate::VelocityVerlet) {
+  auto reference = make_box<Method>(31);
+  auto swapped = make_box<Method>(31);
   std::vector<std::size_t> order(swapped.particles().size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::swap(order[3], order[97]);
@@ -74,4 +76,18 @@ TEST_CASE("swapping two particles in storage gives the same trajectories, to the
   }
   CHECK(reference.contact_count() > 0);
   CHECK(reference.energies().mechanical() == doctest::Approx(swapped.energies().mechanical()).epsilon(1e-12));
+}
+
+TEST_CASE_TEMPLATE("evaluating forces for output does not change a run", Method, integrate::SymplecticEuler,
+                   integrate::VelocityVerlet) {
+  auto reference = make_box<Method>(8);
+  auto observed = make_box<Method>(8);
+  for (int block = 0; block < 20; ++block) {
+    reference.run(100);
+    observed.run(100);
+    observed.evaluate_forces();
+    observed.evaluate_forces();
+  }
+  CHECK(state_by_id(reference.particles()) == state_by_id(observed.particles()));
+  CHECK(reference.contact_count() > 0);
 }

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <iomanip>
 
 using namespace breccia;
 
@@ -97,7 +98,7 @@ TEST_CASE("a servo-controlled wall compresses a packing to its target stress") {
   for (const PlaneWall& wall : sim.walls()) {
     vertical += wall.force().z();
   }
-  MESSAGE("servo stress " << stress << " Pa (target " << target << "), final " << sim.walls()[lid].normal_stress()
+  MESSAGE(std::setprecision(8) << "servo stress " << stress << " Pa (target " << target << "), final " << sim.walls()[lid].normal_stress()
                           << " Pa, floor " << sim.walls()[0].normal_force() / (side * side) << " Pa, lid moved "
                           << sim.walls()[lid].displacement().z() << " m, vertical force balance " << vertical << " N");
   CHECK(stress == doctest::Approx(target).epsilon(0.01));

@@ -75,13 +75,15 @@ class VerletList {
     for (;;) {
       double total = 1.0;
       for (int k = 0; k < 3; ++k) {
-        dims[k] = static_cast<std::size_t>(std::max(1.0, std::floor(extent[k] / cell)));
-        total *= static_cast<double>(dims[k]);
+        total *= std::max(1.0, std::floor(extent[k] / cell));  // in doubles: a huge cloud must not overflow
       }
       if (total <= max_cells) {
         break;
       }
       cell *= std::cbrt(total / max_cells) * 1.01;  // sparse cloud: fewer, larger cells
+    }
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = static_cast<std::size_t>(std::max(1.0, std::floor(extent[k] / cell)));
     }
     std::array<double, 3> inverse_width{};
     for (int k = 0; k < 3; ++k) {

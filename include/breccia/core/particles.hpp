@@ -6,7 +6,8 @@
 /// Each field is its own contiguous array, so a kernel reads only what it needs. Mass and moment of
 /// inertia follow from radius and material density (m = 4/3 pi rho R^3, I = 2/5 m R^2) unless set
 /// explicitly (mass scaling). Structural changes (adding particles, changing radii, reordering) bump
-/// structure_version() so that a Simulation knows to rebuild what depends on them.
+/// structure_version() so that a Simulation knows to rebuild what depends on them; shape_version()
+/// counts only the changes that alter forces (particles added, radii or masses changed), not reorders.
 
 #include "breccia/core/error.hpp"
 #include "breccia/core/material.hpp"
@@ -71,6 +72,7 @@ class ParticleStore {
     material_.push_back(init.material);
     motion_.push_back(init.motion);
     ++structure_version_;
+    ++shape_version_;
     return size() - 1;
   }
 
@@ -82,17 +84,20 @@ class ParticleStore {
     mass_[index] = mass;
     inertia_[index] = 0.4 * mass * radius * radius;
     ++structure_version_;
+    ++shape_version_;
   }
 
   /// Overrides the mass (mass scaling). The moment of inertia is not changed.
   void set_mass(std::size_t index, double mass) {
     require_positive("particle " + std::to_string(id_.at(index)) + " mass", mass);
     mass_[index] = mass;
+    ++shape_version_;
   }
   /// Overrides the moment of inertia about the centre (a sphere's is 2/5 m R^2).
   void set_inertia(std::size_t index, double inertia) {
     require_positive("particle " + std::to_string(id_.at(index)) + " moment of inertia", inertia);
     inertia_[index] = inertia;
+    ++shape_version_;
   }
   void set_motion(std::size_t index, Motion motion) { motion_.at(index) = motion; }
 
@@ -165,8 +170,10 @@ class ParticleStore {
     return size();
   }
 
-  /// Incremented by every change of particle count, radius or order.
+  /// Incremented by every change of particle count, radius, mass or order.
   [[nodiscard]] std::uint64_t structure_version() const noexcept { return structure_version_; }
+  /// Incremented by changes of particle count, radius, mass or inertia (not by reordering).
+  [[nodiscard]] std::uint64_t shape_version() const noexcept { return shape_version_; }
 
  private:
   template <class T>
@@ -194,6 +201,7 @@ class ParticleStore {
   std::vector<Motion> motion_;
   ParticleId next_id_ = 0;
   std::uint64_t structure_version_ = 0;
+  std::uint64_t shape_version_ = 0;
 };
 
 }  // namespace breccia

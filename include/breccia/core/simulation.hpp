@@ -105,6 +105,7 @@ class Simulation {
     walls_.push_back(wall);
     wall_contacts_.emplace_back();
     structure_dirty_ = true;
+    forces_current_ = false;
     checked_version_ = ~std::uint64_t{0};  // the wall's material enters the contact-time limit
     return walls_.size() - 1;
   }
@@ -115,6 +116,7 @@ class Simulation {
       require_finite("gravity[" + std::to_string(k) + "]", gravity[k]);
     }
     gravity_ = gravity;
+    forces_current_ = false;
   }
   [[nodiscard]] const Vec3& gravity() const noexcept { return gravity_; }
 
@@ -177,6 +179,7 @@ class Simulation {
       return pair_key(l.id_i, l.id_j) < pair_key(r.id_i, r.id_j);
     });
     structure_dirty_ = true;
+    forces_current_ = false;
     return count;
   }
 
@@ -280,7 +283,7 @@ class Simulation {
       move_walls();
     }
     refresh();
-    compute_forces();
+    compute_forces<true>();
     method_.after_forces(particles_, dt_);
     if constexpr (Method::drift_phase == DriftPhase::after_forces) {
       move_walls();
@@ -304,11 +307,17 @@ class Simulation {
     }
   }
 
-  /// Evaluates the forces for the present state without advancing it (forces(), wall forces).
+  /// Evaluates the forces for the present state without advancing it: particles().force() and the
+  /// walls' forces are set, while contact and bond histories, bonds and servo speeds stay as they are,
+  /// so calling it (for output, say) does not change the run. With an integrator that keeps its forces
+  /// from one step to the next (velocity Verlet), the forces it holds already belong to the present
+  /// positions and are left as they are.
   void evaluate_forces() {
-    prepare();
-    refresh();
-    compute_forces();
+    prepare();  // with velocity Verlet this brings the held forces up to date if anything changed
+    if constexpr (!Method::needs_initial_forces) {
+      refresh();
+      compute_forces<false>();
+    }
   }
 
   // ---------------------------------------------------------------- diagnostics
@@ -382,6 +391,9 @@ class Simulation {
         continue;
       }
       const double distance = d.norm();
+      if (reach - distance > std::min(radius[i], radius[j])) {
+        return std::numeric_limits<double>::quiet_NaN();  // unstable: the next step stops with the particles named
+      }
       const ContactKinematics k = pair_kinematics(i, j, d / distance, reach - distance);
       energy += contact_.elastic_energy(k, parameters(i, j), current ? pair_state_[p] : fresh);
     }
@@ -430,9 +442,11 @@ class Simulation {
       checked_version_ = particles_.structure_version();
     }
     if constexpr (Method::needs_initial_forces) {
-      if (!forces_current_ || structure_dirty_ || built_version_ != particles_.structure_version()) {
+      // The half kick before the forces needs F(t). It is still valid after a pure reorder (forces
+      // travel with their particles), not after particles, radii, walls, bonds or gravity changed.
+      if (!forces_current_ || forces_shape_ != particles_.shape_version()) {
         refresh();
-        compute_forces();
+        compute_forces<false>();
       }
     }
   }
@@ -491,8 +505,8 @@ class Simulation {
       }
       if (!particles_.empty()) {
         neighbors_.set_skin(0.3 * sum / static_cast<double>(particles_.size()));
+        skin_set_ = true;
       }
-      skin_set_ = true;
     }
     if constexpr (Bond::enabled) {
       remap_bonds();
@@ -645,6 +659,9 @@ class Simulation {
                            step_, id[a]);
   }
 
+  /// Advance = true in a time step: contact and bond histories move on, bonds may break, servo walls
+  /// set their speed. Advance = false evaluates the same forces on copies of the histories.
+  template <bool Advance>
   void compute_forces() {
     const std::size_t n = particles_.size();
     auto force = particles_.force();
@@ -661,21 +678,25 @@ class Simulation {
     }
     contact_count_ = 0;
     if constexpr (Contact::enabled) {
-      pair_forces();
-      wall_forces();
+      pair_forces<Advance>();
+      wall_forces<Advance>();
     }
     if constexpr (Bond::enabled) {
-      bond_forces();
+      bond_forces<Advance>();
     }
     if constexpr (Fluid::enabled) {
       fluid_.couple(particles_, drag_, time_, dt_);
     }
-    for (PlaneWall& wall : walls_) {
-      wall.update_servo(dt_);
+    if constexpr (Advance) {
+      for (PlaneWall& wall : walls_) {
+        wall.update_servo(dt_);
+      }
     }
     forces_current_ = true;
+    forces_shape_ = particles_.shape_version();
   }
 
+  template <bool Advance>
   void pair_forces() {
     const auto x = particles_.position();
     const auto radius = particles_.radius();
@@ -692,7 +713,9 @@ class Simulation {
       const double reach = radius[i] + radius[j];
       const double squared = d.squaredNorm();
       if (squared >= reach * reach) {
-        pair_state_[p] = typename Contact::state_type{};
+        if constexpr (Advance) {
+          pair_state_[p] = typename Contact::state_type{};
+        }
         continue;
       }
       const double distance = std::sqrt(squared);
@@ -701,7 +724,9 @@ class Simulation {
         fail_overlap(i, j, overlap);
       }
       const ContactKinematics k = pair_kinematics(i, j, d / distance, overlap);
-      const ContactForces f = contact_.evaluate(k, parameters(i, j), pair_state_[p], dt_);
+      typename Contact::state_type scratch;
+      typename Contact::state_type& state = Advance ? pair_state_[p] : (scratch = pair_state_[p]);
+      const ContactForces f = contact_.evaluate(k, parameters(i, j), state, dt_);
       force[i] -= f.force;
       force[j] += f.force;
       torque[i] += f.torque_i;
@@ -712,6 +737,7 @@ class Simulation {
     }
   }
 
+  template <bool Advance>
   void wall_forces() {
     const auto x = particles_.position();
     const auto radius = particles_.radius();
@@ -725,14 +751,18 @@ class Simulation {
         const std::uint32_t a = c.index;
         const double overlap = radius[a] - wall.distance(x[a]);
         if (overlap <= 0.0) {
-          c.state = typename Contact::state_type{};
+          if constexpr (Advance) {
+            c.state = typename Contact::state_type{};
+          }
           continue;
         }
         if (overlap > radius[a]) {
           fail_wall_overlap(a, wi, overlap);
         }
         const ContactKinematics k = wall_kinematics(a, wall, overlap);
-        const ContactForces f = contact_.evaluate(k, contact_.parameters(material[a], wall.material()), c.state, dt_);
+        typename Contact::state_type scratch;
+        typename Contact::state_type& state = Advance ? c.state : (scratch = c.state);
+        const ContactForces f = contact_.evaluate(k, contact_.parameters(material[a], wall.material()), state, dt_);
         force[a] -= f.force;
         torque[a] += f.torque_i;
         rolling[a] += f.rolling_i;
@@ -741,6 +771,7 @@ class Simulation {
     }
   }
 
+  template <bool Advance>
   void bond_forces()
     requires(Bond::enabled)
   {
@@ -754,10 +785,14 @@ class Simulation {
         continue;
       }
       const BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
-      const BondForces f = bond_.evaluate(k, b.state, dt_);
+      typename Bond::state_type scratch;
+      typename Bond::state_type& state = Advance ? b.state : (scratch = b.state);
+      const BondForces f = bond_.evaluate(k, state, dt_);
       if (f.broken) {
-        b.intact = false;
-        release_pair(pair_key(b.id_i, b.id_j));
+        if constexpr (Advance) {
+          b.intact = false;
+          release_pair(pair_key(b.id_i, b.id_j));
+        }
         continue;
       }
       force[b.i] -= f.force;
@@ -809,6 +844,7 @@ class Simulation {
   std::uint64_t built_version_ = ~std::uint64_t{0};
   bool structure_dirty_ = true;
   bool forces_current_ = false;
+  std::uint64_t forces_shape_ = ~std::uint64_t{0};
   std::size_t contact_count_ = 0;
 };
 
