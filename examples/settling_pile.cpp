@@ -210,9 +210,7 @@ int main(int argc, char** argv) try {
 
   // ------------------------------------------------------------------ run
   io::PvdSeries series(options.output, "pile");
-  io::CsvWriter csv(options.output / "energies.csv",
-                    {"time_s", "kinetic_translational_J", "kinetic_rotational_J", "gravitational_J", "contact_elastic_J",
-                     "floor_force_N", "side_walls_vertical_force_N", "contacts"});
+  io::TimeSeries csv(options.output / "energies.csv", sim);  // energies and the five walls' forces
   const auto write_frame = [&] {
     series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
                                     {"walls", io::wall_grid(sim.walls(), 0.5 * side)}});
@@ -245,12 +243,7 @@ int main(int argc, char** argv) try {
     const Energies e = sim.energies();
     released = start - e.gravitational;
     ratio = released > 0 ? e.kinetic() / released : 1.0;
-    double side_vertical = 0;
-    for (std::size_t w = 1; w < sim.walls().size(); ++w) {
-      side_vertical += sim.walls()[w].force().z();
-    }
-    csv.write_row({sim.time(), e.kinetic_translational, e.kinetic_rotational, e.gravitational, e.contact_elastic,
-                   sim.walls()[0].normal_force(), -side_vertical, static_cast<double>(sim.contact_count())});
+    csv.write(sim);
     times.push_back(sim.time());
     kinetic.push_back(e.kinetic());
     progress.update(sim.step_count(), sim.time());

@@ -141,6 +141,45 @@ TEST_CASE("CSV rows are complete lines with one value per column, flushed as wri
   CHECK_THROWS_AS(csv.write_row({1.0}), std::invalid_argument);
 }
 
+TEST_CASE("the run's time series holds the energies and every wall's force, stress and displacement") {
+  std::filesystem::remove_all(scratch);
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 1e8, .poisson_ratio = 0.25, .density = 2500, .restitution = 0.5});
+  Simulation<> sim(table);
+  sim.add_particle({.position = Vec3(0, 0, 0.999e-3), .radius = 1e-3});
+  sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
+  sim.add_wall(PlaneWall::moving(Vec3(0, 0, 0.01), -Vec3::UnitZ(), 0, Vec3(0, 0, -1e-3)));
+  sim.set_gravity(Vec3(0, 0, -9.81));
+  sim.set_timestep(1e-6);
+  io::TimeSeries series(scratch / "run.csv", sim);
+  sim.run(10);
+  series.write(sim);
+  std::ifstream in(scratch / "run.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  CHECK(header.rfind("time_s,step,kinetic_translational_J,kinetic_rotational_J,gravitational_J,contact_elastic_J,"
+                     "bond_strain_J,contacts,wall0_force_x_N,wall0_force_y_N,wall0_force_z_N,wall0_normal_stress_Pa,"
+                     "wall0_displacement_m,wall1_force_x_N", 0) == 0);
+  std::vector<double> values;
+  std::stringstream cells(row);
+  for (std::string cell; std::getline(cells, cell, ',');) {
+    values.push_back(std::stod(cell));
+  }
+  REQUIRE(values.size() == 8 + 2 * 5);
+  const Energies e = sim.energies();
+  CHECK(values[0] == doctest::Approx(sim.time()).epsilon(1e-11));
+  CHECK(values[1] == 10);
+  CHECK(values[2] == doctest::Approx(e.kinetic_translational).epsilon(1e-11));
+  CHECK(values[5] == doctest::Approx(e.contact_elastic).epsilon(1e-11));
+  CHECK(values[5] > 0.0);
+  CHECK(values[10] == doctest::Approx(sim.walls()[0].force().z()).epsilon(1e-11));
+  CHECK(values[10] < 0.0);  // the particle presses the floor down
+  CHECK(values[8 + 5 + 4] == doctest::Approx(1e-3 * sim.time()).epsilon(1e-9));  // the lid moved along its normal
+  sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitX(), 0));
+  CHECK_THROWS_AS(series.write(sim), std::invalid_argument);
+}
+
 TEST_CASE("the progress line gives step, simulated time, steps per second and time left") {
   io::ProgressLine progress(1000);
   const std::string line = progress.format(250, 2.5e-3, 5.0);

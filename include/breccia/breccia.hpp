@@ -32,6 +32,7 @@
 #include "breccia/io/atomic_file.hpp"
 #include "breccia/io/csv.hpp"
 #include "breccia/io/progress.hpp"
+#include "breccia/io/time_series.hpp"
 #include "breccia/io/vtk.hpp"
 
 #endif  // BRECCIA_BRECCIA_HPP
