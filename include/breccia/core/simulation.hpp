@@ -38,6 +38,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
@@ -385,16 +386,14 @@ class Simulation {
       if (!current && bonded(list.keys()[p])) {
         continue;
       }
-      const Vec3 d = x[j] - x[i];
-      const double reach = radius[i] + radius[j];
-      if (d.squaredNorm() >= reach * reach) {
+      const auto touch = touching(i, j);
+      if (!touch) {
         continue;
       }
-      const double distance = d.norm();
-      if (reach - distance > std::min(radius[i], radius[j])) {
+      if (touch->overlap > std::min(radius[i], radius[j])) {
         return std::numeric_limits<double>::quiet_NaN();  // unstable: the next step stops with the particles named
       }
-      const ContactKinematics k = pair_kinematics(i, j, d / distance, reach - distance);
+      const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
       energy += contact_.elastic_energy(k, parameters(i, j), current ? pair_state_[p] : fresh);
     }
     for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
@@ -463,15 +462,22 @@ class Simulation {
     const auto x = particles_.position();
     const auto v = particles_.velocity();
     const auto w = particles_.angular_velocity();
+    bool rebuild = structure_dirty_ || neighbors_.build_count() == 0 || built_version_ != particles_.structure_version();
+    // One pass: stop on a non-finite state and, when the list may be kept, find the largest displacement.
+    const auto reference = neighbors_.reference_positions();
+    const bool measure = Contact::enabled && !rebuild && reference.size() == n;
+    double farthest = 0.0;
     for (std::size_t a = 0; a < n; ++a) {
       if (!std::isfinite(x[a].sum() + v[a].sum() + w[a].sum())) {
         throw InstabilityError(describe_nonfinite(a), step_, particles_.id()[a]);
       }
+      if (measure) {
+        farthest = std::max(farthest, (x[a] - reference[a]).squaredNorm());
+      }
     }
     if constexpr (Contact::enabled) {
-      bool rebuild = structure_dirty_ || neighbors_.build_count() == 0 || built_version_ != particles_.structure_version();
       if (!rebuild) {
-        const double moved = neighbors_.max_displacement(x);
+        const double moved = std::sqrt(farthest);
         double wall_moved = 0.0;
         for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
           wall_moved = std::max(wall_moved, (walls_[wi].point() - wall_reference_[wi]).norm());
@@ -482,7 +488,7 @@ class Simulation {
         rebuild_neighbors();
       }
     } else if constexpr (Bond::enabled) {
-      if (structure_dirty_ || built_version_ != particles_.structure_version()) {
+      if (rebuild) {
         remap_bonds();
       }
     }
@@ -608,6 +614,36 @@ class Simulation {
     return contact_.parameters(material[i], material[j]);
   }
 
+  struct Touch {
+    Vec3 normal;     ///< unit, from i to j
+    double overlap;  ///< R_i + R_j - |x_j - x_i| > 0
+  };
+  /// The normal and overlap of a pair whose spheres overlap; nothing for a pair that does not touch.
+  [[nodiscard]] std::optional<Touch> touching(std::uint32_t i, std::uint32_t j) const noexcept {
+    const auto x = particles_.position();
+    const auto radius = particles_.radius();
+    const Vec3 d = x[j] - x[i];
+    const double reach = radius[i] + radius[j];
+    const double squared = d.squaredNorm();
+    if (squared >= reach * reach) {
+      return std::nullopt;
+    }
+    const double distance = std::sqrt(squared);
+    // Coincident centres give a zero normal; the overlap (R_i + R_j) exceeds a radius and is reported.
+    return Touch{distance > 0.0 ? Vec3(d / distance) : Vec3(Vec3::Zero()), reach - distance};
+  }
+
+  /// The history a law updates: the stored one in a time step, a copy of it otherwise.
+  template <bool Advance, class State>
+  [[nodiscard]] static State& history(State& stored, State& scratch) {
+    if constexpr (Advance) {
+      return stored;
+    } else {
+      scratch = stored;
+      return scratch;
+    }
+  }
+
   [[nodiscard]] ContactKinematics pair_kinematics(std::uint32_t i, std::uint32_t j, const Vec3& normal,
                                                   double overlap) const noexcept {
     const auto radius = particles_.radius();
@@ -698,7 +734,6 @@ class Simulation {
 
   template <bool Advance>
   void pair_forces() {
-    const auto x = particles_.position();
     const auto radius = particles_.radius();
     auto force = particles_.force();
     auto torque = particles_.torque();
@@ -709,24 +744,19 @@ class Simulation {
         continue;
       }
       const auto [i, j] = pairs[p];
-      const Vec3 d = x[j] - x[i];
-      const double reach = radius[i] + radius[j];
-      const double squared = d.squaredNorm();
-      if (squared >= reach * reach) {
+      const auto touch = touching(i, j);
+      if (!touch) {
         if constexpr (Advance) {
           pair_state_[p] = typename Contact::state_type{};
         }
         continue;
       }
-      const double distance = std::sqrt(squared);
-      const double overlap = reach - distance;
-      if (overlap > std::min(radius[i], radius[j])) {
-        fail_overlap(i, j, overlap);
+      if (touch->overlap > std::min(radius[i], radius[j])) {
+        fail_overlap(i, j, touch->overlap);
       }
-      const ContactKinematics k = pair_kinematics(i, j, d / distance, overlap);
+      const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
       typename Contact::state_type scratch;
-      typename Contact::state_type& state = Advance ? pair_state_[p] : (scratch = pair_state_[p]);
-      const ContactForces f = contact_.evaluate(k, parameters(i, j), state, dt_);
+      const ContactForces f = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
       force[i] -= f.force;
       force[j] += f.force;
       torque[i] += f.torque_i;
@@ -761,8 +791,8 @@ class Simulation {
         }
         const ContactKinematics k = wall_kinematics(a, wall, overlap);
         typename Contact::state_type scratch;
-        typename Contact::state_type& state = Advance ? c.state : (scratch = c.state);
-        const ContactForces f = contact_.evaluate(k, contact_.parameters(material[a], wall.material()), state, dt_);
+        const ContactForces f =
+            contact_.evaluate(k, contact_.parameters(material[a], wall.material()), history<Advance>(c.state, scratch), dt_);
         force[a] -= f.force;
         torque[a] += f.torque_i;
         rolling[a] += f.rolling_i;
@@ -786,8 +816,7 @@ class Simulation {
       }
       const BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
       typename Bond::state_type scratch;
-      typename Bond::state_type& state = Advance ? b.state : (scratch = b.state);
-      const BondForces f = bond_.evaluate(k, state, dt_);
+      const BondForces f = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
       if (f.broken) {
         if constexpr (Advance) {
           b.intact = false;

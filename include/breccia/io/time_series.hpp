@@ -21,9 +21,8 @@ class TimeSeries {
  public:
   /// Opens path and writes the header for the walls the simulation has now.
   template <class Simulation>
-  TimeSeries(const std::filesystem::path& path, const Simulation& sim) : csv_(path, columns(sim.walls().size())) {
-    wall_count_ = sim.walls().size();
-  }
+  TimeSeries(const std::filesystem::path& path, const Simulation& sim)
+      : csv_(path, columns(sim.walls().size())), wall_count_(sim.walls().size()) {}
 
   /// Appends one row for the present state of sim (its energies are computed here).
   template <class Simulation>
