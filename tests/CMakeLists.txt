@@ -33,6 +33,11 @@ breccia_add_test(test_bad_input)
 breccia_add_test(test_integrators)
 breccia_add_test(test_policies)
 breccia_add_test(test_output)
+breccia_add_test(test_bond_kernel)
+breccia_add_test(test_bond_motion)
+breccia_add_test(test_bond_chain)
+breccia_add_test(test_bond_failure)
+breccia_add_test(test_bond_energy)
 
 # Every public header compiles on its own (and twice in one unit: include guards).
 file(GLOB_RECURSE breccia_public_headers RELATIVE "${PROJECT_SOURCE_DIR}/include" CONFIGURE_DEPENDS

@@ -187,3 +187,62 @@ TEST_CASE("the progress line gives step, simulated time, steps per second and ti
   CHECK(io::ProgressLine::duration(3725.0) == "1 h 02 min");
   CHECK(io::ProgressLine::duration(125.0) == "2 min 05 s");
 }
+
+TEST_CASE("bonds as line cells and breaks as points, in the same .pvd series as the particles") {
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2650});
+  const double r = 1e-3;
+  bond::TimoshenkoBeamParameters p{.youngs_modulus = 22.5e9, .poisson_ratio = 0.2, .tensile_strength = 5e6};
+  Simulation<contact::HertzMindlin, bond::TimoshenkoBeam> sim(table, {}, bond::TimoshenkoBeam(p));
+  for (int k = 0; k < 3; ++k) {
+    sim.add_particle({.position = Vec3(2 * r * k, 0, 0), .radius = r,
+                      .motion = k == 0 ? Motion::fixed : (k == 2 ? Motion::prescribed : Motion::free)});
+  }
+  REQUIRE(sim.create_bonds() == 2);
+  sim.set_timestep(0.3 * sim.timestep_limits().critical());
+  // Pull particle 2 until a bond breaks.
+  sim.particles().velocity()[2] = Vec3(0.05, 0, 0);
+  std::filesystem::remove_all(scratch / "bonds");
+  io::PvdSeries series(scratch / "bonds", "run");
+  double utilisation = 0.0;
+  for (int s = 0; s < 20000 && sim.breaks().empty(); ++s) {
+    sim.step();
+    utilisation = bond::TimoshenkoBeam::utilisation(sim.bonds()[0].state);
+    if (s == 10) {
+      series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())}, {"bonds", io::bond_grid(sim)},
+                                      {"breaks", io::break_grid(sim)}});
+    }
+  }
+  REQUIRE(sim.breaks().size() == 1);
+  series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())}, {"bonds", io::bond_grid(sim)},
+                                  {"breaks", io::break_grid(sim)}});
+  const std::string pvd = slurp(series.collection_path());
+  CHECK(pvd.find("run_bonds_000001.vtu") != std::string::npos);
+  CHECK(pvd.find("run_breaks_000001.vtu") != std::string::npos);
+  const std::string bonds_file = slurp(scratch / "bonds" / "run_bonds_000001.vtu");
+  CHECK(bonds_file.find("NumberOfPoints=\"3\" NumberOfCells=\"2\"") != std::string::npos);
+  const auto arrays = read_vtu(bonds_file);
+  CHECK(as<std::int64_t>(arrays.at("connectivity")) == std::vector<std::int64_t>{0, 1, 1, 2});
+  CHECK(as<std::uint8_t>(arrays.at("types")) == std::vector<std::uint8_t>{3, 3});
+  const auto intact = as<std::uint8_t>(arrays.at("intact"));
+  const auto util = as<double>(arrays.at("utilisation"));
+  const auto axial = as<double>(arrays.at("axial_force"));
+  REQUIRE(intact.size() == 2);
+  const std::size_t broken = sim.bonds()[0].intact ? 1 : 0;
+  CHECK(intact[broken] == 0);
+  CHECK(intact[1 - broken] == 1);
+  CHECK(util[broken] == 0.0);
+  CHECK(util[1 - broken] == doctest::Approx(bond::TimoshenkoBeam::utilisation(sim.bonds()[1 - broken].state)));
+  CHECK(axial[1 - broken] == doctest::Approx(sim.bonds()[1 - broken].state.force.x()));
+  CHECK(utilisation >= 0.0);
+  const std::string breaks_file = slurp(scratch / "bonds" / "run_breaks_000001.vtu");
+  CHECK(breaks_file.find("NumberOfPoints=\"1\" NumberOfCells=\"1\"") != std::string::npos);
+  const auto points = read_vtu(breaks_file);
+  CHECK(as<std::uint8_t>(points.at("mode")) == std::vector<std::uint8_t>{1});
+  CHECK(as<double>(points.at("time"))[0] == sim.breaks()[0].time);
+  const auto at = as<double>(points.at("Points"));
+  CHECK(at[0] == sim.breaks()[0].midpoint.x());
+  // The earlier frame has no break yet: an empty, valid grid.
+  CHECK(slurp(scratch / "bonds" / "run_breaks_000000.vtu").find("NumberOfPoints=\"0\" NumberOfCells=\"0\"") !=
+        std::string::npos);
+}

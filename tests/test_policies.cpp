@@ -17,7 +17,7 @@ struct LinearSpringBond {
   struct state_type {
     double rest_length = 0.0;
   };
-  double stiffness = 0.0;   // N/m
+  double spring = 0.0;      // N/m
   double reach = 1.05;      // bond pairs closer than reach (R_i + R_j)
   double break_strain = 1;  // breaks beyond this strain
 
@@ -33,10 +33,11 @@ struct LinearSpringBond {
       f.broken = true;
       return f;
     }
-    f.force = -stiffness * (length - s.rest_length) * d / length;
+    f.force = -spring * (length - s.rest_length) * d / length;
     return f;
   }
   [[nodiscard]] double strain_energy(const state_type& /*s*/) const { return 0.0; }
+  [[nodiscard]] BondStiffness stiffness(const state_type& /*s*/) const { return {.translational = spring}; }
 };
 
 // Stokes drag: F = 3 pi mu d (u - v) = V beta (u - v) with beta = 18 mu / d^2.
@@ -81,7 +82,7 @@ TEST_CASE("a user's bond law plugs into the simulation's bond loop: a bonded dim
   MaterialTable table;
   table.add({.name = "rock", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500});
   const double k = 50.0;
-  Simulation<contact::HertzMindlin, LinearSpringBond> sim(table, {}, LinearSpringBond{.stiffness = k});
+  Simulation<contact::HertzMindlin, LinearSpringBond> sim(table, {}, LinearSpringBond{.spring = k});
   const double r = 1e-3;
   // Touching spheres: the bond must keep the contact law away from the pair.
   sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .velocity = Vec3(-0.01, 0, 0)});
@@ -117,7 +118,7 @@ TEST_CASE("a broken bond hands its pair to the contact law") {
   MaterialTable table;
   table.add({.name = "rock", .youngs_modulus = 1e8, .poisson_ratio = 0.25, .density = 2500, .restitution = 0.5});
   Simulation<contact::HertzMindlin, LinearSpringBond> sim(table, {},
-                                                           LinearSpringBond{.stiffness = 1.0, .break_strain = 0.01});
+                                                           LinearSpringBond{.spring = 1.0, .break_strain = 0.01});
   const double r = 1e-3;
   sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .velocity = Vec3(-0.05, 0, 0)});
   sim.add_particle({.position = Vec3(2 * r, 0, 0), .radius = r, .velocity = Vec3(0.05, 0, 0)});

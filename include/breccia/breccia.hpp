@@ -20,6 +20,7 @@
 #include "breccia/contact/restitution.hpp"
 
 #include "breccia/bond/none.hpp"
+#include "breccia/bond/timoshenko_beam.hpp"
 
 #include "breccia/drag/none.hpp"
 
@@ -34,5 +35,6 @@
 #include "breccia/io/progress.hpp"
 #include "breccia/io/time_series.hpp"
 #include "breccia/io/vtk.hpp"
+#include "breccia/io/vtk_bonds.hpp"
 
 #endif  // BRECCIA_BRECCIA_HPP

@@ -17,6 +17,7 @@ struct None {
     return {};
   }
   [[nodiscard]] double strain_energy(const state_type& /*state*/) const noexcept { return 0.0; }
+  [[nodiscard]] BondStiffness stiffness(const state_type& /*state*/) const noexcept { return {}; }
 };
 
 static_assert(BondLaw<None>);

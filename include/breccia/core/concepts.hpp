@@ -80,31 +80,56 @@ struct BondForces {
   std::uint8_t failure_mode = 0;  ///< law-specific code of the criterion that broke it
 };
 
-/// What a bond law is given when it decides whether, and how, to bond two particles.
+/// What a bond law is given when it decides whether, and how, to bond two particles (i has the lower id).
 struct BondCandidate {
   Vec3 position_i;
   Vec3 position_j;
   double radius_i;
   double radius_j;
+  double mass_i;
+  double mass_j;
   MaterialIndex material_i;
   MaterialIndex material_j;
+  ParticleId id_i;
+  ParticleId id_j;
+};
+
+/// Stiffnesses of one bond that set the time-step limit
+///     dt <= step_factor min_i min( sqrt(m_i / sum translational), sqrt(I_i / sum rotational) ),
+/// the sums over the intact bonds of particle i.
+struct BondStiffness {
+  double translational = 0.0;  ///< N/m
+  double rotational = 0.0;     ///< N m / rad
+  double step_factor = 0.8;    ///< safety factor of the limit
+};
+
+/// What output shows of one bond (a law that has nothing to say leaves it zero).
+struct BondReport {
+  double axial_force = 0.0;     ///< N, tension positive
+  double shear_force = 0.0;     ///< N, magnitude
+  double torsion = 0.0;         ///< N m, magnitude
+  double bending_moment = 0.0;  ///< N m, the larger of the two ends
+  double utilisation = 0.0;     ///< load over strength by the law's failure criterion; 1 at failure
 };
 
 /// A bond law (a cemented link between two particles that can break).
 ///  - `state_type`: everything one bond stores (frame, stored forces, strengths ...);
 ///  - `creates`: whether a pair should be bonded, and `create` its initial state;
 ///  - `evaluate`: forces for one intact bond, updating its state; sets `broken` when it fails;
-///  - `strain_energy`: energy stored in the bond.
+///  - `strain_energy`: energy stored in the bond;
+///  - `stiffness`: what the bond adds to the time-step limit.
+/// Optional members the Simulation uses when present: `report(state)` -> BondReport (output),
+/// `search_gap(max_radius)` (create_bonds() without an argument), `contact_on_bonded_pairs()`.
 template <class Law>
-concept BondLaw = std::copy_constructible<Law> &&
+concept BondLaw = std::copy_constructible<Law> && std::default_initializable<typename Law::state_type> &&
                   requires(const Law& law, const BondCandidate& candidate, const BondKinematics& kinematics,
                            typename Law::state_type& state, const typename Law::state_type& stored, double dt) {
-                    typename Law::state_type;
                     { Law::enabled } -> std::convertible_to<bool>;
                     { law.creates(candidate) } -> std::convertible_to<bool>;
                     { law.create(candidate) } -> std::convertible_to<typename Law::state_type>;
                     { law.evaluate(kinematics, state, dt) } -> std::same_as<BondForces>;
                     { law.strain_energy(stored) } -> std::convertible_to<double>;
+                    { law.stiffness(stored) } -> std::same_as<BondStiffness>;
                   };
 
 /// Local fluid and particle state a drag law needs.

@@ -27,6 +27,7 @@ enum class Motion : std::uint8_t {
   free = 0,        ///< integrated from forces and torques
   fixed = 1,       ///< never moves; its velocities stay zero, forces on it are still summed (reactions)
   prescribed = 2,  ///< moves with the velocity and angular velocity the caller sets; forces do not act on it
+  pinned = 3,      ///< its centre never moves, it turns freely under the torques (a pin support)
 };
 
 /// What a new particle needs. Positions in m, velocities in m/s, angular velocities in rad/s.

@@ -60,6 +60,23 @@ struct Energies {
   }
 };
 
+/// One bond failure.
+struct BondBreak {
+  double time;           ///< s, the time of the state in which the bond failed
+  std::uint64_t step;    ///< the step in which it failed
+  ParticleId id_i;       ///< the bond's particles (lower id first)
+  ParticleId id_j;
+  Vec3 midpoint;         ///< midpoint of the two centres at failure (m)
+  std::uint8_t mode;     ///< the law's failure code (TimoshenkoBeam: bond::BeamFailure)
+};
+
+/// A constant external force and torque on one particle (N, N m), added in every force evaluation.
+struct PointLoad {
+  ParticleId id;
+  Vec3 force = Vec3::Zero();
+  Vec3 torque = Vec3::Zero();
+};
+
 template <ContactLaw Contact = contact::HertzMindlin, BondLaw Bond = bond::None, DragLaw Drag = drag::None,
           Integrator Method = integrate::SymplecticEuler, FluidModel Fluid = fluid::None>
   requires FluidModelFor<Fluid, Drag>
@@ -156,6 +173,7 @@ class Simulation {
     const auto x = particles_.position();
     const auto radius = particles_.radius();
     const auto material = particles_.material();
+    const auto mass = particles_.mass();
     const auto id = particles_.id();
     std::vector<BondRecord> added;
     std::size_t existing = 0;
@@ -169,7 +187,8 @@ class Simulation {
         continue;
       }
       const auto [i, j] = pairs[p];
-      const BondCandidate candidate{x[i], x[j], radius[i], radius[j], material[i], material[j]};
+      const BondCandidate candidate{x[i],        x[j],        radius[i], radius[j], mass[i],
+                                    mass[j],     material[i], material[j], id[i],   id[j]};
       if (bond_.creates(candidate)) {
         added.push_back({id[i], id[j], i, j, true, bond_.create(candidate)});
       }
@@ -181,8 +200,52 @@ class Simulation {
     });
     structure_dirty_ = true;
     forces_current_ = false;
+    checked_version_ = ~std::uint64_t{0};  // bonds enter the time-step limit
     return count;
   }
+
+  /// Bonds every pair the bond law accepts, searching as far as the law asks (its search_gap for the
+  /// largest particle); returns the number of new bonds.
+  std::size_t create_bonds()
+    requires(Bond::enabled && requires(const Bond& law) { { law.search_gap(1.0) } -> std::convertible_to<double>; })
+  {
+    double largest = 0.0;
+    for (const double r : particles_.radius()) {
+      largest = std::max(largest, r);
+    }
+    if (!(largest > 0.0)) {
+      return 0;
+    }
+    return create_bonds(bond_.search_gap(largest));
+  }
+
+  /// Adds a constant force and torque on the particle with this id; returns the load's index.
+  std::size_t add_load(const PointLoad& load) {
+    const std::size_t index = particles_.find(load.id);
+    if (index == particles_.size()) {
+      throw InputError("breccia: load on particle id " + std::to_string(load.id) + ": there is no particle with that id");
+    }
+    for (int k = 0; k < 3; ++k) {
+      require_finite("load force[" + std::to_string(k) + "]", load.force[k]);
+      require_finite("load torque[" + std::to_string(k) + "]", load.torque[k]);
+    }
+    loads_.push_back(load);
+    load_index_.push_back(static_cast<std::uint32_t>(index));
+    forces_current_ = false;
+    return loads_.size() - 1;
+  }
+  /// Changes load k's force and torque.
+  void set_load(std::size_t k, const Vec3& force, const Vec3& torque = Vec3::Zero()) {
+    PointLoad& load = loads_.at(k);
+    for (int c = 0; c < 3; ++c) {
+      require_finite("load force[" + std::to_string(c) + "]", force[c]);
+      require_finite("load torque[" + std::to_string(c) + "]", torque[c]);
+    }
+    load.force = force;
+    load.torque = torque;
+    forces_current_ = false;
+  }
+  [[nodiscard]] std::span<const PointLoad> loads() const noexcept { return loads_; }
 
   // ---------------------------------------------------------------- access
 
@@ -194,6 +257,29 @@ class Simulation {
   [[nodiscard]] std::span<const BondRecord> bonds() const noexcept { return bonds_; }
   [[nodiscard]] std::size_t intact_bond_count() const noexcept {
     return static_cast<std::size_t>(std::count_if(bonds_.begin(), bonds_.end(), [](const BondRecord& b) { return b.intact; }));
+  }
+  /// Every bond failure so far, in the order they happened (within a step: in bond order).
+  [[nodiscard]] std::span<const BondBreak> breaks() const noexcept { return breaks_; }
+
+  /// Damage ratio D_r = (B0 - B) / B0 (the study's eq. 41): B0 bonds created, B of them intact; 0
+  /// when there are no bonds.
+  [[nodiscard]] double damage_ratio() const noexcept {
+    return bonds_.empty() ? 0.0 : static_cast<double>(bonds_.size() - intact_bond_count()) / static_cast<double>(bonds_.size());
+  }
+  /// D_r of the bonds whose midpoint (the midpoint of the two centres now) lies in a region:
+  /// inside(const Vec3&) -> bool. 0 when no bond lies in it.
+  template <class Region>
+  [[nodiscard]] double damage_ratio(Region&& inside) const {
+    const auto x = particles_.position();
+    std::size_t total = 0;
+    std::size_t broken = 0;
+    for (const BondRecord& b : bonds_) {
+      if (inside(Vec3(0.5 * (x[b.i] + x[b.j])))) {
+        ++total;
+        broken += b.intact ? 0 : 1;
+      }
+    }
+    return total == 0 ? 0.0 : static_cast<double>(broken) / static_cast<double>(total);
   }
 
   [[nodiscard]] Contact& contact_law() noexcept { return contact_; }
@@ -270,6 +356,9 @@ class Simulation {
                  "smallest particle of '" + materials_[ia].name + "' on a wall of '" +
                      materials_[wall.material()].name + "'");
       }
+    }
+    if constexpr (Bond::enabled) {
+      bond_timestep_limit(limits);
     }
     return limits;
   }
@@ -424,7 +513,7 @@ class Simulation {
       const auto found = std::lower_bound(bonds_.begin(), bonds_.end(), key, [](const BondRecord& b, std::uint64_t k) {
         return pair_key(b.id_i, b.id_j) < k;
       });
-      return found != bonds_.end() && pair_key(found->id_i, found->id_j) == key && found->intact;
+      return found != bonds_.end() && pair_key(found->id_i, found->id_j) == key && found->intact && !contact_on_bonded();
     } else {
       return false;
     }
@@ -487,9 +576,9 @@ class Simulation {
       if (rebuild) {
         rebuild_neighbors();
       }
-    } else if constexpr (Bond::enabled) {
+    } else {
       if (rebuild) {
-        remap_bonds();
+        remap_indices();
       }
     }
     built_version_ = particles_.structure_version();
@@ -514,9 +603,7 @@ class Simulation {
         skin_set_ = true;
       }
     }
-    if constexpr (Bond::enabled) {
-      remap_bonds();
-    }
+    remap_indices();
     // Pairs: carry each contact's history over by key (both lists are sorted by key).
     old_keys_.assign(neighbors_.keys().begin(), neighbors_.keys().end());
     old_states_.swap(pair_state_);
@@ -540,7 +627,7 @@ class Simulation {
       for (std::size_t p = 0, b = 0; p < keys.size() && b < bonds_.size();) {
         const std::uint64_t bond_key = pair_key(bonds_[b].id_i, bonds_[b].id_j);
         if (keys[p] == bond_key) {
-          excluded_[p] = bonds_[b].intact ? 1 : 0;
+          excluded_[p] = bonds_[b].intact && !contact_on_bonded() ? 1 : 0;
           ++p;
           ++b;
         } else if (keys[p] < bond_key) {
@@ -581,23 +668,83 @@ class Simulation {
     built_version_ = particles_.structure_version();
   }
 
-  /// Storage indices of the bonds' particles after the particles were added to or reordered.
-  void remap_bonds() {
-    if (bonds_.empty()) {
-      return;
-    }
+  /// Storage index of every particle id (ids never seen map to ~0).
+  [[nodiscard]] std::vector<std::uint32_t> index_by_id() const {
     const auto id = particles_.id();
     ParticleId largest = 0;
     for (const ParticleId value : id) {
       largest = std::max(largest, value);
     }
-    std::vector<std::uint32_t> index_of(static_cast<std::size_t>(largest) + 1, ~std::uint32_t{0});
+    std::vector<std::uint32_t> index_of(id.empty() ? 0 : static_cast<std::size_t>(largest) + 1, ~std::uint32_t{0});
     for (std::size_t a = 0; a < id.size(); ++a) {
       index_of[id[a]] = static_cast<std::uint32_t>(a);
     }
+    return index_of;
+  }
+
+  /// Storage indices of the bonds' and loads' particles after the particles were added to or reordered.
+  void remap_indices() {
+    if (bonds_.empty() && loads_.empty()) {
+      return;
+    }
+    const std::vector<std::uint32_t> index_of = index_by_id();
     for (BondRecord& b : bonds_) {
       b.i = index_of[b.id_i];
       b.j = index_of[b.id_j];
+    }
+    for (std::size_t k = 0; k < loads_.size(); ++k) {
+      load_index_[k] = index_of[loads_[k].id];
+    }
+  }
+
+  /// The time of the positions forces are evaluated at: the step's start for an integrator that
+  /// drifts after the forces, its end for one that drifts before.
+  [[nodiscard]] double state_time() const noexcept {
+    return Method::drift_phase == DriftPhase::before_forces ? time_ + dt_ : time_;
+  }
+
+  [[nodiscard]] bool contact_on_bonded() const noexcept {
+    if constexpr (requires { { bond_.contact_on_bonded_pairs() } -> std::convertible_to<bool>; }) {
+      return bond_.contact_on_bonded_pairs();
+    } else {
+      return false;
+    }
+  }
+
+  /// dt <= f min_i min(sqrt(m_i / sum k_t), sqrt(I_i / sum k_r)), sums over the intact bonds of i.
+  void bond_timestep_limit(TimestepLimits& limits) const {
+    const std::size_t n = particles_.size();
+    std::vector<double> translational(n, 0.0);
+    std::vector<double> rotational(n, 0.0);
+    std::vector<double> factor(n, 1.0);
+    const std::vector<std::uint32_t> index_of = index_by_id();
+    for (const BondRecord& b : bonds_) {
+      if (!b.intact) {
+        continue;
+      }
+      const BondStiffness k = bond_.stiffness(b.state);
+      for (const std::size_t a : {std::size_t{index_of[b.id_i]}, std::size_t{index_of[b.id_j]}}) {
+        translational[a] += k.translational;
+        rotational[a] += k.rotational;
+        factor[a] = std::min(factor[a], k.step_factor);
+      }
+    }
+    const auto mass = particles_.mass();
+    const auto inertia = particles_.inertia();
+    const auto id = particles_.id();
+    for (std::size_t a = 0; a < n; ++a) {
+      const auto consider = [&](double limit, const char* what) {
+        if (limit < limits.bond) {
+          limits.bond = limit;
+          limits.bond_source = std::string(what) + " of particle " + std::to_string(id[a]);
+        }
+      };
+      if (translational[a] > 0.0) {
+        consider(factor[a] * std::sqrt(mass[a] / translational[a]), "translation");
+      }
+      if (rotational[a] > 0.0) {
+        consider(factor[a] * std::sqrt(inertia[a] / rotational[a]), "rotation");
+      }
     }
   }
 
@@ -708,6 +855,10 @@ class Simulation {
       force[a] = mass[a] * gravity_;
       torque[a].setZero();
       rolling[a] = 0.0;
+    }
+    for (std::size_t k = 0; k < loads_.size(); ++k) {
+      force[load_index_[k]] += loads_[k].force;
+      torque[load_index_[k]] += loads_[k].torque;
     }
     for (PlaneWall& wall : walls_) {
       wall.begin_force_sum();
@@ -820,6 +971,7 @@ class Simulation {
       if (f.broken) {
         if constexpr (Advance) {
           b.intact = false;
+          breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), f.failure_mode});
           release_pair(pair_key(b.id_i, b.id_j));
         }
         continue;
@@ -833,6 +985,9 @@ class Simulation {
 
   /// A broken bond hands its pair to the contact law with a fresh history.
   void release_pair(std::uint64_t key) {
+    if (contact_on_bonded()) {
+      return;  // the contact law already acts on the pair, with its own history
+    }
     if constexpr (Contact::enabled) {
       const auto keys = neighbors_.keys();
       const auto found = std::lower_bound(keys.begin(), keys.end(), key);
@@ -854,6 +1009,9 @@ class Simulation {
   ParticleStore particles_;
   std::vector<PlaneWall> walls_;
   std::vector<BondRecord> bonds_;
+  std::vector<BondBreak> breaks_;
+  std::vector<PointLoad> loads_;
+  std::vector<std::uint32_t> load_index_;
 
   VerletList neighbors_;
   bool skin_set_ = false;

@@ -48,8 +48,8 @@ namespace detail {
 
 }  // namespace detail
 
-/// v += (F/m) dt and omega += (T/I) dt for free particles; fixed particles are held at rest and
-/// prescribed ones keep the velocities the caller gave them. The rolling-resistance torque M (summed
+/// v += (F/m) dt and omega += (T/I) dt for free particles (pinned ones: only omega); fixed particles
+/// are held at rest and prescribed ones keep the velocities the caller gave them. The rolling-resistance torque M (summed
 /// magnitude, opposing the spin omega_old at the start of the kick) then takes at most M dt / I off the
 /// spin component along omega_old, and never more than that component: it can stop a spin, not reverse it.
 inline void kick(ParticleStore& particles, double dt, double global_damping) noexcept {
@@ -63,20 +63,23 @@ inline void kick(ParticleStore& particles, double dt, double global_damping) noe
   auto velocity = particles.velocity();
   auto spin = particles.angular_velocity();
   for (std::size_t a = 0; a < n; ++a) {
-    if (motion[a] != Motion::free) {
+    if (motion[a] == Motion::fixed || motion[a] == Motion::prescribed) {
       if (motion[a] == Motion::fixed) {
         velocity[a].setZero();
         spin[a].setZero();
       }
       continue;
     }
-    Vec3 load = force[a];
     Vec3 moment = torque[a];
     if (global_damping > 0.0) {
-      load = detail::damped(load, velocity[a], global_damping);
       moment = detail::damped(moment, spin[a], global_damping);
     }
-    velocity[a] += load * (dt / mass[a]);
+    if (motion[a] == Motion::pinned) {
+      velocity[a].setZero();
+    } else {
+      const Vec3 load = global_damping > 0.0 ? detail::damped(force[a], velocity[a], global_damping) : force[a];
+      velocity[a] += load * (dt / mass[a]);
+    }
     const Vec3 before = spin[a];
     spin[a] += moment * (dt / inertia[a]);
     if (rolling[a] > 0.0) {
@@ -104,7 +107,9 @@ inline void drift(ParticleStore& particles, double dt) noexcept {
     if (motion[a] == Motion::fixed) {
       continue;
     }
-    position[a] += velocity[a] * dt;
+    if (motion[a] != Motion::pinned) {
+      position[a] += velocity[a] * dt;
+    }
     orientation[a] = detail::rotated(orientation[a], spin[a], dt);
   }
 }

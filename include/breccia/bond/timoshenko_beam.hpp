@@ -1,0 +1,399 @@
+#ifndef BRECCIA_BOND_TIMOSHENKO_BEAM_HPP
+#define BRECCIA_BOND_TIMOSHENKO_BEAM_HPP
+
+/// The Edinburgh Bonded Particle Model (Brown 2013; Brown, Chen & Ooi 2014): a Timoshenko beam of
+/// circular section between the centres of two particles, with failure (DESIGN.md sec. 2; the study's
+/// eqs. 1-19 with its four misprints corrected).
+///
+/// Section and stiffness, for a bond created at centre distance L between radii R_i, R_j:
+///   r_b = lambda min(R_i, R_j), A = pi r_b^2, I = pi r_b^4 / 4, J = 2 I, G_b = E_b / (2 (1 + nu_b)),
+///   Phi = 12 E_b I f_s / (G_b A L^2) = 20 r_b^2 (1 + nu_b) / (3 L^2)   (f_s = 10/9),
+///   a = E A / L, t = G J / L, b = 12 E I / (L^3 (1 + Phi)), c = 6 E I / (L^2 (1 + Phi)),
+///   d = (4 + Phi) E I / (L (1 + Phi)), e = (2 - Phi) E I / (L (1 + Phi)).
+/// The 12 x 12 stiffness K (dof order [u_x u_y u_z th_x th_y th_z]_i then _j) is stiffness_matrix(); the
+/// kernel (increment()) is its expanded form, K(7,5) = -c included (the EBPM manual prints +c).
+///
+/// Per bond and step:
+///  1. frame: the stored quaternion (local -> global) is turned by the minimal rotation that takes its
+///     x' axis onto the present axis n = (x_j - x_i)/|x_j - x_i|, then rolled about n by
+///     1/2 (omega_i + omega_j).n dt. (A frame rebuilt from a fixed global axis is singular in one
+///     direction; a carried frame is not.)
+///  2. increments in the new frame: du = T^T (v_j - v_i) dt (L / |x_j - x_i|), dth_i = T^T omega_i dt,
+///     dth_j = T^T omega_j dt; the stored shear forces and the four bending/torsion moments (local
+///     components, so they turn with the frame) advance by K du. The factor L/|x_j - x_i| makes the
+///     element see the chord's rotation, so that a stretched bond turned rigidly gains no load (with
+///     L in K and the present length in du, a rigid turn of a bond stretched by s would add b s omega dt
+///     of shear each step).
+///  3. the axial force is a (|x_j - x_i| - L), from the present length. It is the same row of K, but
+///     summed exactly rather than step by step: increments from velocities projected on a turning axis
+///     drift (a spinning pair would gain spurious stretch L (omega dt)^2 / 2 every step); the length
+///     does not.
+///  4. failure, with F_x the axial force (tension positive) and M_b = sqrt(M_y^2 + M_z^2) at each end:
+///       sigma_t = F_x/A + r_b max_end(M_b)/I, sigma_c = -F_x/A + r_b max_end(M_b)/I,
+///       tau = |M_x| r_b / J + 4 sqrt(F_y^2 + F_z^2) / (3 A);
+///     the bond breaks when sigma_t >= S_t, sigma_c >= S_c or tau >= S_s.
+///  5. the particles receive the reactions: -T F_j on j, +T F_j on i, -T M_i and -T M_j as torques.
+/// Strengths: S_k = S_k_mean (1 + cv_k N), one standard normal N per bond shared by the three, redrawn
+/// until every S_k lies in [0, 2 S_k_mean]. N comes from a counter-based generator keyed by the seed and
+/// the pair of particle ids, so a bond's strengths do not depend on the order bonds are created in.
+/// Optional stiffness-proportional (Rayleigh beta) damping: the bond adds beta K du/dt to the loads it
+/// applies (not to the stored ones), with beta = 2 zeta / omega_axial, omega_axial = sqrt(a/m*), so the
+/// pair's axial mode has damping ratio zeta and a mode of frequency omega has zeta omega/omega_axial.
+
+#include "breccia/core/concepts.hpp"
+#include "breccia/core/error.hpp"
+#include "breccia/core/types.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <string_view>
+
+namespace breccia::bond {
+
+/// Which criterion broke a bond (BondForces::failure_mode, BondBreak::mode).
+enum class BeamFailure : std::uint8_t { none = 0, tension = 1, compression = 2, shear = 3 };
+
+[[nodiscard]] constexpr std::string_view to_string(BeamFailure mode) noexcept {
+  switch (mode) {
+    case BeamFailure::tension:
+      return "tension";
+    case BeamFailure::compression:
+      return "compression";
+    case BeamFailure::shear:
+      return "shear";
+    case BeamFailure::none:
+      break;
+  }
+  return "none";
+}
+
+/// Micro-parameters of the bond (the study's Table 2 names them). Strengths default to unbreakable.
+struct TimoshenkoBeamParameters {
+  double youngs_modulus = 0.0;             ///< E_b (Pa)
+  double poisson_ratio = 0.25;             ///< nu_b, sets G_b = E_b / (2 (1 + nu_b)); in (-1, 0.5]
+  double radius_multiplier = 1.0;          ///< lambda: r_b = lambda min(R_i, R_j); > 0
+  double contact_radius_multiplier = 1.1;  ///< lambda_c: pairs closer than lambda_c (R_i + R_j) are bonded; >= 1
+  double tensile_strength = infinity;      ///< mean S_t (Pa)
+  double compressive_strength = infinity;  ///< mean S_c (Pa)
+  double shear_strength = infinity;        ///< mean S_s (Pa)
+  double tensile_cv = 0.0;                 ///< coefficient of variation of S_t, in [0, 1)
+  double compressive_cv = 0.0;
+  double shear_cv = 0.0;
+  std::uint64_t seed = 0;                  ///< seed of the strength draws
+  double damping_ratio = 0.0;              ///< zeta of the pair's axial mode (stiffness-proportional); 0: off
+  bool contact_on_bonded_pairs = false;    ///< let the contact law act on a bonded pair as well
+};
+
+class TimoshenkoBeam {
+ public:
+  static constexpr bool enabled = true;
+  /// Safety factor alpha of the bond time-step limit dt <= alpha min_i sqrt(m_i / sum a), sqrt(I_i / sum max(d, t)).
+  static constexpr double step_safety = 0.8;
+
+  /// The six stiffness coefficients of one bond (N/m for a, b; N for c; N m for t, d, e).
+  struct Coefficients {
+    double a = 0.0, t = 0.0, b = 0.0, c = 0.0, d = 0.0, e = 0.0;
+  };
+
+  /// Everything one bond stores, packed together (the bond update touches all of it).
+  struct state_type {
+    Quaternion frame = Quaternion::Identity();  ///< local -> global; x' along the bond from i to j
+    Vec3 force = Vec3::Zero();     ///< total load on node j in local components (F_x = axial, tension > 0); node i carries -force
+    Vec3 moment_i = Vec3::Zero();  ///< total moment on node i, local components
+    Vec3 moment_j = Vec3::Zero();  ///< total moment on node j, local components
+    Coefficients k;
+    double length = 0.0;           ///< L, the centre distance at creation (m)
+    double radius = 0.0;           ///< r_b (m)
+    double tensile_strength = infinity;      ///< this bond's S_t (Pa)
+    double compressive_strength = infinity;  ///< S_c
+    double shear_strength = infinity;        ///< S_s
+    double damping_time = 0.0;     ///< beta (s): damping loads beta K du/dt
+  };
+
+  /// Load increments K du in local components (the expanded kernel). du_y, du_z: translation of j
+  /// relative to i; th_i, th_j: rotations of the ends. Returns the increments of F_y, F_z (on j) and of
+  /// the moments on both nodes. (The axial row, a (du_xj - du_xi), and F_i = -F_j complete K du.)
+  struct Increment {
+    double force_y, force_z;
+    Vec3 moment_i, moment_j;
+  };
+  [[nodiscard]] static Increment increment(const Coefficients& k, double du_y, double du_z, const Vec3& th_i,
+                                             const Vec3& th_j) noexcept {
+    const double sum_y = th_i.y() + th_j.y();
+    const double sum_z = th_i.z() + th_j.z();
+    const double twist = k.t * (th_i.x() - th_j.x());
+    return {k.b * du_y - k.c * sum_z,
+            k.b * du_z + k.c * sum_y,
+            Vec3(twist, k.c * du_z + k.d * th_i.y() + k.e * th_j.y(), -k.c * du_y + k.d * th_i.z() + k.e * th_j.z()),
+            Vec3(-twist, k.c * du_z + k.e * th_i.y() + k.d * th_j.y(), -k.c * du_y + k.e * th_i.z() + k.d * th_j.z())};
+  }
+
+  /// The 12 x 12 stiffness matrix of DESIGN.md sec. 2 (for tests and eigen-analyses, not for the kernel).
+  [[nodiscard]] static Eigen::Matrix<double, 12, 12> stiffness_matrix(const Coefficients& k) {
+    Eigen::Matrix<double, 12, 12> m = Eigen::Matrix<double, 12, 12>::Zero();
+    const auto set = [&m](int r, int c, double value) {
+      m(r, c) = value;
+      m(c, r) = value;
+    };
+    set(0, 0, k.a), set(0, 6, -k.a), set(6, 6, k.a);
+    set(3, 3, k.t), set(3, 9, -k.t), set(9, 9, k.t);
+    set(1, 1, k.b), set(1, 5, k.c), set(1, 7, -k.b), set(1, 11, k.c);
+    set(2, 2, k.b), set(2, 4, -k.c), set(2, 8, -k.b), set(2, 10, -k.c);
+    set(4, 4, k.d), set(4, 8, k.c), set(4, 10, k.e);
+    set(5, 5, k.d), set(5, 7, -k.c), set(5, 11, k.e);
+    set(7, 7, k.b), set(7, 11, -k.c);
+    set(8, 8, k.b), set(8, 10, k.c);
+    set(10, 10, k.d), set(11, 11, k.d);
+    return m;
+  }
+
+  /// Section properties of a bond of radius r_b and length L.
+  struct Section {
+    double radius, length, area, inertia, polar, phi;
+  };
+  [[nodiscard]] Section section(double bond_radius, double length) const noexcept {
+    const double area = pi * bond_radius * bond_radius;
+    const double inertia = 0.25 * pi * bond_radius * bond_radius * bond_radius * bond_radius;
+    const double phi = 20.0 * bond_radius * bond_radius * (1.0 + p_.poisson_ratio) / (3.0 * length * length);
+    return {bond_radius, length, area, inertia, 2.0 * inertia, phi};
+  }
+  [[nodiscard]] Coefficients coefficients(const Section& s) const noexcept {
+    const double youngs = p_.youngs_modulus;
+    const double shear = shear_modulus();
+    const double ei = youngs * s.inertia;
+    const double l = s.length;
+    const double f = 1.0 + s.phi;
+    return {youngs * s.area / l,       shear * s.polar / l,     12.0 * ei / (l * l * l * f),
+            6.0 * ei / (l * l * f),    (4.0 + s.phi) * ei / (l * f), (2.0 - s.phi) * ei / (l * f)};
+  }
+
+  TimoshenkoBeam() = default;
+  /// Throws InputError naming the parameter for anything out of range.
+  explicit TimoshenkoBeam(const TimoshenkoBeamParameters& parameters) : p_(parameters) {
+    require_positive("bond youngs_modulus", p_.youngs_modulus);
+    require_in_range("bond poisson_ratio", p_.poisson_ratio, -1.0, 0.5, false, true);
+    require_positive("bond radius_multiplier", p_.radius_multiplier);
+    require_in_range("bond contact_radius_multiplier", p_.contact_radius_multiplier, 1.0, 10.0, true, true);
+    check_strength("bond tensile_strength", p_.tensile_strength);
+    check_strength("bond compressive_strength", p_.compressive_strength);
+    check_strength("bond shear_strength", p_.shear_strength);
+    require_in_range("bond tensile_cv", p_.tensile_cv, 0.0, 1.0, true, false);
+    require_in_range("bond compressive_cv", p_.compressive_cv, 0.0, 1.0, true, false);
+    require_in_range("bond shear_cv", p_.shear_cv, 0.0, 1.0, true, false);
+    require_non_negative("bond damping_ratio", p_.damping_ratio);
+  }
+
+  [[nodiscard]] const TimoshenkoBeamParameters& parameters() const noexcept { return p_; }
+  [[nodiscard]] double shear_modulus() const noexcept { return p_.youngs_modulus / (2.0 * (1.0 + p_.poisson_ratio)); }
+  [[nodiscard]] bool contact_on_bonded_pairs() const noexcept { return p_.contact_on_bonded_pairs; }
+
+  /// Gap up to which the simulation must look for candidates, for particles no larger than max_radius.
+  [[nodiscard]] double search_gap(double max_radius) const noexcept {
+    return std::max((p_.contact_radius_multiplier - 1.0) * 2.0 * max_radius, 1e-3 * max_radius);
+  }
+
+  [[nodiscard]] bool creates(const BondCandidate& c) const noexcept {
+    const double reach = p_.contact_radius_multiplier * (c.radius_i + c.radius_j);
+    return (c.position_j - c.position_i).squaredNorm() < reach * reach;
+  }
+
+  /// A stress-free bond: frame along the present axis, strengths drawn for this pair of ids.
+  [[nodiscard]] state_type create(const BondCandidate& c) const {
+    const Vec3 d = c.position_j - c.position_i;
+    const double length = d.norm();
+    if (!(length > 0.0)) {
+      throw InputError("breccia: bond between particles " + std::to_string(c.id_i) + " and " + std::to_string(c.id_j) +
+                       ": centre distance = " + detail::format_number(length) + " m is outside the allowed range (0, inf)");
+    }
+    state_type s;
+    s.frame = Quaternion::FromTwoVectors(Vec3::UnitX(), d / length);
+    s.length = length;
+    s.radius = p_.radius_multiplier * std::min(c.radius_i, c.radius_j);
+    s.k = coefficients(section(s.radius, length));
+    const double normal = strength_deviate(p_.seed, pair_key(c.id_i, c.id_j), max_cv());
+    s.tensile_strength = p_.tensile_strength * (1.0 + p_.tensile_cv * normal);
+    s.compressive_strength = p_.compressive_strength * (1.0 + p_.compressive_cv * normal);
+    s.shear_strength = p_.shear_strength * (1.0 + p_.shear_cv * normal);
+    if (p_.damping_ratio > 0.0) {
+      const double reduced_mass = c.mass_i * c.mass_j / (c.mass_i + c.mass_j);
+      s.damping_time = 2.0 * p_.damping_ratio / std::sqrt(s.k.a / reduced_mass);
+    }
+    return s;
+  }
+
+  /// One step of one intact bond (see the header comment); updates the stored loads and frame.
+  [[nodiscard]] BondForces evaluate(const BondKinematics& kin, state_type& s, double dt) const noexcept {
+    const Vec3 d = kin.position_j - kin.position_i;
+    const double length = d.norm();
+    const Vec3 n = d / length;
+    // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
+    //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
+    const Vec3 axis = s.frame * Vec3::UnitX();
+    const double roll = 0.25 * (kin.angular_velocity_i + kin.angular_velocity_j).dot(n) * dt;
+    const double cosine = axis.dot(n);
+    Quaternion turn;
+    if (cosine > -0.999999) {
+      const Vec3 cross = axis.cross(n);
+      const Quaternion minimal(1.0 + cosine, cross.x(), cross.y(), cross.z());
+      turn = Quaternion(1.0, roll * n.x(), roll * n.y(), roll * n.z()) * minimal;
+    } else {  // the axis flipped within a step (only in a run that is already unstable)
+      turn = Quaternion::FromTwoVectors(axis, n);
+    }
+    s.frame = turn * s.frame;
+    s.frame.normalize();
+    const Eigen::Matrix3d t = s.frame.toRotationMatrix();
+    // 2. increments in the new frame.
+    //    The lateral increments are scaled by L/|x_j - x_i|: the element sees the chord's rotation
+    //    du/|x_j - x_i| (b L = 2c), so that a stretched bond turned rigidly gains no load.
+    const Vec3 du = t.transpose() * ((kin.velocity_j - kin.velocity_i) * (dt * s.length / length));
+    const Vec3 th_i = t.transpose() * (kin.angular_velocity_i * dt);
+    const Vec3 th_j = t.transpose() * (kin.angular_velocity_j * dt);
+    const Increment inc = increment(s.k, du.y(), du.z(), th_i, th_j);
+    // 3. axial force from the length.
+    const double axial = s.k.a * (length - s.length);
+    const Vec3 delta_force(axial - s.force.x(), inc.force_y, inc.force_z);
+    s.force += delta_force;
+    s.moment_i += inc.moment_i;
+    s.moment_j += inc.moment_j;
+    BondForces out;
+    // 4. failure.
+    const BeamFailure mode = failure(s);
+    if (mode != BeamFailure::none) {
+      out.broken = true;
+      out.failure_mode = static_cast<std::uint8_t>(mode);
+      return out;
+    }
+    // 5. reactions (with the optional damping loads beta K du / dt).
+    Vec3 f = s.force;
+    Vec3 mi = s.moment_i;
+    Vec3 mj = s.moment_j;
+    if (s.damping_time > 0.0) {
+      const double g = s.damping_time / dt;
+      f += g * delta_force;
+      mi += g * inc.moment_i;
+      mj += g * inc.moment_j;
+    }
+    out.force = -(t * f);
+    out.torque_i = -(t * mi);
+    out.torque_j = -(t * mj);
+    return out;
+  }
+
+  /// Bond stresses of a bond (Pa), DESIGN.md sec. 2.
+  struct Stresses {
+    double tensile, compressive, shear;
+  };
+  [[nodiscard]] static Stresses stresses(const state_type& s) noexcept {
+    const double r = s.radius;
+    const double area = pi * r * r;
+    const double inertia = 0.25 * area * r * r;
+    const double axial = s.force.x() / area;
+    const double bending =
+        r * std::sqrt(std::max(s.moment_i.y() * s.moment_i.y() + s.moment_i.z() * s.moment_i.z(),
+                               s.moment_j.y() * s.moment_j.y() + s.moment_j.z() * s.moment_j.z())) /
+        inertia;
+    const double shear = std::abs(s.moment_j.x()) * r / (2.0 * inertia) +
+                         4.0 * std::sqrt(s.force.y() * s.force.y() + s.force.z() * s.force.z()) / (3.0 * area);
+    return {axial + bending, -axial + bending, shear};
+  }
+
+  /// The criterion a bond's present loads violate (tension, then compression, then shear), or none.
+  [[nodiscard]] static BeamFailure failure(const state_type& s) noexcept {
+    const Stresses st = stresses(s);
+    if (st.tensile >= s.tensile_strength) {
+      return BeamFailure::tension;
+    }
+    if (st.compressive >= s.compressive_strength) {
+      return BeamFailure::compression;
+    }
+    if (st.shear >= s.shear_strength) {
+      return BeamFailure::shear;
+    }
+    return BeamFailure::none;
+  }
+
+  /// max(sigma_t/S_t, sigma_c/S_c, tau/S_s): 1 at failure.
+  [[nodiscard]] static double utilisation(const state_type& s) noexcept {
+    const Stresses st = stresses(s);
+    return std::max({st.tensile / s.tensile_strength, st.compressive / s.compressive_strength,
+                     st.shear / s.shear_strength});
+  }
+
+  /// What output shows of one bond.
+  [[nodiscard]] BondReport report(const state_type& s) const noexcept {
+    return {s.force.x(),
+            std::hypot(s.force.y(), s.force.z()),
+            std::abs(s.moment_j.x()),
+            std::sqrt(std::max(s.moment_i.y() * s.moment_i.y() + s.moment_i.z() * s.moment_i.z(),
+                               s.moment_j.y() * s.moment_j.y() + s.moment_j.z() * s.moment_j.z())),
+            utilisation(s)};
+  }
+
+  /// Strain energy of the beam from its end loads (J): axial F_x^2/(2a), torsion M_x^2/(2t), and for each
+  /// bending plane 1/2 q^T K_jj^{-1} q with q the loads at j (the flexibility of the element clamped at i).
+  [[nodiscard]] double strain_energy(const state_type& s) const noexcept {
+    const Coefficients& k = s.k;
+    const double det = k.b * k.d - k.c * k.c;
+    const double fy = s.force.y(), fz = s.force.z(), my = s.moment_j.y(), mz = s.moment_j.z();
+    const double plane_y = (k.d * fy * fy + 2.0 * k.c * fy * mz + k.b * mz * mz) / det;
+    const double plane_z = (k.d * fz * fz - 2.0 * k.c * fz * my + k.b * my * my) / det;
+    return 0.5 * (s.force.x() * s.force.x() / k.a + s.moment_j.x() * s.moment_j.x() / k.t + plane_y + plane_z);
+  }
+
+  /// Stiffnesses for the time-step limit.
+  [[nodiscard]] BondStiffness stiffness(const state_type& s) const noexcept {
+    const double z = s.damping_time > 0.0 ? p_.damping_ratio : 0.0;
+    return {s.k.a, std::max(s.k.d, s.k.t), step_safety * (std::sqrt(1.0 + z * z) - z)};
+  }
+
+  // ------------------------------------------------------------ strengths
+
+  /// A standard normal deviate for the pair `key`, from the counter-based generator splitmix64
+  /// (Steele, Lea & Flood 2014) and the Box-Muller transform, redrawn until |N| cv_max <= 1 so that
+  /// every strength lies in [0, 2 S_mean].
+  [[nodiscard]] static double strength_deviate(std::uint64_t seed, std::uint64_t key, double cv_max) noexcept {
+    std::uint64_t counter = seed ^ (key * 0x9E3779B97F4A7C15ULL);
+    for (;;) {
+      const double u1 = unit_open(splitmix64(counter));
+      const double u2 = unit_open(splitmix64(counter));
+      const double normal = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);
+      if (cv_max * std::abs(normal) <= 1.0) {
+        return normal;
+      }
+    }
+  }
+
+ private:
+  static void check_strength(std::string_view name, double value) {
+    if (!(value > 0.0)) {  // +inf (unbreakable) is allowed
+      detail::fail_range(name, value, "(0, inf]");
+    }
+  }
+  [[nodiscard]] double max_cv() const noexcept {
+    return std::max({p_.tensile_cv, p_.compressive_cv, p_.shear_cv});
+  }
+  [[nodiscard]] static std::uint64_t splitmix64(std::uint64_t& state) noexcept {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31U);
+  }
+  /// (0, 1): the top 53 bits plus half a unit.
+  [[nodiscard]] static double unit_open(std::uint64_t bits) noexcept {
+    return (static_cast<double>(bits >> 11U) + 0.5) * 0x1.0p-53;
+  }
+
+  TimoshenkoBeamParameters p_;
+};
+
+static_assert(BondLaw<TimoshenkoBeam>);
+
+}  // namespace breccia::bond
+
+#endif  // BRECCIA_BOND_TIMOSHENKO_BEAM_HPP

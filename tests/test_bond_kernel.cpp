@@ -1,0 +1,260 @@
+// The Timoshenko-beam bond's stiffness and kernel (DESIGN.md sec. 2): the expanded kernel against the
+// 12 x 12 matrix, the matrix's symmetry, zero modes and moment balance, the clamped element against
+// beam theory, the strain energy against 1/2 u^T K u, and the strength draws.
+#include "bonded.hpp"
+
+#include <doctest/doctest.h>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <random>
+
+using namespace breccia;
+using namespace breccia::testing;
+using Beam = bond::TimoshenkoBeam;
+using Vec12 = Eigen::Matrix<double, 12, 1>;
+
+namespace {
+
+// A bond between spheres of 1 and 1.5 mm at 2.4 mm (Phi is then not small: shear matters).
+Beam::Coefficients sample_coefficients(const Beam& law, double& phi) {
+  const Beam::Section s = law.section(1e-3, 2.4e-3);
+  phi = s.phi;
+  return law.coefficients(s);
+}
+
+// K du from the kernel: the axial row a (du_xj - du_xi) and F_i = -F_j complete it.
+Vec12 kernel_product(const Beam::Coefficients& k, const Vec12& du) {
+  const Vec3 th_i = du.segment<3>(3);
+  const Vec3 th_j = du.segment<3>(9);
+  const Beam::Increment inc = Beam::increment(k, du(7) - du(1), du(8) - du(2), th_i, th_j);
+  Vec12 out;
+  const double axial = k.a * (du(6) - du(0));
+  out << -axial, -inc.force_y, -inc.force_z, inc.moment_i, axial, inc.force_y, inc.force_z, inc.moment_j;
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
+  const Beam law(rock_bond());
+  double phi = 0.0;
+  const Beam::Coefficients k = sample_coefficients(law, phi);
+  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst = 0.0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    Vec12 du;
+    for (int c = 0; c < 12; ++c) {
+      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);  // metres and radians of a typical step
+    }
+    const Vec12 reference = K * du;
+    worst = std::max(worst, (kernel_product(k, du) - reference).norm() / reference.norm());
+  }
+  MESSAGE("largest relative difference kernel vs K du over 1000 draws: " << worst << " (Phi = " << phi << ")");
+  CHECK(worst < 1e-12);
+}
+
+TEST_CASE("K is symmetric with exactly six zero modes, the rigid motions") {
+  const Beam law(rock_bond());
+  double phi = 0.0;
+  const Beam::Coefficients k = sample_coefficients(law, phi);
+  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  CHECK((K - K.transpose()).norm() == 0.0);
+  // Scale rotations by L so that all entries are of one size before judging "zero".
+  const double length = 2.4e-3;
+  Eigen::Matrix<double, 12, 12> scale = Eigen::Matrix<double, 12, 12>::Identity();
+  for (int c : {3, 4, 5, 9, 10, 11}) {
+    scale(c, c) = 1.0 / length;
+  }
+  const Eigen::Matrix<double, 12, 12> scaled = scale * K * scale;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> eig(scaled);
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  int zeros = 0;
+  for (int c = 0; c < 12; ++c) {
+    if (std::abs(eig.eigenvalues()(c)) < 1e-12 * largest) {
+      ++zeros;
+    }
+  }
+  const double smallest_nonzero = eig.eigenvalues()(6) / largest;
+  MESSAGE("zero eigenvalues: " << zeros << "; smallest non-zero / largest = " << smallest_nonzero);
+  CHECK(zeros == 6);
+  CHECK(eig.eigenvalues().minCoeff() > -1e-12 * largest);  // positive semi-definite
+  CHECK(smallest_nonzero > 1e-6);
+  // The six rigid motions (translations; rotations about the centre of i, j at L e_x) are in the null space.
+  for (int axis = 0; axis < 3; ++axis) {
+    Vec12 translation = Vec12::Zero();
+    translation(axis) = translation(6 + axis) = 1.0;
+    CHECK((K * translation).norm() < 1e-12 * K.norm());
+    Vec12 rotation = Vec12::Zero();
+    Vec3 omega = Vec3::Zero();
+    omega(axis) = 1.0;
+    rotation.segment<3>(3) = omega;
+    rotation.segment<3>(9) = omega;
+    rotation.segment<3>(6) = omega.cross(Vec3(length, 0, 0));
+    CHECK((K * rotation).norm() < 1e-12 * K.norm() * length);
+  }
+  // The misprinted K(7,5) = +c breaks force balance: the column sums of forces no longer vanish.
+  Eigen::Matrix<double, 12, 12> misprint = K;
+  misprint(7, 5) = misprint(5, 7) = k.c;
+  Vec12 bend = Vec12::Zero();
+  bend(5) = 1e-3;
+  CHECK(std::abs((K * bend)(1) + (K * bend)(7)) < 1e-12 * k.c * 1e-3);
+  CHECK(std::abs((misprint * bend)(1) + (misprint * bend)(7)) > 1.0 * k.c * 1e-3);
+}
+
+TEST_CASE("moment balance M_zi + M_zj + L F_yj = 0 and force balance for any du") {
+  const Beam law(rock_bond());
+  double phi = 0.0;
+  const Beam::Coefficients k = sample_coefficients(law, phi);
+  const double length = 2.4e-3;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst = 0.0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    Vec12 du;
+    for (int c = 0; c < 12; ++c) {
+      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
+    }
+    const Vec12 f = kernel_product(k, du);
+    const double scale = f.segment<3>(9).norm() + length * f.segment<3>(6).norm();
+    worst = std::max({worst, std::abs(f(5) + f(11) + length * f(7)) / scale,
+                      std::abs(f(4) + f(10) - length * f(8)) / scale, std::abs(f(3) + f(9)) / scale,
+                      (f.segment<3>(0) + f.segment<3>(6)).norm() / scale * length});
+  }
+  MESSAGE("largest moment/force imbalance, relative: " << worst);
+  CHECK(worst < 1e-13);
+}
+
+TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + Phi/4), theta = P L^2/(2EI)") {
+  // Closed form: the flexibility of the element is the inverse of its j-block.
+  const Beam law(rock_bond());
+  const double r = 1e-3;
+  const double length = 2.0 * r;
+  const Beam::Section s = law.section(r, length);
+  const Beam::Coefficients k = law.coefficients(s);
+  const double ei = 22.5e9 * s.inertia;
+  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  const Eigen::Matrix2d jj = (Eigen::Matrix2d() << K(7, 7), K(7, 11), K(11, 7), K(11, 11)).finished();
+  const double load = 1.0;
+  const Eigen::Vector2d tip = jj.inverse() * Eigen::Vector2d(load, 0.0);
+  const double delta = load * length * length * length / (3.0 * ei) * (1.0 + s.phi / 4.0);
+  const double theta = load * length * length / (2.0 * ei);
+  CHECK(tip(0) == doctest::Approx(delta).epsilon(1e-12));
+  CHECK(tip(1) == doctest::Approx(theta).epsilon(1e-12));
+
+  // The same element in a simulation: i fixed, j loaded, brought to rest by global damping.
+  MaterialTable table = rock_table();
+  Simulation<contact::HertzMindlin, bond::TimoshenkoBeam> sim(table, {}, bond::TimoshenkoBeam(rock_bond()),
+                                                               {}, integrate::SymplecticEuler(0.3));
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .motion = Motion::fixed});
+  sim.add_particle({.position = Vec3(length, 0, 0), .radius = r});
+  REQUIRE(sim.create_bonds() == 1);
+  const double p = 1e-2 * ei / (length * length);  // theta = 0.005 rad: linear
+  sim.add_load({.id = 1, .force = Vec3(0, p, 0)});
+  sim.set_timestep(0.5 * sim.timestep_limits().critical());
+  for (int step = 0; step < 200000; ++step) {
+    sim.step();
+    if (step > 1000 && sim.particles().velocity()[1].norm() < 1e-14 && sim.particles().angular_velocity()[1].norm() < 1e-11) {
+      break;
+    }
+  }
+  const Vec3 x = sim.particles().position()[1];
+  const double rotation = 2.0 * std::atan2(sim.particles().orientation()[1].z(), sim.particles().orientation()[1].w());
+  const double d_theory = p * length * length * length / (3.0 * ei) * (1.0 + s.phi / 4.0);
+  const double t_theory = p * length * length / (2.0 * ei);
+  MESSAGE("clamped element, simulated: delta " << x.y() << " m (theory " << d_theory << "), theta " << rotation
+                                               << " rad (theory " << t_theory << "), Phi " << s.phi);
+  CHECK(x.y() == doctest::Approx(d_theory).epsilon(1e-3));
+  CHECK(rotation == doctest::Approx(t_theory).epsilon(1e-3));
+}
+
+TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformation from rest") {
+  const Beam law(rock_bond());
+  double phi = 0.0;
+  const Beam::Coefficients k = sample_coefficients(law, phi);
+  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vec12 du;
+    for (int c = 0; c < 12; ++c) {
+      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
+    }
+    const Vec12 f = kernel_product(k, du);
+    Beam::state_type s;
+    s.k = k;
+    s.force = f.segment<3>(6);
+    s.moment_i = f.segment<3>(3);
+    s.moment_j = f.segment<3>(9);
+    CHECK(law.strain_energy(s) == doctest::Approx(0.5 * du.dot(K * du)).epsilon(1e-10));
+  }
+}
+
+TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of variation asked for; same seed, same draws") {
+  const double cv = 0.2;
+  auto parameters = rock_bond();
+  parameters.tensile_strength = 67.5e6;
+  parameters.tensile_cv = cv;
+  parameters.seed = 2024;
+  const Beam law(parameters);
+  const int n = 100000;
+  double sum = 0.0;
+  double sum2 = 0.0;
+  double low = infinity;
+  double high = 0.0;
+  for (int b = 0; b < n; ++b) {
+    const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, static_cast<ParticleId>(b),
+                          static_cast<ParticleId>(b + 1)};
+    const double strength = law.create(c).tensile_strength;
+    sum += strength;
+    sum2 += strength * strength;
+    low = std::min(low, strength);
+    high = std::max(high, strength);
+    if (b < 100) {
+      CHECK(strength == law.create(c).tensile_strength);  // a pure function of seed and ids
+    }
+  }
+  const double mean = sum / n;
+  const double sd = std::sqrt(sum2 / n - mean * mean);
+  MESSAGE("1e5 strengths: mean " << mean / 1e6 << " MPa (67.5), cv " << sd / mean << " (" << cv << "), range ["
+                                 << low / 1e6 << ", " << high / 1e6 << "] MPa");
+  CHECK(mean == doctest::Approx(67.5e6).epsilon(0.01));
+  CHECK(sd / mean == doctest::Approx(cv).epsilon(0.01));
+  CHECK(low >= 0.0);
+  CHECK(high <= 2 * 67.5e6);
+  // A different seed gives different strengths; truncation at |N| <= 1/cv keeps [0, 2S] with a large cv.
+  parameters.seed = 2025;
+  const Beam other(parameters);
+  const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, 3, 4};
+  CHECK(other.create(c).tensile_strength != law.create(c).tensile_strength);
+  parameters.tensile_cv = 0.9;
+  const Beam wide(parameters);
+  for (ParticleId b = 0; b < 2000; ++b) {
+    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, b, b + 1}).tensile_strength;
+    CHECK((s >= 0.0 && s <= 2 * 67.5e6));
+  }
+}
+
+TEST_CASE("bad bond parameters are refused with the parameter's name, value and range") {
+  auto bad = [](auto change, const char* expected) {
+    auto p = rock_bond();
+    change(p);
+    try {
+      const Beam law(p);
+      FAIL("accepted");
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find(expected) != std::string::npos);
+      MESSAGE(std::string(e.what()));
+    }
+  };
+  bad([](auto& p) { p.youngs_modulus = -1; }, "bond youngs_modulus = -1 is outside the allowed range (0, inf)");
+  bad([](auto& p) { p.poisson_ratio = 0.7; }, "bond poisson_ratio = 0.7 is outside the allowed range (-1, 0.5]");
+  bad([](auto& p) { p.radius_multiplier = 0; }, "bond radius_multiplier = 0");
+  bad([](auto& p) { p.contact_radius_multiplier = 0.9; }, "bond contact_radius_multiplier = 0.9 is outside the allowed range [1, 10]");
+  bad([](auto& p) { p.tensile_strength = 0; }, "bond tensile_strength = 0 is outside the allowed range (0, inf]");
+  bad([](auto& p) { p.shear_cv = 1.0; }, "bond shear_cv = 1 is outside the allowed range [0, 1)");
+  bad([](auto& p) { p.damping_ratio = -0.1; }, "bond damping_ratio = -0.1");
+}
