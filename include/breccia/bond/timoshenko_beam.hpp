@@ -228,13 +228,17 @@ class TimoshenkoBeam {
   }
 
   /// One step of one intact bond (see the header comment); updates the stored loads and frame.
+  /// CheckFailure = false skips step 4 (for benchmarks and purely elastic studies).
+  template <bool CheckFailure = true>
   [[nodiscard]] BondForces evaluate(const BondKinematics& kin, state_type& s, double dt) const noexcept {
     const Vec3 d = kin.position_j - kin.position_i;
     const double length = d.norm();
     const Vec3 n = d / length;
     // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
     //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
-    const Vec3 axis = s.frame * Vec3::UnitX();
+    const Quaternion& q = s.frame;  // its x' axis, the first column of its rotation matrix
+    const Vec3 axis(1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()), 2.0 * (q.x() * q.y() + q.w() * q.z()),
+                    2.0 * (q.x() * q.z() - q.w() * q.y()));
     const double roll = 0.25 * (kin.angular_velocity_i + kin.angular_velocity_j).dot(n) * dt;
     const double cosine = axis.dot(n);
     Quaternion turn;
@@ -263,11 +267,13 @@ class TimoshenkoBeam {
     s.moment_j += inc.moment_j;
     BondForces out;
     // 4. failure.
-    const BeamFailure mode = failure(s);
-    if (mode != BeamFailure::none) {
-      out.broken = true;
-      out.failure_mode = static_cast<std::uint8_t>(mode);
-      return out;
+    if constexpr (CheckFailure) {
+      const BeamFailure mode = failure(s);
+      if (mode != BeamFailure::none) {
+        out.broken = true;
+        out.failure_mode = static_cast<std::uint8_t>(mode);
+        return out;
+      }
     }
     // 5. reactions (with the optional damping loads beta K du / dt).
     Vec3 f = s.force;
@@ -291,15 +297,15 @@ class TimoshenkoBeam {
   };
   [[nodiscard]] static Stresses stresses(const state_type& s) noexcept {
     const double r = s.radius;
-    const double area = pi * r * r;
-    const double inertia = 0.25 * area * r * r;
-    const double axial = s.force.x() / area;
+    const double per_area = 1.0 / (pi * r * r);  // 1/A; r/I = 4/(pi r^3) = 4 (1/A) / r, r/J = 2 (1/A) / r
+    const double per_section = 2.0 * per_area / r;  // r_b / J
+    const double axial = s.force.x() * per_area;
     const double bending =
-        r * std::sqrt(std::max(s.moment_i.y() * s.moment_i.y() + s.moment_i.z() * s.moment_i.z(),
-                               s.moment_j.y() * s.moment_j.y() + s.moment_j.z() * s.moment_j.z())) /
-        inertia;
-    const double shear = std::abs(s.moment_j.x()) * r / (2.0 * inertia) +
-                         4.0 * std::sqrt(s.force.y() * s.force.y() + s.force.z() * s.force.z()) / (3.0 * area);
+        2.0 * per_section *
+        std::sqrt(std::max(s.moment_i.y() * s.moment_i.y() + s.moment_i.z() * s.moment_i.z(),
+                           s.moment_j.y() * s.moment_j.y() + s.moment_j.z() * s.moment_j.z()));
+    const double shear = std::abs(s.moment_j.x()) * per_section +
+                         (4.0 / 3.0) * per_area * std::sqrt(s.force.y() * s.force.y() + s.force.z() * s.force.z());
     return {axial + bending, -axial + bending, shear};
   }
 

@@ -1,0 +1,103 @@
+// Microbenchmarks of the Timoshenko-beam bond: the kernel alone (with and without the failure check)
+// and a full step of a bonded slab of the study's shape (300 x 300 x 10 mm, radii uniform in
+// [0.5, 2] mm, bonded with lambda_c = 1.1, the study's Table 2 bond).
+//
+//   build/bench/bench_bonds --benchmark_out=bonds.json --benchmark_out_format=json
+//
+// The argument is the particle count; the slab's side follows from it at solid fraction 0.52 (the
+// densest the test packer reaches in a 10 mm slab; 42,162 particles fill the study's 300 mm square).
+#include "breccia/breccia.hpp"
+#include "packing.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+#include <vector>
+
+using namespace breccia;
+
+namespace {
+
+using BondedSim = Simulation<contact::HertzMindlin, bond::TimoshenkoBeam>;
+
+constexpr double thickness = 0.01;
+constexpr double solid_fraction = 0.52;
+constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform in [0.5, 2] mm
+
+BondedSim bonded_slab(std::size_t count) {
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2650, .restitution = 0.5,
+             .sliding_friction = 0.5, .rolling_friction = 0.5});
+  BondedSim sim(table, {},
+                bond::TimoshenkoBeam({.youngs_modulus = 22.5e9, .poisson_ratio = 0.2, .radius_multiplier = 1.0,
+                                      .contact_radius_multiplier = 1.1, .tensile_strength = 67.5e6,
+                                      .compressive_strength = 320e6, .shear_strength = 67.5e6}));
+  const double side = std::sqrt(static_cast<double>(count) * mean_volume / (solid_fraction * thickness));
+  static std::map<std::size_t, std::vector<testing::Sphere>> made;  // each size is packed once per run
+  if (made.count(count) == 0) {
+    made[count] =
+        testing::dense_spheres(count, 0.5e-3, 2e-3, Vec3::Zero(), Vec3(side, side, thickness), solid_fraction, 42, 1e-2);
+  }
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> gauss(0.0, 1e-3);
+  for (const auto& s : made[count]) {
+    sim.add_particle({.position = s.centre, .radius = s.radius, .velocity = Vec3(gauss(rng), gauss(rng), gauss(rng)),
+                      .angular_velocity = Vec3(gauss(rng), gauss(rng), gauss(rng))});
+  }
+  sim.create_bonds();
+  sim.set_timestep(sim.timestep_limits().recommended());
+  sim.run(10);  // frames and stored loads away from their initial values
+  return sim;
+}
+
+template <bool CheckFailure>
+void bond_kernel(benchmark::State& state) {
+  BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
+  const ParticleStore& p = sim.particles();
+  std::vector<BondKinematics> kinematics;
+  std::vector<bond::TimoshenkoBeam::state_type> states;
+  for (const auto& b : sim.bonds()) {
+    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.velocity()[b.i], p.velocity()[b.j],
+                          p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
+    states.push_back(b.state);
+  }
+  const bond::TimoshenkoBeam& law = sim.bond_law();
+  const double dt = sim.timestep();
+  for (auto _ : state) {
+    Vec3 sum = Vec3::Zero();
+    for (std::size_t b = 0; b < states.size(); ++b) {
+      sum += law.evaluate<CheckFailure>(kinematics[b], states[b], dt).torque_i;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(states.size()));
+  state.counters["bonds"] = static_cast<double>(states.size());
+  state.counters["state_bytes"] = static_cast<double>(sizeof(bond::TimoshenkoBeam::state_type));
+}
+
+// The law alone on precomputed kinematics: bond updates per second.
+void BM_BondKernel(benchmark::State& state) { bond_kernel<true>(state); }
+void BM_BondKernelNoFailureCheck(benchmark::State& state) { bond_kernel<false>(state); }
+
+// One full step of the bonded slab: neighbour upkeep, contacts between unbonded touching pairs, the
+// bond loop (kinematics gather, law, force scatter) and the integrator.
+void BM_BondedSlabStep(benchmark::State& state) {
+  BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    sim.step();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["bonds"] = static_cast<double>(sim.intact_bond_count());
+  state.counters["bonds_per_particle"] = static_cast<double>(sim.intact_bond_count()) / static_cast<double>(sim.particles().size());
+  state.counters["contacts"] = static_cast<double>(sim.contact_count());
+}
+
+}  // namespace
+
+BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
