@@ -76,7 +76,7 @@ TEST_CASE("chain cantilever: tip deflection P L^3/(3EI) + P L f_s/(G A)") {
   const double measured = c.sim.particles().position()[10].y();
   const double theory = p * c.length * c.length * c.length / (3 * c.ei) + p * c.length / c.shear_area_g;
   MESSAGE("11-sphere cantilever: tip deflection " << measured << " m, Timoshenko " << theory << " m (bending alone "
-                                                  << p * std::pow(c.length, 3) / (3 * c.ei) << " m)");
+                                                  << p * std::pow(c.length, 3) / (3 * c.ei) << " m); relative deviation " << measured / theory - 1);
   CHECK(measured == doctest::Approx(theory).epsilon(0.01));
 }
 
@@ -87,7 +87,8 @@ TEST_CASE("chain simply supported: central deflection P L^3/(48EI) + P L f_s/(4 
   settle(c.sim, p);
   const double measured = -c.sim.particles().position()[5].y();
   const double theory = p * std::pow(c.length, 3) / (48 * c.ei) + p * c.length / (4 * c.shear_area_g);
-  MESSAGE("11-sphere simply supported chain: central deflection " << measured << " m, Timoshenko " << theory << " m");
+  MESSAGE("11-sphere simply supported chain: central deflection " << measured << " m, Timoshenko " << theory
+                                                                 << " m; relative deviation " << measured / theory - 1);
   CHECK(measured == doctest::Approx(theory).epsilon(0.01));
 }
 
@@ -99,7 +100,7 @@ TEST_CASE("chain in tension and in torsion: delta = P L/(EA), phi = T L/(GJ)") {
     settle(c.sim, p);
     const double measured = c.sim.particles().position()[10].x() - c.length;
     const double theory = p * c.length / c.ea;
-    MESSAGE("axial: elongation " << measured << " m, P L/(EA) " << theory << " m");
+    MESSAGE("axial: elongation " << measured << " m, P L/(EA) " << theory << " m; relative deviation " << measured / theory - 1);
     CHECK(measured == doctest::Approx(theory).epsilon(0.005));
   }
   {
@@ -110,7 +111,7 @@ TEST_CASE("chain in tension and in torsion: delta = P L/(EA), phi = T L/(GJ)") {
     const Quaternion q = c.sim.particles().orientation()[10];
     const double measured = 2 * std::atan2(q.x(), q.w());
     const double theory = t * c.length / c.gj;
-    MESSAGE("torsion: twist " << measured << " rad, T L/(GJ) " << theory << " rad");
+    MESSAGE("torsion: twist " << measured << " rad, T L/(GJ) " << theory << " rad; relative deviation " << measured / theory - 1);
     CHECK(measured == doctest::Approx(theory).epsilon(0.005));
   }
 }
@@ -168,7 +169,8 @@ TEST_CASE("chain's first bending frequency: free vibration against the assembled
   const double beta = 1.8751040687;
   const double continuum = beta * beta * std::sqrt(c.ei / (m / (2 * r) * std::pow(c.length, 4)));
   MESSAGE(count << "-sphere cantilever: first bending frequency " << measured << " rad/s; eigen-analysis " << discrete
-                << " rad/s; continuum beam " << continuum << " rad/s");
+                << " rad/s (deviation " << measured / discrete - 1 << "); continuum beam " << continuum
+                << " rad/s (deviation " << measured / continuum - 1 << ")");
   CHECK(measured == doctest::Approx(discrete).epsilon(0.01));
   CHECK(measured == doctest::Approx(continuum).epsilon(0.05));
 }

@@ -186,6 +186,14 @@ TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside 
   CHECK(sim.damage_ratio(near) == 1.0);
   CHECK(sim.damage_ratio(before_it) == 0.0);
   CHECK(sim.damage_ratio([](const Vec3&) { return false; }) == 0.0);
+  // The same after the particles are stored in another order (before any step remaps the bonds).
+  std::vector<std::size_t> reverse(sim.particles().size());
+  for (std::size_t k = 0; k < reverse.size(); ++k) {
+    reverse[k] = reverse.size() - 1 - k;
+  }
+  sim.particles().permute(reverse);
+  CHECK(sim.damage_ratio(near) == 1.0);
+  CHECK(sim.damage_ratio(before_it) == 0.0);
 }
 
 TEST_CASE("a broken bond hands its pair to Hertz-Mindlin with a fresh history; the option lets it act on bonded pairs") {

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 using namespace breccia;
@@ -83,7 +84,7 @@ TEST_CASE("a full rigid tumble of a bonded pair and of a bonded triangle carries
   for (const Vec3& axis : {Vec3(0, 0, 1), Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(1, 2, 3)}) {
     for (const auto* shape : {&pair, &triangle}) {
       const auto [f, m] = tumble(*shape, axis, 4000);
-      MESSAGE((shape == &pair ? "pair" : "triangle") << ", 360 deg about (" << axis.transpose()
+      MESSAGE(std::string(shape == &pair ? "pair" : "triangle") << ", 360 deg about (" << axis.transpose()
                                                      << "): largest force / (force of a 1 um stretch) = " << f / reference
                                                      << ", largest torque / (that force x r) = " << m / (reference * r));
       CHECK(f < 1e-9 * reference);
@@ -221,4 +222,25 @@ TEST_CASE("swapping i and j in a bond gives identical trajectories") {
   CHECK(moved > 1e-7);
   CHECK(worst < 1e-10 * 2 * r);
   CHECK(worst_spin < 1e-8);
+}
+
+TEST_CASE("a bond created between moving particles is stress-free until they move; evaluations outside a step add nothing") {
+  const auto check = [](auto sim) {
+    sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .velocity = Vec3(0, -0.05, 0), .angular_velocity = Vec3(0, 0, 30)});
+    sim.add_particle({.position = Vec3(2 * r, 0, 0), .radius = r, .velocity = Vec3(0, 0.05, 0.02)});
+    REQUIRE(sim.create_bonds() == 1);
+    sim.set_timestep(0.2 * sim.timestep_limits().critical());
+    sim.evaluate_forces();
+    CHECK(sim.particles().force()[1].norm() == 0.0);
+    CHECK(sim.particles().torque()[0].norm() == 0.0);
+    sim.step();
+    sim.evaluate_forces();
+    const Vec3 once = sim.particles().force()[1];
+    sim.evaluate_forces();  // repeated: the same forces
+    CHECK(sim.particles().force()[1] == once);
+    CHECK(once.norm() > 0.0);
+  };
+  check(BondedSim(rock_table(), {}, bond::TimoshenkoBeam(rock_bond())));
+  check(Simulation<contact::HertzMindlin, bond::TimoshenkoBeam, drag::None, integrate::VelocityVerlet>(
+      rock_table(), {}, bond::TimoshenkoBeam(rock_bond())));
 }

@@ -95,6 +95,7 @@ class Simulation {
     std::uint32_t i;  ///< storage index of id_i
     std::uint32_t j;
     bool intact;
+    bool fresh;       ///< created since the last time step: its loads belong to the present positions
     typename Bond::state_type state;
   };
 
@@ -190,7 +191,7 @@ class Simulation {
       const BondCandidate candidate{x[i],        x[j],        radius[i], radius[j], mass[i],
                                     mass[j],     material[i], material[j], id[i],   id[j]};
       if (bond_.creates(candidate)) {
-        added.push_back({id[i], id[j], i, j, true, bond_.create(candidate)});
+        added.push_back({id[i], id[j], i, j, true, true, bond_.create(candidate)});
       }
     }
     const std::size_t count = added.size();
@@ -271,10 +272,11 @@ class Simulation {
   template <class Region>
   [[nodiscard]] double damage_ratio(Region&& inside) const {
     const auto x = particles_.position();
+    const std::vector<std::uint32_t> index_of = index_by_id();  // the bonds' indices may predate a reorder
     std::size_t total = 0;
     std::size_t broken = 0;
     for (const BondRecord& b : bonds_) {
-      if (inside(Vec3(0.5 * (x[b.i] + x[b.j])))) {
+      if (inside(Vec3(0.5 * (x[index_of[b.id_i]] + x[index_of[b.id_j]])))) {
         ++total;
         broken += b.intact ? 0 : 1;
       }
@@ -965,7 +967,15 @@ class Simulation {
       if (!b.intact) {
         continue;
       }
-      const BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+      // A bond's loads advance by the motion since they were last brought up to date: v dt when the
+      // particles drifted since, nothing when they did not (a bond created after the last step; with an
+      // integrator that drifts before the forces, any evaluation outside a step).
+      const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
+      const BondKinematics k = still ? BondKinematics{x[b.i], x[b.j], Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}
+                                     : BondKinematics{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+      if constexpr (Advance) {
+        b.fresh = false;
+      }
       typename Bond::state_type scratch;
       const BondForces f = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
       if (f.broken) {
