@@ -35,6 +35,16 @@ Vec12 kernel_product(const Beam::Coefficients& k, const Vec12& du) {
   return out;
 }
 
+// A random deformation of one step: metres for translations, radians for rotations.
+Vec12 random_du(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Vec12 du;
+  for (int c = 0; c < 12; ++c) {
+    du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
+  }
+  return du;
+}
+
 }  // namespace
 
 TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
@@ -43,13 +53,9 @@ TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
   const Beam::Coefficients k = sample_coefficients(law, phi);
   const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   double worst = 0.0;
   for (int trial = 0; trial < 1000; ++trial) {
-    Vec12 du;
-    for (int c = 0; c < 12; ++c) {
-      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);  // metres and radians of a typical step
-    }
+    const Vec12 du = random_du(rng);
     const Vec12 reference = K * du;
     worst = std::max(worst, (kernel_product(k, du) - reference).norm() / reference.norm());
   }
@@ -111,13 +117,9 @@ TEST_CASE("moment balance M_zi + M_zj + L F_yj = 0 and force balance for any du"
   const Beam::Coefficients k = sample_coefficients(law, phi);
   const double length = 2.4e-3;
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   double worst = 0.0;
   for (int trial = 0; trial < 1000; ++trial) {
-    Vec12 du;
-    for (int c = 0; c < 12; ++c) {
-      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
-    }
+    const Vec12 du = random_du(rng);
     const Vec12 f = kernel_product(k, du);
     const double scale = f.segment<3>(9).norm() + length * f.segment<3>(6).norm();
     worst = std::max({worst, std::abs(f(5) + f(11) + length * f(7)) / scale,
@@ -177,12 +179,8 @@ TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformatio
   const Beam::Coefficients k = sample_coefficients(law, phi);
   const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
   std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
-    Vec12 du;
-    for (int c = 0; c < 12; ++c) {
-      du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
-    }
+    const Vec12 du = random_du(rng);
     const Vec12 f = kernel_product(k, du);
     Beam::state_type s;
     s.k = k;
