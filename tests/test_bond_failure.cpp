@@ -161,7 +161,6 @@ TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside 
       weakest = b;
     }
   }
-  const double a = sim.bonds()[weakest].state.k.a;
   const double area = pi * r * r;
   // A load 2% above the weakest bond's strength, applied in steps of 1% up to it.
   const std::size_t load = sim.add_load({.id = 10});
@@ -171,7 +170,6 @@ TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside 
     sim.set_load(load, Vec3(0.01 * k * sim.bonds()[weakest].state.tensile_strength * area, 0, 0));
     sim.run(3000);
   }
-  (void)a;
   REQUIRE(sim.breaks().size() >= 1);
   const BondBreak first = sim.breaks()[0];
   CHECK(first.id_i == sim.bonds()[weakest].id_i);

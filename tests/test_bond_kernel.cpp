@@ -17,12 +17,14 @@ using Vec12 = Eigen::Matrix<double, 12, 1>;
 
 namespace {
 
-// A bond between spheres of 1 and 1.5 mm at 2.4 mm (Phi is then not small: shear matters).
-Beam::Coefficients sample_coefficients(const Beam& law, double& phi) {
-  const Beam::Section s = law.section(1e-3, 2.4e-3);
-  phi = s.phi;
-  return law.coefficients(s);
-}
+// The Table 2 bond between spheres of 1 and 1.5 mm at 2.4 mm (Phi is then not small: shear matters):
+// its coefficients and its 12 x 12 stiffness.
+struct Sample {
+  Beam law{rock_bond()};
+  double phi = law.section(1e-3, 2.4e-3).phi;
+  Beam::Coefficients k = law.coefficients(law.section(1e-3, 2.4e-3));
+  Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+};
 
 // K du from the kernel: the axial row a (du_xj - du_xi) and F_i = -F_j complete it.
 Vec12 kernel_product(const Beam::Coefficients& k, const Vec12& du) {
@@ -48,10 +50,9 @@ Vec12 random_du(std::mt19937_64& rng) {
 }  // namespace
 
 TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
-  const Beam law(rock_bond());
-  double phi = 0.0;
-  const Beam::Coefficients k = sample_coefficients(law, phi);
-  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  const Sample sample;
+  const Beam::Coefficients& k = sample.k;
+  const Eigen::Matrix<double, 12, 12>& K = sample.K;
   std::mt19937_64 rng(7);
   double worst = 0.0;
   for (int trial = 0; trial < 1000; ++trial) {
@@ -59,15 +60,14 @@ TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
     const Vec12 reference = K * du;
     worst = std::max(worst, (kernel_product(k, du) - reference).norm() / reference.norm());
   }
-  MESSAGE("largest relative difference kernel vs K du over 1000 draws: " << worst << " (Phi = " << phi << ")");
+  MESSAGE("largest relative difference kernel vs K du over 1000 draws: " << worst << " (Phi = " << sample.phi << ")");
   CHECK(worst < 1e-12);
 }
 
 TEST_CASE("K is symmetric with exactly six zero modes, the rigid motions") {
-  const Beam law(rock_bond());
-  double phi = 0.0;
-  const Beam::Coefficients k = sample_coefficients(law, phi);
-  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  const Sample sample;
+  const Beam::Coefficients& k = sample.k;
+  const Eigen::Matrix<double, 12, 12>& K = sample.K;
   CHECK((K - K.transpose()).norm() == 0.0);
   // Scale rotations by L so that all entries are of one size before judging "zero".
   const double length = 2.4e-3;
@@ -112,9 +112,8 @@ TEST_CASE("K is symmetric with exactly six zero modes, the rigid motions") {
 }
 
 TEST_CASE("moment balance M_zi + M_zj + L F_yj = 0 and force balance for any du") {
-  const Beam law(rock_bond());
-  double phi = 0.0;
-  const Beam::Coefficients k = sample_coefficients(law, phi);
+  const Sample sample;
+  const Beam::Coefficients& k = sample.k;
   const double length = 2.4e-3;
   std::mt19937_64 rng(11);
   double worst = 0.0;
@@ -174,10 +173,9 @@ TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + P
 }
 
 TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformation from rest") {
-  const Beam law(rock_bond());
-  double phi = 0.0;
-  const Beam::Coefficients k = sample_coefficients(law, phi);
-  const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
+  const Sample sample;
+  const Beam::Coefficients& k = sample.k;
+  const Eigen::Matrix<double, 12, 12>& K = sample.K;
   std::mt19937_64 rng(3);
   for (int trial = 0; trial < 20; ++trial) {
     const Vec12 du = random_du(rng);
@@ -187,7 +185,7 @@ TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformatio
     s.force = f.segment<3>(6);
     s.moment_i = f.segment<3>(3);
     s.moment_j = f.segment<3>(9);
-    CHECK(law.strain_energy(s) == doctest::Approx(0.5 * du.dot(K * du)).epsilon(1e-10));
+    CHECK(sample.law.strain_energy(s) == doctest::Approx(0.5 * du.dot(K * du)).epsilon(1e-10));
   }
 }
 

@@ -13,6 +13,7 @@
 #include "breccia/core/material.hpp"
 #include "breccia/core/types.hpp"
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -169,6 +170,19 @@ class ParticleStore {
       }
     }
     return size();
+  }
+
+  /// Storage index of every id, as a table indexed by id (ids not present map to ~0). O(n).
+  [[nodiscard]] std::vector<std::uint32_t> index_by_id() const {
+    ParticleId largest = 0;
+    for (const ParticleId value : id_) {
+      largest = std::max(largest, value);
+    }
+    std::vector<std::uint32_t> index_of(id_.empty() ? 0 : static_cast<std::size_t>(largest) + 1, ~std::uint32_t{0});
+    for (std::size_t a = 0; a < id_.size(); ++a) {
+      index_of[id_[a]] = static_cast<std::uint32_t>(a);
+    }
+    return index_of;
   }
 
   /// Incremented by every change of particle count, radius, mass or order.

@@ -226,10 +226,7 @@ class Simulation {
     if (index == particles_.size()) {
       throw InputError("breccia: load on particle id " + std::to_string(load.id) + ": there is no particle with that id");
     }
-    for (int k = 0; k < 3; ++k) {
-      require_finite("load force[" + std::to_string(k) + "]", load.force[k]);
-      require_finite("load torque[" + std::to_string(k) + "]", load.torque[k]);
-    }
+    check_load(load.force, load.torque);
     loads_.push_back(load);
     load_index_.push_back(static_cast<std::uint32_t>(index));
     forces_current_ = false;
@@ -238,10 +235,7 @@ class Simulation {
   /// Changes load k's force and torque.
   void set_load(std::size_t k, const Vec3& force, const Vec3& torque = Vec3::Zero()) {
     PointLoad& load = loads_.at(k);
-    for (int c = 0; c < 3; ++c) {
-      require_finite("load force[" + std::to_string(c) + "]", force[c]);
-      require_finite("load torque[" + std::to_string(c) + "]", torque[c]);
-    }
+    check_load(force, torque);
     load.force = force;
     load.torque = torque;
     forces_current_ = false;
@@ -272,7 +266,7 @@ class Simulation {
   template <class Region>
   [[nodiscard]] double damage_ratio(Region&& inside) const {
     const auto x = particles_.position();
-    const std::vector<std::uint32_t> index_of = index_by_id();  // the bonds' indices may predate a reorder
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();  // the bonds' indices may predate a reorder
     std::size_t total = 0;
     std::size_t broken = 0;
     for (const BondRecord& b : bonds_) {
@@ -670,32 +664,25 @@ class Simulation {
     built_version_ = particles_.structure_version();
   }
 
-  /// Storage index of every particle id (ids never seen map to ~0).
-  [[nodiscard]] std::vector<std::uint32_t> index_by_id() const {
-    const auto id = particles_.id();
-    ParticleId largest = 0;
-    for (const ParticleId value : id) {
-      largest = std::max(largest, value);
-    }
-    std::vector<std::uint32_t> index_of(id.empty() ? 0 : static_cast<std::size_t>(largest) + 1, ~std::uint32_t{0});
-    for (std::size_t a = 0; a < id.size(); ++a) {
-      index_of[id[a]] = static_cast<std::uint32_t>(a);
-    }
-    return index_of;
-  }
-
   /// Storage indices of the bonds' and loads' particles after the particles were added to or reordered.
   void remap_indices() {
     if (bonds_.empty() && loads_.empty()) {
       return;
     }
-    const std::vector<std::uint32_t> index_of = index_by_id();
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();
     for (BondRecord& b : bonds_) {
       b.i = index_of[b.id_i];
       b.j = index_of[b.id_j];
     }
     for (std::size_t k = 0; k < loads_.size(); ++k) {
       load_index_[k] = index_of[loads_[k].id];
+    }
+  }
+
+  static void check_load(const Vec3& force, const Vec3& torque) {
+    for (int c = 0; c < 3; ++c) {
+      require_finite("load force[" + std::to_string(c) + "]", force[c]);
+      require_finite("load torque[" + std::to_string(c) + "]", torque[c]);
     }
   }
 
@@ -719,7 +706,7 @@ class Simulation {
     std::vector<double> translational(n, 0.0);
     std::vector<double> rotational(n, 0.0);
     std::vector<double> factor(n, 1.0);
-    const std::vector<std::uint32_t> index_of = index_by_id();
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();
     for (const BondRecord& b : bonds_) {
       if (!b.intact) {
         continue;

@@ -28,15 +28,7 @@ template <class Sim>
   const ParticleStore& particles = sim.particles();
   UnstructuredGrid grid;
   grid.set_points(particles.position());
-  // Storage index of every id (indices held by the bonds may be stale after a reorder).
-  std::vector<std::uint32_t> index_of;
-  for (std::size_t a = 0; a < particles.size(); ++a) {
-    const ParticleId id = particles.id()[a];
-    if (id >= index_of.size()) {
-      index_of.resize(static_cast<std::size_t>(id) + 1, ~std::uint32_t{0});
-    }
-    index_of[id] = static_cast<std::uint32_t>(a);
-  }
+  const std::vector<std::uint32_t> index_of = particles.index_by_id();  // bond indices may predate a reorder
   const auto bonds = sim.bonds();
   std::vector<std::uint8_t> intact;
   std::vector<std::uint32_t> id_i;
