@@ -958,8 +958,13 @@ class Simulation {
       // particles drifted since, nothing when they did not (a bond created after the last step; with an
       // integrator that drifts before the forces, any evaluation outside a step).
       const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-      const BondKinematics k = still ? BondKinematics{x[b.i], x[b.j], Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}
-                                     : BondKinematics{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+      BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+      if (still) {
+        k.velocity_i.setZero();
+        k.velocity_j.setZero();
+        k.angular_velocity_i.setZero();
+        k.angular_velocity_j.setZero();
+      }
       if constexpr (Advance) {
         b.fresh = false;
       }
