@@ -1,0 +1,183 @@
+// The specimen generator: porosity reached, radii uniform by number (Kolmogorov-Smirnov), no overlap
+// above 1 % of the smaller radius (checked pair by pair, independently of the packer's own cell grid),
+// everything inside the container, same seed -> same packing, holes clear, bad input named.
+#include "breccia/core/error.hpp"
+#include "breccia/specimen/packing.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+using namespace breccia;
+using namespace breccia::specimen;
+
+namespace {
+
+struct Check {
+  double porosity;
+  double max_pair_overlap;  // / smaller radius, over every pair
+  double max_wall_overlap;  // / radius
+  double ks;                // Kolmogorov-Smirnov statistic of the radii against U[r_min, r_max]
+};
+
+template <class Shape>
+Check check(const std::vector<Sphere>& s, const Shape& shape, double r_min, double r_max) {
+  Check c{};
+  double solid = 0.0;
+  for (const Sphere& a : s) {
+    solid += 4.0 / 3.0 * std::numbers::pi * std::pow(a.radius, 3);
+    shape.walls(a.centre, a.radius, [&](double overlap, const Vec3&) {
+      c.max_wall_overlap = std::max(c.max_wall_overlap, overlap / a.radius);
+    });
+  }
+  c.porosity = 1.0 - solid / shape.volume();
+  for (std::size_t a = 0; a < s.size(); ++a) {
+    for (std::size_t b = a + 1; b < s.size(); ++b) {
+      const double overlap = s[a].radius + s[b].radius - (s[a].centre - s[b].centre).norm();
+      c.max_pair_overlap = std::max(c.max_pair_overlap, overlap / std::min(s[a].radius, s[b].radius));
+    }
+  }
+  std::vector<double> r;
+  for (const Sphere& a : s) {
+    r.push_back(a.radius);
+  }
+  std::sort(r.begin(), r.end());
+  const double n = static_cast<double>(r.size());
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const double cdf = (r[k] - r_min) / (r_max - r_min);
+    c.ks = std::max({c.ks, std::abs(static_cast<double>(k + 1) / n - cdf), std::abs(cdf - static_cast<double>(k) / n)});
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("a slab packed to porosity 0.42: porosity, overlaps, radii uniform, floaters gone") {
+  // The study's thickness, a smaller square (the full 300 mm slab, which reaches 0.397, is packed by
+  // examples/pack_specimen; smaller squares have more wall per volume and jam at a lower density).
+  const Box box(Vec3(0, 0, 0), Vec3(0.08, 0.08, 0.01));
+  PackingParameters p;
+  p.porosity = 0.42;
+  p.seed = 7;
+  const Packing pk = pack(box, p);
+  const Check c = check(pk.spheres, box, p.min_radius, p.max_radius);
+  const double ks_critical = 1.36 / std::sqrt(static_cast<double>(pk.spheres.size()));  // 5 % level
+  std::printf("slab 80 x 80 x 10 mm: %zu spheres (%zu floaters removed), porosity %.4f, largest overlap %.4f (pairs) "
+              "%.4f (walls), KS D = %.4f (5%% critical %.4f), coordination %.2f touching, %.2f bonding, %.1f s\n",
+              pk.spheres.size(), pk.report.floaters_removed, c.porosity, c.max_pair_overlap, c.max_wall_overlap, c.ks,
+              ks_critical, pk.report.coordination_touching, pk.report.coordination_bonding, pk.report.seconds);
+  // The draw stops as soon as the solid volume reaches 1 - n; removing floaters then adds their volume
+  // to the pores.
+  const double one_sphere = 4.0 / 3.0 * std::numbers::pi * std::pow(p.max_radius, 3) / box.volume();
+  CHECK(c.porosity > p.porosity - one_sphere);
+  CHECK(c.porosity < p.porosity + static_cast<double>(pk.report.floaters_removed) * one_sphere);
+  CHECK(pk.report.floaters_removed < pk.spheres.size() / 100);
+  CHECK(pk.report.porosity == doctest::Approx(c.porosity).epsilon(1e-12));
+  CHECK(c.max_pair_overlap < 0.01);
+  CHECK(c.max_wall_overlap < 0.01);
+  CHECK(pk.report.max_overlap == doctest::Approx(std::max(c.max_pair_overlap, c.max_wall_overlap)).epsilon(1e-9));
+  CHECK(c.ks < ks_critical);
+  // No floater left: every sphere has a neighbour within the bonding reach.
+  for (std::size_t a = 0; a < pk.spheres.size(); a += 7) {
+    bool linked = false;
+    for (std::size_t b = 0; b < pk.spheres.size() && !linked; ++b) {
+      linked = b != a && (pk.spheres[a].centre - pk.spheres[b].centre).norm() <
+                             1.1 * (pk.spheres[a].radius + pk.spheres[b].radius);
+    }
+    REQUIRE(linked);
+  }
+  CHECK(pk.report.coordination_bonding > 6.0);
+}
+
+TEST_CASE("a cylinder packed: inside its wall, porosity and overlaps") {
+  const Cylinder cyl(Vec3(0.01, -0.02, 0.005), 0.015, 0.03);
+  PackingParameters p;
+  p.porosity = 0.40;
+  p.seed = 3;
+  const Packing pk = pack(cyl, p);
+  const Check c = check(pk.spheres, cyl, p.min_radius, p.max_radius);
+  std::printf("cylinder Phi 30 x 30 mm: %zu spheres, porosity %.4f, largest overlap %.4f (pairs) %.4f (walls), KS D = %.4f\n",
+              pk.spheres.size(), c.porosity, c.max_pair_overlap, c.max_wall_overlap, c.ks);
+  CHECK(c.porosity == doctest::Approx(p.porosity).epsilon(5e-3));
+  CHECK(c.max_pair_overlap < 0.01);
+  CHECK(c.max_wall_overlap < 0.01);
+  CHECK(c.ks < 1.36 / std::sqrt(static_cast<double>(pk.spheres.size())));
+}
+
+TEST_CASE("the same seed gives the same packing; another seed another") {
+  const Box box(Vec3(0, 0, 0), Vec3(0.03, 0.03, 0.01));
+  PackingParameters p;
+  p.porosity = 0.46;
+  p.seed = 11;
+  const Packing a = pack(box, p), b = pack(box, p);
+  REQUIRE(a.spheres.size() == b.spheres.size());
+  for (std::size_t k = 0; k < a.spheres.size(); ++k) {
+    REQUIRE(a.spheres[k].centre == b.spheres[k].centre);
+    REQUIRE(a.spheres[k].radius == b.spheres[k].radius);
+  }
+  p.seed = 12;
+  const Packing c = pack(box, p);
+  CHECK((c.spheres.size() != a.spheres.size() || c.spheres[0].centre != a.spheres[0].centre));
+}
+
+TEST_CASE("holes carved through the thickness are clear of solid; the rest is untouched") {
+  const Box box(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01));
+  PackingParameters p;
+  p.porosity = 0.45;
+  Packing pk = pack(box, p);
+  const std::vector<Sphere> before = pk.spheres;
+  const std::vector<Hole> holes{{0.02, 0.03, 0.005}, {0.042, 0.03, 0.008}};
+  const std::size_t removed = carve_holes(pk.spheres, holes);
+  CHECK(removed == before.size() - pk.spheres.size());
+  std::size_t expected = 0;
+  for (const Sphere& s : before) {
+    bool inside = false;
+    for (const Hole& h : holes) {
+      inside = inside || std::hypot(s.centre.x() - h.x, s.centre.y() - h.y) < h.radius + s.radius;
+    }
+    expected += inside ? 1 : 0;
+  }
+  CHECK(removed == expected);
+  // The solid removed is about (1 - n) of the region the holes clear (hole radius plus a mean radius).
+  double removed_volume = 0.0;
+  for (const Sphere& s : before) {
+    removed_volume += 4.0 / 3.0 * std::numbers::pi * std::pow(s.radius, 3);
+  }
+  for (const Sphere& s : pk.spheres) {
+    removed_volume -= 4.0 / 3.0 * std::numbers::pi * std::pow(s.radius, 3);
+  }
+  CHECK(removed_volume > 0.0);
+  for (const Sphere& s : pk.spheres) {
+    for (const Hole& h : holes) {
+      REQUIRE(std::hypot(s.centre.x() - h.x, s.centre.y() - h.y) >= h.radius + s.radius);
+    }
+  }
+}
+
+TEST_CASE("bad packing input is named, with its value and range") {
+  const Box box(Vec3(0, 0, 0), Vec3(0.03, 0.03, 0.01));
+  PackingParameters p;
+  p.porosity = 0.95;
+  CHECK_THROWS_WITH_AS((void)pack(box, p), doctest::Contains("PackingParameters.porosity = 0.95"), InputError);
+  p = PackingParameters{};
+  p.max_radius = 0.2e-3;
+  CHECK_THROWS_WITH_AS((void)pack(box, p), doctest::Contains("PackingParameters.max_radius"), InputError);
+  p = PackingParameters{};
+  p.max_radius = 6e-3;
+  CHECK_THROWS_WITH_AS((void)pack(box, p), doctest::Contains("does not fit"), InputError);
+  CHECK_THROWS_WITH_AS(Box(Vec3(0, 0, 0), Vec3(0.03, 0.0, 0.01)), doctest::Contains("Box size along axis 1"), InputError);
+  CHECK_THROWS_WITH_AS(Cylinder(Vec3(0, 0, 0), -1.0, 0.01), doctest::Contains("Cylinder radius"), InputError);
+  const std::vector<Sphere> none;
+  std::vector<Sphere> s = none;
+  const std::vector<Hole> bad{{0.0, 0.0, 0.0}};
+  CHECK_THROWS_WITH_AS(carve_holes(s, bad), doctest::Contains("Hole[0].radius"), InputError);
+  // A density the container cannot reach: the message says so and what to change.
+  p = PackingParameters{};
+  p.porosity = 0.31;
+  p.max_iterations = 3000;
+  CHECK_THROWS_WITH_AS((void)pack(box, p), doctest::Contains("choose a larger porosity"), InputError);
+}
