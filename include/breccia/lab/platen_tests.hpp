@@ -1,0 +1,284 @@
+#ifndef BRECCIA_LAB_PLATEN_TESTS_HPP
+#define BRECCIA_LAB_PLATEN_TESTS_HPP
+
+/// The virtual laboratory's two tests, both a specimen squeezed between two rigid loading plates:
+///
+/// - uniaxial compression of an upright cylinder (the study: Phi 100 x 200 mm): plates normal to z;
+///   stress = mean plate force / initial cross-section, axial strain = plate closure / initial height;
+///   UCS = peak stress; Young's modulus E = least-squares slope of stress against axial strain over
+///   the rising branch between 30 % and 70 % of the peak (ISRM's "average modulus of the linear
+///   portion"); Poisson's ratio = slope of lateral extension against axial shortening over the same points, the
+///   lateral strain being the least-squares radial strain u_r = eps_lat r of the particles of the
+///   middle half of the height.
+/// - Brazilian test of a disc (the study: Phi 50 x 25 mm, axis z): plates normal to x press on two
+///   opposite generators; tensile strength sigma_t = 2 P / (pi D t) at the peak force P (ISRM 1978).
+///
+/// The plates close at `closing_speed` (each moves at half of it, so the loading is symmetric); the
+/// speed is ramped up over the first `ramp_time` so that the start sends no stress wave through
+/// the specimen. A run stops when the load has fallen below `stop_fraction` of its peak, or at
+/// `max_strain`.
+///
+/// Quasi-static loading is what the tests measure, and a run's cost grows with the number of time
+/// steps. Two explicit, documented speed-ups are offered, both off by default:
+///   density_scale f > 1  multiplies the particle density (mass scaling: the step grows by sqrt f);
+///   the plates' speed, if raised, shortens the run in proportion.
+/// Both make the specimen's inertia matter more; tests/test_lab.cpp measures what they change.
+
+#include "breccia/lab/rock.hpp"
+#include "breccia/specimen/shapes.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace breccia::lab {
+
+struct LoadingParameters {
+  double closing_speed = 0.1;      ///< m/s, the study's loading rate; > 0
+  double ramp_time = -1.0;         ///< s; < 0: four times the time a P wave takes to cross the specimen
+  double density_scale = 1.0;      ///< mass scaling factor, >= 1
+  double global_damping = 0.0;     ///< Cundall's damping alpha in [0, 1) (0: none, as in the study)
+  double timestep_fraction = 0.2;  ///< of the critical step, in (0, 1]; see the file comment
+  double stop_fraction = 0.7;      ///< stop once the load is below this fraction of its peak, in (0, 1)
+  double max_strain = 0.02;        ///< stop at this plate closure / specimen size, > 0
+  std::size_t sample_every = 20;   ///< steps between samples of the curve, >= 1
+};
+
+/// One point of a test's curve.
+struct LoadSample {
+  double time = 0.0;            ///< s
+  double closure = 0.0;         ///< plate closure (m)
+  double strain = 0.0;          ///< closure / initial plate separation
+  double force = 0.0;           ///< mean of the two plates' normal forces (N)
+  double stress = 0.0;          ///< UCS: force / area; Brazilian: 2 P / (pi D t) (Pa)
+  double lateral_strain = 0.0;  ///< UCS: radial strain of the middle half (extension positive); else 0
+  std::size_t broken = 0;       ///< bonds broken so far
+};
+
+struct TestResult {
+  std::vector<LoadSample> curve;
+  double peak_stress = 0.0;          ///< UCS or tensile strength (Pa)
+  double peak_strain = 0.0;
+  double youngs_modulus = 0.0;       ///< UCS only (Pa); 0 when too few points lie in the window
+  double poisson_ratio = 0.0;        ///< UCS only
+  std::size_t particles = 0;
+  std::size_t bonds = 0;
+  std::size_t breaks_at_peak = 0;
+  std::size_t tensile_breaks_at_peak = 0;  ///< of those, tension failures
+  std::size_t shear_breaks_at_peak = 0;
+  std::size_t compressive_breaks_at_peak = 0;
+  std::size_t steps = 0;
+  double timestep = 0.0;             ///< s
+  double seconds = 0.0;              ///< wall time of the loading
+  std::string stopped_because;
+  /// Fraction of tension failures among the breaks up to the peak (0.5 when there were none).
+  [[nodiscard]] double tensile_fraction_at_peak() const noexcept {
+    return breaks_at_peak == 0 ? 0.5
+                               : static_cast<double>(tensile_breaks_at_peak) / static_cast<double>(breaks_at_peak);
+  }
+};
+
+/// Called after each sample: observe(simulation, sample).
+using TestObserver = std::function<void(const RockSimulation&, const LoadSample&)>;
+
+namespace detail {
+
+inline void validate(const LoadingParameters& p) {
+  require_positive("LoadingParameters.closing_speed", p.closing_speed);
+  require_finite("LoadingParameters.ramp_time", p.ramp_time);
+  require_in_range("LoadingParameters.density_scale", p.density_scale, 1.0, 1e12, true, true);
+  require_in_range("LoadingParameters.global_damping", p.global_damping, 0.0, 1.0, true, false);
+  require_in_range("LoadingParameters.timestep_fraction", p.timestep_fraction, 0.0, 1.0, false, true);
+  require_in_range("LoadingParameters.stop_fraction", p.stop_fraction, 0.0, 1.0, false, false);
+  require_positive("LoadingParameters.max_strain", p.max_strain);
+  require_positive("LoadingParameters.sample_every", static_cast<double>(p.sample_every));
+}
+
+/// Least-squares slope of y against x.
+[[nodiscard]] inline double slope(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    sx += x[k];
+    sy += y[k];
+    sxx += x[k] * x[k];
+    sxy += x[k] * y[k];
+  }
+  const double d = n * sxx - sx * sx;
+  return d > 0.0 ? (n * sxy - sx * sy) / d : 0.0;
+}
+
+/// Squeezes the specimen between two plates normal to axis `axis`; `stress_of(force)` turns the mean
+/// plate force into the reported stress; `lateral(sim)` gives the lateral strain (or 0).
+template <class Lateral>
+TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, const LoadingParameters& p,
+                       Lateral&& lateral, const TestObserver& observe) {
+  const auto x = sim.particles().position();
+  const auto r = sim.particles().radius();
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t a = 0; a < sim.particles().size(); ++a) {
+    lo = std::min(lo, x[a][axis] - r[a]);
+    hi = std::max(hi, x[a][axis] + r[a]);
+  }
+  const double gap0 = hi - lo;
+  const Vec3 along = Vec3::Unit(axis);
+  Vec3 p_lo = Vec3::Zero(), p_hi = Vec3::Zero();
+  p_lo[axis] = lo;
+  p_hi[axis] = hi;
+  const std::size_t bottom = sim.add_wall(PlaneWall::moving(p_lo, along, plate_material, Vec3::Zero()));
+  const std::size_t top = sim.add_wall(PlaneWall::moving(p_hi, -along, plate_material, Vec3::Zero()));
+  sim.set_expected_impact_speed(p.closing_speed);
+  const double dt = p.timestep_fraction * sim.timestep_limits().critical();
+  sim.set_timestep(dt);
+
+  // P-wave time across the specimen, for the default ramp: c = sqrt(E_b / rho) is an upper bound of
+  // the bonded medium's wave speed.
+  const Material& rock = sim.materials()[rock_material];
+  const double wave_speed = std::sqrt(sim.bond_law().parameters().youngs_modulus / rock.density);
+  const double ramp = p.ramp_time >= 0.0 ? p.ramp_time : 4.0 * gap0 / wave_speed;
+
+  TestResult result;
+  result.particles = sim.particles().size();
+  result.bonds = sim.bonds().size();
+  result.timestep = dt;
+  const auto started = std::chrono::steady_clock::now();
+  double peak = 0.0;
+  std::size_t peak_breaks = 0;
+  while (true) {
+    const double t = sim.time();
+    const double speed = 0.5 * p.closing_speed * std::min(1.0, ramp > 0.0 ? t / ramp : 1.0);
+    sim.walls()[bottom].set_velocity(speed * along);
+    sim.walls()[top].set_velocity(-speed * along);
+    sim.run(p.sample_every);
+    result.steps += p.sample_every;
+    LoadSample s;
+    s.time = sim.time();
+    s.closure = (sim.walls()[bottom].displacement() - sim.walls()[top].displacement()).dot(along);
+    s.strain = s.closure / gap0;
+    s.force = 0.5 * (sim.walls()[bottom].normal_force() + sim.walls()[top].normal_force());
+    s.stress = s.force * stress_per_newton;
+    s.lateral_strain = lateral(sim);
+    s.broken = sim.breaks().size();
+    result.curve.push_back(s);
+    if (s.stress > peak) {
+      peak = s.stress;
+      result.peak_stress = s.stress;
+      result.peak_strain = s.strain;
+      peak_breaks = s.broken;
+    }
+    if (observe) {
+      observe(sim, s);
+    }
+    if (peak > 0.0 && s.stress < p.stop_fraction * peak && s.broken > 0) {
+      result.stopped_because = "the load fell below " + breccia::detail::format_number(p.stop_fraction) +
+                               " of its peak";
+      break;
+    }
+    if (s.strain >= p.max_strain) {
+      result.stopped_because = "the strain reached LoadingParameters.max_strain = " +
+                               breccia::detail::format_number(p.max_strain);
+      break;
+    }
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const auto breaks = sim.breaks();
+  result.breaks_at_peak = peak_breaks;
+  for (std::size_t k = 0; k < peak_breaks; ++k) {
+    switch (static_cast<bond::BeamFailure>(breaks[k].mode)) {
+      case bond::BeamFailure::tension: ++result.tensile_breaks_at_peak; break;
+      case bond::BeamFailure::shear: ++result.shear_breaks_at_peak; break;
+      case bond::BeamFailure::compression: ++result.compressive_breaks_at_peak; break;
+      default: break;
+    }
+  }
+  // Moduli over the rising branch between 30 % and 70 % of the peak.
+  std::vector<double> strain, stress, lat;
+  for (const LoadSample& s : result.curve) {
+    if (s.strain > result.peak_strain) {
+      break;
+    }
+    if (s.stress >= 0.3 * result.peak_stress && s.stress <= 0.7 * result.peak_stress) {
+      strain.push_back(s.strain);
+      stress.push_back(s.stress);
+      lat.push_back(s.lateral_strain);
+    }
+  }
+  if (strain.size() >= 3) {
+    result.youngs_modulus = slope(strain, stress);
+    result.poisson_ratio = slope(strain, lat);
+  }
+  return result;
+}
+
+}  // namespace detail
+
+/// Uniaxial compression of a bonded cylinder (made from a packing of `shape`, axis z). The simulation
+/// is made here; pass `keep` to receive it after the test (for pictures and output).
+inline TestResult uniaxial_compression(std::span<const specimen::Sphere> spheres, const specimen::Cylinder& shape,
+                                       const RockParameters& rock, const LoadingParameters& loading,
+                                       const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr) {
+  detail::validate(loading);
+  RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
+  const double area = std::numbers::pi * shape.radius() * shape.radius();
+  // Initial radial position and height of each particle, by id.
+  const std::size_t n = sim.particles().size();
+  std::vector<double> rho0(n, 0.0);
+  std::vector<char> middle(n, 0);
+  const Vec3 axis_point = shape.base_centre();
+  {
+    const auto x = sim.particles().position();
+    const auto id = sim.particles().id();
+    for (std::size_t a = 0; a < n; ++a) {
+      const double h = (x[a].z() - axis_point.z()) / shape.height();
+      rho0[id[a]] = std::hypot(x[a].x() - axis_point.x(), x[a].y() - axis_point.y());
+      middle[id[a]] = h > 0.25 && h < 0.75 ? 1 : 0;
+    }
+  }
+  const auto lateral = [&](const RockSimulation& s) {
+    const auto x = s.particles().position();
+    const auto id = s.particles().id();
+    double num = 0.0, den = 0.0;
+    for (std::size_t a = 0; a < s.particles().size(); ++a) {
+      if (middle[id[a]] == 0) {
+        continue;
+      }
+      const double rho = std::hypot(x[a].x() - axis_point.x(), x[a].y() - axis_point.y());
+      num += (rho - rho0[id[a]]) * rho0[id[a]];
+      den += rho0[id[a]] * rho0[id[a]];
+    }
+    return den > 0.0 ? num / den : 0.0;
+  };
+  TestResult result = detail::platen_test(sim, 2, 1.0 / area, loading, lateral, observe);
+  if (keep != nullptr) {
+    keep->emplace(std::move(sim));
+  }
+  return result;
+}
+
+/// Brazilian test of a bonded disc (made from a packing of `shape`, axis z), plates normal to x.
+inline TestResult brazilian(std::span<const specimen::Sphere> spheres, const specimen::Cylinder& shape,
+                            const RockParameters& rock, const LoadingParameters& loading,
+                            const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr) {
+  detail::validate(loading);
+  RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
+  const double per_newton = 2.0 / (std::numbers::pi * 2.0 * shape.radius() * shape.height());
+  TestResult result =
+      detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return 0.0; }, observe);
+  result.poisson_ratio = 0.0;
+  result.youngs_modulus = 0.0;
+  if (keep != nullptr) {
+    keep->emplace(std::move(sim));
+  }
+  return result;
+}
+
+}  // namespace breccia::lab
+
+#endif  // BRECCIA_LAB_PLATEN_TESTS_HPP

@@ -1,0 +1,147 @@
+#ifndef BRECCIA_LAB_ROCK_HPP
+#define BRECCIA_LAB_ROCK_HPP
+
+/// A bonded-particle rock: the particle material, the bond law's parameters, and the loading plates
+/// of the virtual laboratory, with the study's two parameter sets (its Tables 2 and 4), and the step
+/// that turns a packing into a bonded simulation.
+
+#include "breccia/bond/timoshenko_beam.hpp"
+#include "breccia/contact/hertz_mindlin.hpp"
+#include "breccia/core/material.hpp"
+#include "breccia/core/simulation.hpp"
+#include "breccia/drag/none.hpp"
+#include "breccia/fluid/none.hpp"
+#include "breccia/integrate/symplectic_euler.hpp"
+#include "breccia/specimen/packing.hpp"
+
+#include <algorithm>
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace breccia::lab {
+
+struct RockParameters {
+  Material particle;              ///< the particles' bulk properties and particle-particle coefficients
+  Material plate;                 ///< the loading plates
+  Interaction particle_plate;     ///< coefficients of particle-plate contacts
+  bond::TimoshenkoBeamParameters bond;
+  double min_radius = 0.5e-3;     ///< particle radii, uniform by number (m)
+  double max_radius = 2.0e-3;
+};
+
+/// The study's Table 2 (the rock of its verification case; it reports UCS 45.67 MPa, T 5.06 MPa and
+/// E 15.86 GPa for it against the laboratory's 45.24, 5.12 and 15.64 of its Table 1).
+[[nodiscard]] inline RockParameters study_table2() {
+  RockParameters rock;
+  rock.particle = Material{.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2500.0,
+                           .restitution = 0.5, .sliding_friction = 0.5, .rolling_friction = 0.5};
+  rock.plate = Material{.name = "plate", .youngs_modulus = 200e9, .poisson_ratio = 0.3, .density = 7850.0,
+                        .restitution = 1e-4, .sliding_friction = 1.0, .rolling_friction = 0.0};
+  rock.particle_plate = Interaction{.restitution = 1e-4, .sliding_friction = 1.0, .rolling_friction = 0.0};
+  rock.bond.youngs_modulus = 22.5e9;
+  rock.bond.poisson_ratio = 0.2;
+  rock.bond.compressive_strength = 320e6;
+  rock.bond.tensile_strength = 67.5e6;
+  rock.bond.shear_strength = 67.5e6;
+  rock.bond.compressive_cv = rock.bond.tensile_cv = rock.bond.shear_cv = 0.0;
+  rock.bond.contact_radius_multiplier = 1.1;
+  rock.bond.radius_multiplier = 1.0;
+  return rock;
+}
+
+/// The study's second rock: Table 2's particles with Table 4's bonds (the study calibrated them to
+/// UCS 152 MPa, T 18.54 MPa and E 39.99 GPa, after Cheng et al. 2020).
+[[nodiscard]] inline RockParameters study_table4() {
+  RockParameters rock = study_table2();
+  rock.bond.youngs_modulus = 57e9;
+  rock.bond.poisson_ratio = 0.2;
+  rock.bond.compressive_strength = 1000e6;
+  rock.bond.tensile_strength = 230e6;
+  rock.bond.shear_strength = 230e6;
+  return rock;
+}
+
+/// The simulation every laboratory test and example of the study uses: Hertz-Mindlin contacts,
+/// Timoshenko-beam bonds, symplectic Euler.
+using RockSimulation =
+    Simulation<contact::HertzMindlin, bond::TimoshenkoBeam, drag::None, integrate::SymplecticEuler, fluid::None>;
+
+/// Material indices in a RockSimulation made by make_rock_simulation.
+inline constexpr MaterialIndex rock_material = 0;
+inline constexpr MaterialIndex plate_material = 1;
+
+/// A simulation holding the spheres as rock particles, bonded (every pair within lambda_c (R_i + R_j),
+/// stress-free). density_scale multiplies the particle density (mass scaling; 1: none).
+[[nodiscard]] inline RockSimulation make_rock_simulation(std::span<const specimen::Sphere> spheres,
+                                                         const RockParameters& rock, double density_scale = 1.0,
+                                                         double global_damping = 0.0) {
+  require_in_range("density_scale", density_scale, 1.0, 1e12, true, true);
+  MaterialTable materials;
+  Material particle = rock.particle;
+  particle.density *= density_scale;
+  materials.add(particle);
+  materials.add(rock.plate);
+  materials.set_interaction(rock_material, plate_material, rock.particle_plate);
+  RockSimulation sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), drag::None{},
+                     integrate::SymplecticEuler(global_damping));
+  for (const specimen::Sphere& s : spheres) {
+    sim.add_particle(ParticleInit{.position = s.centre, .radius = s.radius, .material = rock_material});
+  }
+  sim.create_bonds();
+  return sim;
+}
+
+/// Bond count and coordination of a bonded simulation.
+struct BondingReport {
+  std::size_t particles = 0;
+  std::size_t bonds = 0;
+  double coordination = 0.0;        ///< 2 bonds / particles
+  std::size_t unbonded = 0;         ///< particles without a bond
+  std::size_t min_bonds = 0;        ///< fewest bonds of a particle
+  std::size_t max_bonds = 0;        ///< most bonds of a particle
+};
+
+template <class Sim>
+[[nodiscard]] BondingReport bonding_report(const Sim& sim) {
+  BondingReport report;
+  const std::size_t n = sim.particles().size();
+  report.particles = n;
+  report.bonds = sim.bonds().size();
+  std::vector<std::size_t> count(n, 0);
+  const std::vector<std::uint32_t> index_of = sim.particles().index_by_id();
+  for (const auto& b : sim.bonds()) {
+    ++count[index_of[b.id_i]];
+    ++count[index_of[b.id_j]];
+  }
+  report.coordination = n > 0 ? 2.0 * static_cast<double>(report.bonds) / static_cast<double>(n) : 0.0;
+  report.unbonded = static_cast<std::size_t>(std::count(count.begin(), count.end(), std::size_t{0}));
+  if (n > 0) {
+    report.min_bonds = *std::min_element(count.begin(), count.end());
+    report.max_bonds = *std::max_element(count.begin(), count.end());
+  }
+  return report;
+}
+
+/// Per particle (by storage index): broken bonds / bonds created at it (0 for a particle without bonds).
+template <class Sim>
+[[nodiscard]] std::vector<double> particle_damage(const Sim& sim) {
+  const std::size_t n = sim.particles().size();
+  std::vector<double> total(n, 0.0), broken(n, 0.0);
+  const std::vector<std::uint32_t> index_of = sim.particles().index_by_id();
+  for (const auto& b : sim.bonds()) {
+    for (const std::uint32_t a : {index_of[b.id_i], index_of[b.id_j]}) {
+      total[a] += 1.0;
+      broken[a] += b.intact ? 0.0 : 1.0;
+    }
+  }
+  for (std::size_t a = 0; a < n; ++a) {
+    broken[a] = total[a] > 0.0 ? broken[a] / total[a] : 0.0;
+  }
+  return broken;
+}
+
+}  // namespace breccia::lab
+
+#endif  // BRECCIA_LAB_ROCK_HPP
