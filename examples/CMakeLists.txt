@@ -20,9 +20,23 @@ endfunction()
 
 breccia_add_example(settling_pile)
 
+breccia_add_example(pack_slab)
+
+find_package(nlohmann_json 3 REQUIRED)  # Debian: nlohmann-json3-dev (header-only)
+breccia_add_example(rock_laboratory)
+target_link_libraries(rock_laboratory PRIVATE nlohmann_json::nlohmann_json)
+
 if(BRECCIA_BUILD_TESTS)
   # The main example at a reduced size, as CI runs it: it must come to rest and write its outputs.
   add_test(NAME "example: settling_pile comes to rest (300 spheres)"
     COMMAND settling_pile --particles 300 --output ${CMAKE_CURRENT_BINARY_DIR}/settling_pile_test)
   set_tests_properties("example: settling_pile comes to rest (300 spheres)" PROPERTIES LABELS example)
+  add_test(NAME "example: pack_slab, 80 mm square" COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02
+           --output ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test)
+  set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example)
+  # The laboratory with a UCS cylinder at 0.3 of the study's size (Phi 30 x 60 mm), mass-scaled 25 x.
+  add_test(NAME "example: rock_laboratory, Table 2 rock, small specimens"
+    COMMAND rock_laboratory --size small --density-scale 25
+            --output ${CMAKE_CURRENT_BINARY_DIR}/rock_laboratory_test)
+  set_tests_properties("example: rock_laboratory, Table 2 rock, small specimens" PROPERTIES LABELS example)
 endif()

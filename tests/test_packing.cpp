@@ -142,6 +142,17 @@ TEST_CASE("holes carved through the thickness are clear of solid; the rest is un
     expected += inside ? 1 : 0;
   }
   CHECK(removed == expected);
+  // A sphere the holes cut loose from all its neighbours is a floater again.
+  const std::size_t loose = remove_floaters(pk.spheres, 1.1);
+  for (std::size_t a = 0; a < pk.spheres.size(); ++a) {
+    bool linked = false;
+    for (std::size_t b = 0; b < pk.spheres.size() && !linked; ++b) {
+      linked = b != a && (pk.spheres[a].centre - pk.spheres[b].centre).norm() <
+                             1.1 * (pk.spheres[a].radius + pk.spheres[b].radius);
+    }
+    REQUIRE(linked);
+  }
+  CHECK(loose < 10);
   // The solid removed is about (1 - n) of the region the holes clear (hole radius plus a mean radius).
   double removed_volume = 0.0;
   for (const Sphere& s : before) {

@@ -25,13 +25,19 @@ struct View {
   Vec3 hi;
   int width = 800;          ///< picture width (pixels); the height follows the region's aspect
   std::string caption;
+  bool from_top = false;    ///< look down along -z (x to the right, y up) instead of along +y
 };
 
-/// Renders the particles seen from -y looking along +y; colour_of(a) gives each particle's colour.
+/// Renders the particles seen from -y looking along +y (or from above, view.from_top); colour_of(a)
+/// gives each particle's colour; show(a), when given, picks the particles drawn (a section, say).
 [[nodiscard]] inline Image render_front(const ParticleStore& particles, const View& view,
-                                        const std::function<Colour(std::size_t)>& colour_of) {
+                                        const std::function<Colour(std::size_t)>& colour_of,
+                                        const std::function<bool(std::size_t)>& show = {}) {
+  const int up = view.from_top ? 1 : 2;       // the picture's vertical axis
+  const int deep = view.from_top ? 2 : 1;     // the viewing direction's axis
+  const double toward = view.from_top ? -1.0 : 1.0;  // depth grows away from the viewer
   const double scale = view.width / (view.hi.x() - view.lo.x());
-  const int height = std::max(1, static_cast<int>(std::lround((view.hi.z() - view.lo.z()) * scale)));
+  const int height = std::max(1, static_cast<int>(std::lround((view.hi[up] - view.lo[up]) * scale)));
   const int caption_height = view.caption.empty() ? 0 : 30;
   Image image(view.width, height + caption_height, Colour{245, 245, 245});
   std::vector<double> depth(static_cast<std::size_t>(view.width * height), std::numeric_limits<double>::infinity());
@@ -39,8 +45,11 @@ struct View {
   const auto x = particles.position();
   const auto r = particles.radius();
   for (std::size_t a = 0; a < particles.size(); ++a) {
+    if (show && !show(a)) {
+      continue;
+    }
     const double cx = (x[a].x() - view.lo.x()) * scale;
-    const double cz = (view.hi.z() - x[a].z()) * scale;
+    const double cz = (view.hi[up] - x[a][up]) * scale;
     const double pr = r[a] * scale;
     const Colour base = colour_of(a);
     for (int py = std::max(0, static_cast<int>(cz - pr)); py <= std::min(height - 1, static_cast<int>(cz + pr)); ++py) {
@@ -53,7 +62,7 @@ struct View {
           continue;
         }
         const double dy = -std::sqrt(1.0 - rr);  // surface facing the viewer
-        const double surface = x[a].y() + dy * r[a];
+        const double surface = toward * x[a][deep] + dy * r[a];
         double& d = depth[static_cast<std::size_t>(py * view.width + px)];
         if (surface >= d) {
           continue;

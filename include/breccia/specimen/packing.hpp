@@ -218,6 +218,42 @@ void measure(std::span<const Sphere> spheres, const Shape& shape, double contact
   report.coordination_bonding = 2.0 * static_cast<double>(bonding) / n;
 }
 
+/// Removes the spheres that have no neighbour within lambda_c (R_i + R_j) (they would get no bond);
+/// returns the number removed. pack() calls it; call it again after carving holes.
+inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_radius_multiplier) {
+  require_in_range("contact_radius_multiplier", contact_radius_multiplier, 1.0, 2.0, true, true);
+  if (spheres.empty()) {
+    return 0;
+  }
+  std::vector<Vec3> x(spheres.size());
+  Vec3 lo = spheres[0].centre, hi = lo;
+  double r_max = 0.0;
+  for (std::size_t a = 0; a < spheres.size(); ++a) {
+    x[a] = spheres[a].centre;
+    lo = lo.cwiseMin(x[a]);
+    hi = hi.cwiseMax(x[a]);
+    r_max = std::max(r_max, spheres[a].radius);
+  }
+  const double lambda = contact_radius_multiplier;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> near;
+  detail::pairs_within(
+      x, lo - Vec3::Constant(r_max), hi + Vec3::Constant(r_max), 2.0 * lambda * r_max,
+      [&](std::size_t a, std::size_t b) { return lambda * (spheres[a].radius + spheres[b].radius); }, near);
+  std::vector<char> linked(spheres.size(), 0);
+  for (const auto& [a, b] : near) {
+    linked[a] = linked[b] = 1;
+  }
+  const std::size_t before = spheres.size();
+  std::size_t kept = 0;
+  for (std::size_t a = 0; a < before; ++a) {
+    if (linked[a] != 0) {
+      spheres[kept++] = spheres[a];
+    }
+  }
+  spheres.resize(kept);
+  return before - kept;
+}
+
 /// Packs the container to the target porosity (see the file comment). Throws InputError for bad
 /// parameters, or when the spheres cannot reach the target (a container jammed below the target density, or
 /// a container narrower than the largest sphere).
@@ -385,25 +421,7 @@ template <class Shape>
 
   // 4. floaters
   if (p.floaters == Floaters::remove) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> near;
-    const double lambda = p.contact_radius_multiplier;
-    detail::pairs_within(
-        x, shape.lower() - Vec3::Constant(p.max_radius), shape.upper() + Vec3::Constant(p.max_radius),
-        2.0 * lambda * p.max_radius, [&](std::size_t a, std::size_t b) { return lambda * (radius[a] + radius[b]); },
-        near);
-    std::vector<char> linked(n, 0);
-    for (const auto& [a, b] : near) {
-      linked[a] = linked[b] = 1;
-    }
-    std::vector<Sphere> kept;
-    kept.reserve(n);
-    for (std::size_t a = 0; a < n; ++a) {
-      if (linked[a] != 0) {
-        kept.push_back(out.spheres[a]);
-      }
-    }
-    out.report.floaters_removed = n - kept.size();
-    out.spheres = std::move(kept);
+    out.report.floaters_removed = remove_floaters(out.spheres, p.contact_radius_multiplier);
   }
   measure(out.spheres, shape, p.contact_radius_multiplier, out.report);
   out.report.iterations = iterations;

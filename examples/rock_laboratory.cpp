@@ -1,0 +1,312 @@
+// rock_laboratory: the study's virtual laboratory (its section 3.2.1). A cylinder (Phi 100 x 200 mm) is
+// crushed between two plates (uniaxial compression) and a disc (Phi 50 x 25 mm) is split between two
+// plates (Brazilian test), both packed from radii uniform in [0.5, 2] mm and bonded with the EBPM.
+// It prints UCS, tensile strength, Young's modulus and Poisson's ratio beside the study's Table 1
+// (or the second rock's targets), and with --calibrate adjusts the bond modulus and strengths until
+// they meet the targets.
+//
+//   rock_laboratory [--rock table2|table4] [--size full|small|S] [--calibrate] [--tolerance F]
+//                   [--output DIR] [--seed S] [--porosity N] [--density-scale F] [--speed V]
+//
+// Outputs per test (in DIR/<rock>/<ucs|brazilian>[_run<k>]): curve.csv, curve.png (stress-strain),
+// failed.png (a central section coloured by damage), VTK files (the failed specimen, its bonds and
+// breaks), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
+
+#include "common/image.hpp"
+#include "common/plot.hpp"
+#include "common/render.hpp"
+
+#include <breccia/breccia.hpp>
+#include <breccia/io/vtk_bonds.hpp>
+#include <breccia/lab/calibration.hpp>
+#include <breccia/lab/platen_tests.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+using namespace breccia;
+namespace ex = breccia::examples;
+using nlohmann::json;
+
+namespace {
+
+struct Options {
+  std::string rock = "table2";
+  std::string size = "full";
+  double scale = 1.0;  // specimen size / the study's
+  bool calibrate = false;
+  double tolerance = 0.03;
+  std::filesystem::path output = "out/rock_laboratory";
+  std::uint64_t seed = 1;
+  double porosity = 0.397;
+  double density_scale = 1.0;
+  double speed = 0.1;
+};
+
+void usage() {
+  std::cout
+      << "usage: rock_laboratory [options]\n"
+         "  --rock table2|table4  the study's Table 2 rock (targets Table 1: UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa)\n"
+         "                        or its second rock, Table 4 bonds (UCS 152 MPa, T 18.54 MPa, E 39.99 GPa); default table2\n"
+         "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
+         "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
+         "                        always the study's Phi 50 x 25 mm\n"
+         "  --calibrate           adjust bond E, S_t, S_s (S_c with S_s) until the targets are met\n"
+         "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
+         "  --output DIR          default out/rock_laboratory\n"
+         "  --seed S              packing seed; default 1\n"
+         "  --porosity N          specimen porosity in [0.39, 0.5]; default 0.397 (that of the fracturing slab)\n"
+         "  --density-scale F     mass scaling factor in [1, 100]; default 1 (none)\n"
+         "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n";
+}
+
+double number(const std::string& option, const std::string& text, double lo, double hi) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !std::isfinite(value) || value < lo || value > hi) {
+    throw InputError("rock_laboratory: " + option + " = '" + text + "' is outside the allowed range [" +
+                     detail::format_number(lo) + ", " + detail::format_number(hi) + "]");
+  }
+  return value;
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int k = 1; k < argc; ++k) {
+    const std::string option = argv[k];
+    if (option == "--help" || option == "-h") {
+      usage();
+      std::exit(0);
+    }
+    if (option == "--calibrate") {
+      o.calibrate = true;
+      continue;
+    }
+    if (k + 1 >= argc) {
+      throw InputError("rock_laboratory: option " + option + " needs a value (see --help)");
+    }
+    const std::string value = argv[++k];
+    if (option == "--rock") {
+      if (value != "table2" && value != "table4") {
+        throw InputError("rock_laboratory: --rock = '" + value + "': expected table2 or table4");
+      }
+      o.rock = value;
+    } else if (option == "--size") {
+      o.size = value;
+      o.scale = value == "full" ? 1.0 : value == "small" ? 0.3 : number(option, value, 0.3, 1.0);
+    } else if (option == "--tolerance") {
+      o.tolerance = number(option, value, 1e-4, 0.5);
+    } else if (option == "--output") {
+      o.output = value;
+    } else if (option == "--seed") {
+      o.seed = static_cast<std::uint64_t>(number(option, value, 0, 1e18));
+    } else if (option == "--porosity") {
+      o.porosity = number(option, value, 0.39, 0.5);
+    } else if (option == "--density-scale") {
+      o.density_scale = number(option, value, 1.0, 100.0);
+    } else if (option == "--speed") {
+      o.speed = number(option, value, 1e-4, 1.0);
+    } else {
+      throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
+    }
+  }
+  return o;
+}
+
+json bond_json(const bond::TimoshenkoBeamParameters& b) {
+  return {{"youngs_GPa", b.youngs_modulus / 1e9},          {"poisson", b.poisson_ratio},
+          {"tensile_strength_MPa", b.tensile_strength / 1e6}, {"shear_strength_MPa", b.shear_strength / 1e6},
+          {"compressive_strength_MPa", b.compressive_strength / 1e6}, {"radius_multiplier", b.radius_multiplier},
+          {"contact_radius_multiplier", b.contact_radius_multiplier}};
+}
+
+// Writes one test's files; returns its summary.
+json write_test(const std::filesystem::path& dir, const std::string& name, const lab::TestResult& r,
+                const lab::RockSimulation& sim, const specimen::Cylinder& shape, const specimen::PackingReport& packing,
+                bool ucs, std::uint64_t seed) {
+  std::filesystem::create_directories(dir);
+  {
+    io::CsvWriter csv(dir / "curve.csv", {"time_s", "closure_m", "strain", "force_N", "stress_Pa", "lateral_strain",
+                                          "broken_bonds"});
+    for (const lab::LoadSample& s : r.curve) {
+      const double row[] = {s.time, s.closure, s.strain, s.force, s.stress, s.lateral_strain,
+                            static_cast<double>(s.broken)};
+      csv.write_row(row);
+    }
+  }
+  std::vector<double> strain, stress;
+  for (const lab::LoadSample& s : r.curve) {
+    strain.push_back(s.strain * 1e3);
+    stress.push_back(s.stress / 1e6);
+  }
+  ex::Plot plot(ucs ? "Uniaxial compression" : "Brazilian test", ucs ? "axial strain (1e-3)" : "plate closure / D (1e-3)",
+                ucs ? "axial stress (MPa)" : "2P / (pi D t) (MPa)");
+  plot.add({.x = strain, .y = stress, .label = name});
+  plot.add_reference({r.peak_stress / 1e6, ex::Colour{214, 39, 40},
+                      (ucs ? "UCS " : "T ") + detail::format_number(std::round(r.peak_stress / 1e4) / 100) + " MPa"});
+  plot.write_png(dir / "curve.png");
+
+  // A central section (|y| < 6 mm around the axis for the cylinder, seen from the front; the disc from
+  // above), coloured by the fraction of each particle's bonds that broke.
+  const std::vector<double> damage = lab::particle_damage(sim);
+  const Vec3 c = shape.base_centre();
+  const double R = shape.radius(), H = shape.height();
+  const ex::View view{.lo = ucs ? Vec3(c.x() - R, c.y() - R, c.z()) : Vec3(c.x() - R, c.y() - R, c.z()),
+                      .hi = ucs ? Vec3(c.x() + R, c.y() + R, c.z() + H) : Vec3(c.x() + R, c.y() + R, c.z() + H),
+                      .width = ucs ? 400 : 600,
+                      .caption = name + ": broken-bond fraction",
+                      .from_top = !ucs};
+  const auto x = sim.particles().position();
+  ex::Image picture = ex::render_front(
+      sim.particles(), view, [&](std::size_t a) { return ex::colour_map(std::min(1.0, 2.0 * damage[a])); },
+      [&](std::size_t a) { return ucs ? std::abs(x[a].y() - c.y()) < 6e-3 : true; });
+  ex::colour_bar(picture, 0.0, 0.5, "damage");
+  picture.write_png(dir / "failed.png");
+
+  io::PvdSeries series(dir, "specimen");
+  series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
+                                  {"bonds", io::bond_grid(sim)},
+                                  {"breaks", io::break_grid(sim)},
+                                  {"plates", io::wall_grid(sim.walls(), 1.2 * R)}});
+
+  json j = {{"test", ucs ? "uniaxial compression" : "Brazilian"},
+            {"specimen", {{"diameter_mm", 2e3 * R}, {"height_mm", 1e3 * H}}},
+            {"particles", r.particles},
+            {"bonds", r.bonds},
+            {"porosity", packing.porosity},
+            {"seed", seed},
+            {"steps", r.steps},
+            {"timestep_s", r.timestep},
+            {"wall_time_s", r.seconds},
+            {"peak_strain", r.peak_strain},
+            {"breaks_at_peak", r.breaks_at_peak},
+            {"tension_breaks_at_peak", r.tensile_breaks_at_peak},
+            {"stopped_because", r.stopped_because}};
+  if (ucs) {
+    j["ucs_MPa"] = r.peak_stress / 1e6;
+    j["youngs_GPa"] = r.youngs_modulus / 1e9;
+    j["youngs_definition"] = "least-squares slope of stress against strain between 30% and 70% of the peak";
+    j["poisson"] = r.poisson_ratio;
+  } else {
+    j["tensile_MPa"] = r.peak_stress / 1e6;
+  }
+  std::ofstream(dir / "summary.json") << j.dump(2) << '\n';
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Options o = parse(argc, argv);
+  const auto started = std::chrono::steady_clock::now();
+  const lab::RockParameters rock = o.rock == "table2" ? lab::study_table2() : lab::study_table4();
+  const lab::CalibrationTargets targets = o.rock == "table2"
+                                              ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
+                                              : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
+  const std::filesystem::path out = o.output / o.rock;
+  std::filesystem::create_directories(out);
+
+  const specimen::Cylinder cylinder(Vec3::Zero(), 0.05 * o.scale, 0.2 * o.scale);
+  const specimen::Cylinder disc(Vec3::Zero(), 0.025, 0.025);  // always the study's: it is small
+  specimen::PackingParameters pp;
+  pp.porosity = o.porosity;
+  pp.seed = o.seed;
+  const specimen::Packing ucs_pack = specimen::pack(cylinder, pp);
+  const specimen::Packing disc_pack = specimen::pack(disc, pp);
+  for (const auto& [name, pk] : {std::pair{"cylinder", &ucs_pack}, std::pair{"disc", &disc_pack}}) {
+    std::printf("packed the %s: %zu spheres, porosity %.4f, largest overlap %.2f %% of the smaller radius, "
+                "coordination %.2f (bonding reach), %zu floaters removed, %.1f s\n",
+                name, pk->report.count, pk->report.porosity, 100 * pk->report.max_overlap,
+                pk->report.coordination_bonding, pk->report.floaters_removed, pk->report.seconds);
+  }
+  lab::LoadingParameters loading;
+  loading.closing_speed = o.speed;
+  loading.density_scale = o.density_scale;
+
+  int run = 0;
+  json runs = json::array();
+  const auto measure = [&](const bond::TimoshenkoBeamParameters& b) {
+    lab::RockParameters r = rock;
+    r.bond = b;
+    const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
+    std::optional<lab::RockSimulation> kept;
+    const lab::TestResult u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, {}, &kept);
+    const json ju = write_test(out / ("ucs" + tag), "UCS " + o.rock, u, *kept, cylinder, ucs_pack.report, true, o.seed);
+    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, loading, {}, &kept);
+    const json jt = write_test(out / ("brazilian" + tag), "Brazilian " + o.rock, t, *kept, disc, disc_pack.report, false, o.seed);
+    std::printf("  bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
+                "nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
+                b.youngs_modulus / 1e9, b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6,
+                u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
+    runs.push_back({{"bond", bond_json(b)}, {"ucs", ju}, {"brazilian", jt}});
+    return lab::Measurement{.ucs = u.peak_stress,
+                            .tensile = t.peak_stress,
+                            .youngs = u.youngs_modulus,
+                            .ucs_tensile_fraction = u.tensile_fraction_at_peak(),
+                            .brazilian_tensile_fraction = t.tensile_fraction_at_peak()};
+  };
+
+  std::printf("rock %s, UCS cylinder at %.2f of the study's size, plates closing at %g m/s, density scale %g\n",
+              o.rock.c_str(), o.scale, o.speed, o.density_scale);
+  lab::Measurement m;
+  bond::TimoshenkoBeamParameters final_bond = rock.bond;
+  bool converged = false;
+  std::size_t runs_done = 1;
+  if (o.calibrate) {
+    lab::CalibrationOptions co;
+    co.tolerance = o.tolerance;
+    const lab::CalibrationResult c = lab::calibrate(measure, rock.bond, targets, co);
+    m = c.measured;
+    final_bond = c.bond;
+    converged = c.converged;
+    runs_done = c.runs.size();
+  } else {
+    m = measure(rock.bond);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const auto err = [](double a, double b) { return 100.0 * (a / b - 1.0); };
+  std::printf("\n%s            target     breccia    error\n", o.rock.c_str());
+  std::printf("UCS (MPa)          %8.2f   %8.2f   %+6.2f %%\n", targets.ucs / 1e6, m.ucs / 1e6, err(m.ucs, targets.ucs));
+  std::printf("tensile (MPa)      %8.2f   %8.2f   %+6.2f %%\n", targets.tensile / 1e6, m.tensile / 1e6,
+              err(m.tensile, targets.tensile));
+  std::printf("Young's (GPa)      %8.2f   %8.2f   %+6.2f %%\n", targets.youngs / 1e9, m.youngs / 1e9,
+              err(m.youngs, targets.youngs));
+  if (o.rock == "table2") {
+    std::printf("(the study's own EDEM figures for Table 2: 45.67 MPa, 5.06 MPa, 15.86 GPa)\n");
+  }
+  if (o.calibrate) {
+    std::printf("calibration %s after %zu runs: bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
+                converged ? "converged" : "did NOT converge", runs_done, final_bond.youngs_modulus / 1e9,
+                final_bond.tensile_strength / 1e6, final_bond.shear_strength / 1e6, final_bond.compressive_strength / 1e6);
+  }
+  std::printf("wall time %.0f s; outputs in %s\n", seconds, out.string().c_str());
+  json summary = {{"rock", o.rock},
+                  {"size_factor", o.scale},
+                  {"targets", {{"ucs_MPa", targets.ucs / 1e6}, {"tensile_MPa", targets.tensile / 1e6}, {"youngs_GPa", targets.youngs / 1e9}}},
+                  {"ucs_MPa", m.ucs / 1e6},
+                  {"tensile_MPa", m.tensile / 1e6},
+                  {"youngs_GPa", m.youngs / 1e9},
+                  {"bond", bond_json(final_bond)},
+                  {"calibrated", o.calibrate},
+                  {"converged", converged},
+                  {"runs", runs},
+                  {"seed", o.seed},
+                  {"closing_speed_m_per_s", o.speed},
+                  {"density_scale", o.density_scale},
+                  {"wall_time_s", seconds}};
+  std::ofstream(out / "summary.json") << summary.dump(2) << '\n';
+  return !o.calibrate || converged ? 0 : 2;
+} catch (const std::exception& error) {
+  std::cerr << error.what() << '\n';
+  return 1;
+}
