@@ -51,6 +51,8 @@ struct Options {
   double porosity = 0.397;
   double density_scale = 1.0;
   double speed = 0.1;
+  // Bond parameters replacing the rock's (0: keep the table's).
+  double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0;
 };
 
 void usage() {
@@ -61,13 +63,17 @@ void usage() {
          "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
          "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
          "                        always the study's Phi 50 x 25 mm\n"
-         "  --calibrate           adjust bond E, S_t, S_s (S_c with S_s) until the targets are met\n"
+         "  --calibrate           adjust bond E, S_t and S_s / S_t (S_c keeps its ratio to S_t) until the targets\n"
+         "                        are met\n"
          "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
          "  --output DIR          default out/rock_laboratory\n"
          "  --seed S              packing seed; default 1\n"
          "  --porosity N          specimen porosity in [0.39, 0.5]; default 0.397 (that of the fracturing slab)\n"
          "  --density-scale F     mass scaling factor in [1, 100]; default 1 (none)\n"
-         "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n";
+         "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n"
+         "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
+         "                        in Pa, in [1e6, 1e12], replacing the table's (a calibrated set, say)\n"
+         "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n";
 }
 
 double number(const std::string& option, const std::string& text, double lo, double hi) {
@@ -114,6 +120,16 @@ Options parse(int argc, char** argv) {
       o.porosity = number(option, value, 0.39, 0.5);
     } else if (option == "--density-scale") {
       o.density_scale = number(option, value, 1.0, 100.0);
+    } else if (option == "--bond-youngs") {
+      o.bond_youngs = number(option, value, 1e6, 1e12);
+    } else if (option == "--tensile") {
+      o.tensile = number(option, value, 1e6, 1e12);
+    } else if (option == "--shear") {
+      o.shear = number(option, value, 1e6, 1e12);
+    } else if (option == "--compressive") {
+      o.compressive = number(option, value, 1e6, 1e12);
+    } else if (option == "--bond-radius") {
+      o.lambda = number(option, value, 0.3, 2.0);
     } else if (option == "--speed") {
       o.speed = number(option, value, 1e-4, 1.0);
     } else {
@@ -191,6 +207,8 @@ json write_test(const std::filesystem::path& dir, const std::string& name, const
             {"peak_strain", r.peak_strain},
             {"breaks_at_peak", r.breaks_at_peak},
             {"tension_breaks_at_peak", r.tensile_breaks_at_peak},
+            {"shear_breaks_at_peak", r.shear_breaks_at_peak},
+            {"compression_breaks_at_peak", r.compressive_breaks_at_peak},
             {"stopped_because", r.stopped_because}};
   if (ucs) {
     j["ucs_MPa"] = r.peak_stress / 1e6;
@@ -209,7 +227,14 @@ json write_test(const std::filesystem::path& dir, const std::string& name, const
 int main(int argc, char** argv) try {
   const Options o = parse(argc, argv);
   const auto started = std::chrono::steady_clock::now();
-  const lab::RockParameters rock = o.rock == "table2" ? lab::study_table2() : lab::study_table4();
+  lab::RockParameters rock = o.rock == "table2" ? lab::study_table2() : lab::study_table4();
+  for (auto [value, field] : {std::pair{o.bond_youngs, &rock.bond.youngs_modulus}, std::pair{o.tensile, &rock.bond.tensile_strength},
+                              std::pair{o.shear, &rock.bond.shear_strength}, std::pair{o.compressive, &rock.bond.compressive_strength},
+                              std::pair{o.lambda, &rock.bond.radius_multiplier}}) {
+    if (value > 0.0) {
+      *field = value;
+    }
+  }
   const lab::CalibrationTargets targets = o.rock == "table2"
                                               ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
                                               : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
@@ -252,8 +277,10 @@ int main(int argc, char** argv) try {
     return lab::Measurement{.ucs = u.peak_stress,
                             .tensile = t.peak_stress,
                             .youngs = u.youngs_modulus,
-                            .ucs_tensile_fraction = u.tensile_fraction_at_peak(),
-                            .brazilian_tensile_fraction = t.tensile_fraction_at_peak()};
+                            .ucs_compression_fraction = u.compression_fraction_at_peak(),
+                            .brazilian_compression_fraction = t.compression_fraction_at_peak(),
+                            .ucs_shear_fraction = u.shear_fraction_at_peak(),
+                            .brazilian_shear_fraction = t.shear_fraction_at_peak()};
   };
 
   std::printf("rock %s, UCS cylinder at %.2f of the study's size, plates closing at %g m/s, density scale %g\n",

@@ -4,18 +4,20 @@
 /// Calibration of the bond micro-parameters to macroscopic targets (UCS, tensile strength, Young's
 /// modulus), by Newton steps in logarithms with Broyden updates.
 ///
-/// Unknowns u = (ln E_b, ln S_t, ln S_s), the mean compressive strength S_c moving with S_s (their ratio
-/// is kept); measurements y = (ln E, ln T, ln UCS). The first Jacobian comes from the known scalings
-/// of a bonded-particle model (Potyondy & Cundall 2004; Brown 2013):
+/// Unknowns u = (ln E_b, ln S_t, ln rho) with rho the ratio of a second strength to S_t: S_s / S_t
+/// (default) or S_c / S_t (CalibrationOptions::ratio); the third strength keeps its ratio to S_t.
+/// Measurements y = (ln E, ln T, ln(UCS / T)). The first Jacobian comes from the known scalings of a bonded-particle
+/// model (Potyondy & Cundall 2004; Brown 2013):
 ///   - E is proportional to E_b and independent of the strengths;
 ///   - T and UCS are homogeneous of degree one in the strengths and independent of E_b (before the
-///     first break every stress scales with the strengths when all of them scale together), so each
-///     row's two strength entries add up to one. How the one splits between S_t and S_s is read off the
-///     failure modes up to the peak (the fraction of tension breaks), or, when both tests fail in the same
-///     mode (so the two rows are nearly alike and the split says nothing), measured by one extra run
-///     with S_s lowered.
-/// Each later run corrects the Jacobian by Broyden's rank-one update. The run that meets every target
-/// within the tolerance ends the calibration.
+///     first break every stress scales with the strengths when all of them scale together), so
+///     d ln T / d ln S_t = 1 at fixed rho, and the ratio UCS / T depends on rho alone;
+///   - how T and UCS depend on rho is read off the failure modes up to the peak (the fraction of
+///     breaks in the second strength's mode, shear or compression, is each test's exponent on it), or,
+///     when the two tests have alike fractions (so they say nothing about the ratio), measured by one
+///     extra run with rho lowered.
+/// Each later run corrects the Jacobian by Broyden's rank-one update; a step changes no logarithm by
+/// more than max_log_step. The first run that meets every target within the tolerance ends it.
 
 #include "breccia/bond/timoshenko_beam.hpp"
 #include "breccia/core/error.hpp"
@@ -25,6 +27,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -42,15 +45,21 @@ struct Measurement {
   double ucs = 0.0;
   double tensile = 0.0;
   double youngs = 0.0;
-  double ucs_tensile_fraction = 0.5;        ///< tension breaks / breaks up to the UCS peak
-  double brazilian_tensile_fraction = 0.5;  ///< the same in the Brazilian test
+  double ucs_compression_fraction = 0.0;        ///< compression breaks / breaks up to the UCS peak
+  double brazilian_compression_fraction = 0.0;  ///< the same in the Brazilian test
+  double ucs_shear_fraction = 0.0;              ///< shear breaks / breaks up to the UCS peak
+  double brazilian_shear_fraction = 0.0;
 };
 
+/// The strength whose ratio to S_t sets UCS / T.
+enum class RatioStrength : std::uint8_t { shear, compressive };
+
 struct CalibrationOptions {
+  RatioStrength ratio = RatioStrength::shear;
   double tolerance = 0.03;     ///< largest relative error allowed on each target, in (0, 1)
   std::size_t max_runs = 8;    ///< model evaluations allowed, >= 2
   double max_log_step = 1.0;   ///< largest change of a logarithm in one step (1: a factor e)
-  double probe = 0.7;          ///< factor on S_s of the probing run, in (0, 1)
+  double probe = 0.5;          ///< factor on the ratio in the probing run, in (0, 1)
 };
 
 struct CalibrationRun {
@@ -59,7 +68,7 @@ struct CalibrationRun {
   double error_ucs = 0.0;      ///< (measured - target) / target
   double error_tensile = 0.0;
   double error_youngs = 0.0;
-  std::string purpose;         ///< "start", "probe S_s", "Newton step"
+  std::string purpose;         ///< "start", "probe ratio", "Newton step"
 };
 
 struct CalibrationResult {
@@ -94,21 +103,26 @@ template <class Measure>
   require_positive("start.tensile_strength", start.tensile_strength);
   require_positive("start.shear_strength", start.shear_strength);
   require_positive("start.compressive_strength", start.compressive_strength);
-  const double compressive_per_shear = start.compressive_strength / start.shear_strength;
+  const bool by_shear = options.ratio == RatioStrength::shear;
+  // The strength that keeps its ratio to S_t.
+  const double fixed_per_tensile =
+      by_shear ? start.compressive_strength / start.tensile_strength : start.shear_strength / start.tensile_strength;
 
   using Vec = Eigen::Vector3d;
-  const auto unknowns = [](const bond::TimoshenkoBeamParameters& b) {
-    return Vec(std::log(b.youngs_modulus), std::log(b.tensile_strength), std::log(b.shear_strength));
+  const auto unknowns = [&](const bond::TimoshenkoBeamParameters& b) {
+    const double second = by_shear ? b.shear_strength : b.compressive_strength;
+    return Vec(std::log(b.youngs_modulus), std::log(b.tensile_strength), std::log(second / b.tensile_strength));
   };
   const auto parameters = [&](const Vec& u) {
     bond::TimoshenkoBeamParameters b = start;
     b.youngs_modulus = std::exp(u[0]);
     b.tensile_strength = std::exp(u[1]);
-    b.shear_strength = std::exp(u[2]);
-    b.compressive_strength = compressive_per_shear * b.shear_strength;
+    const double second = std::exp(u[2]) * b.tensile_strength, fixed = fixed_per_tensile * b.tensile_strength;
+    b.shear_strength = by_shear ? second : fixed;
+    b.compressive_strength = by_shear ? fixed : second;
     return b;
   };
-  const Vec goal(std::log(targets.youngs), std::log(targets.tensile), std::log(targets.ucs));
+  const Vec goal(std::log(targets.youngs), std::log(targets.tensile), std::log(targets.ucs / targets.tensile));
 
   CalibrationResult result;
   double best = std::numeric_limits<double>::infinity();
@@ -135,7 +149,7 @@ template <class Measure>
     }
     result.converged = result.converged || worst <= options.tolerance;
     result.runs.push_back(run);
-    return Vec(std::log(m.youngs), std::log(m.tensile), std::log(m.ucs));
+    return Vec(std::log(m.youngs), std::log(m.tensile), std::log(m.ucs / m.tensile));
   };
 
   Vec u = unknowns(start);
@@ -143,32 +157,30 @@ template <class Measure>
   if (result.converged) {
     return result;
   }
-  Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();
-  jacobian(0, 0) = 1.0;
-  const double w_t = std::clamp(result.runs.back().measured.brazilian_tensile_fraction, 0.0, 1.0);
-  const double w_u = std::clamp(result.runs.back().measured.ucs_tensile_fraction, 0.0, 1.0);
-  jacobian(1, 1) = w_t;
-  jacobian(1, 2) = 1.0 - w_t;
-  jacobian(2, 1) = w_u;
-  jacobian(2, 2) = 1.0 - w_u;
-  if (std::abs(w_t - w_u) < 0.2) {
-    // Both tests fail in the same mode: measure the shear strength's column.
+  // Rows (ln E, ln T, ln UCS/T), columns (ln E_b, ln S_t, ln rho); each test's exponent on the second
+  // strength is the fraction of its breaks in that strength's mode.
+  Eigen::Matrix3d jacobian = Eigen::Matrix3d::Identity();
+  const Measurement& first = result.runs.back().measured;
+  const double c_t = std::clamp(by_shear ? first.brazilian_shear_fraction : first.brazilian_compression_fraction, 0.0, 1.0);
+  const double c_u = std::clamp(by_shear ? first.ucs_shear_fraction : first.ucs_compression_fraction, 0.0, 1.0);
+  jacobian(1, 2) = c_t;
+  jacobian(2, 2) = c_u - c_t;
+  if (std::abs(c_u - c_t) < 0.05) {
+    // The failure modes say nothing about the ratio: measure its column.
     Vec probe = u;
     probe[2] += std::log(options.probe);
-    const Vec y_probe = evaluate(probe, "probe S_s");
+    const Vec y_probe = evaluate(probe, "probe ratio");
     if (result.converged) {
       return result;
     }
-    const Vec column = (y_probe - y) / std::log(options.probe);
-    jacobian(1, 2) = column[1];
-    jacobian(2, 2) = column[2];
-    jacobian(1, 1) = 1.0 - column[1];
-    jacobian(2, 1) = 1.0 - column[2];
-    jacobian(0, 2) = column[0];
+    jacobian.col(2) = (y_probe - y) / std::log(options.probe);
     u = probe;
     y = y_probe;
   }
   while (!result.converged && result.runs.size() < options.max_runs) {
+    // A weaker second strength lowers UCS more than T: keep that entry positive, so that a ratio the
+    // runs have not yet seen respond still moves (by at most max_log_step per run).
+    jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
     Vec step = jacobian.fullPivLu().solve(goal - y);
     if (!step.allFinite()) {
       step = jacobian.completeOrthogonalDecomposition().solve(goal - y);

@@ -78,10 +78,14 @@ struct TestResult {
   double timestep = 0.0;             ///< s
   double seconds = 0.0;              ///< wall time of the loading
   std::string stopped_because;
-  /// Fraction of tension failures among the breaks up to the peak (0.5 when there were none).
-  [[nodiscard]] double tensile_fraction_at_peak() const noexcept {
-    return breaks_at_peak == 0 ? 0.5
-                               : static_cast<double>(tensile_breaks_at_peak) / static_cast<double>(breaks_at_peak);
+  /// Fraction of shear failures among the breaks up to the peak (0 when there were none).
+  [[nodiscard]] double shear_fraction_at_peak() const noexcept {
+    return breaks_at_peak == 0 ? 0.0 : static_cast<double>(shear_breaks_at_peak) / static_cast<double>(breaks_at_peak);
+  }
+  /// Fraction of compression failures among the breaks up to the peak (0 when there were none).
+  [[nodiscard]] double compression_fraction_at_peak() const noexcept {
+    return breaks_at_peak == 0 ? 0.0
+                               : static_cast<double>(compressive_breaks_at_peak) / static_cast<double>(breaks_at_peak);
   }
 };
 
