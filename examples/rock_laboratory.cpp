@@ -9,8 +9,8 @@
 //                   [--output DIR] [--seed S] [--porosity N] [--density-scale F] [--speed V]
 //
 // Outputs per test (in DIR/<rock>/<ucs|brazilian>[_run<k>]): curve.csv, curve.png (stress-strain),
-// failed.png (a central section coloured by damage), VTK files (the failed specimen, its bonds and
-// breaks), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
+// failed.png (a central section coloured by damage), a VTK series specimen.pvd (particles, bonds,
+// breaks and plates, a frame each time another 2 % of the bonds have broken), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
 
 #include "common/image.hpp"
 #include "common/plot.hpp"
@@ -146,8 +146,36 @@ json bond_json(const bond::TimoshenkoBeamParameters& b) {
           {"contact_radius_multiplier", b.contact_radius_multiplier}};
 }
 
+void write_frame(io::PvdSeries& series, const lab::RockSimulation& sim, double size) {
+  series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
+                                  {"bonds", io::bond_grid(sim)},
+                                  {"breaks", io::break_grid(sim)},
+                                  {"plates", io::wall_grid(sim.walls(), 1.2 * size)}});
+}
+
+// VTK frames while a test runs: the first sample, then each time another 2 % of the bonds (at least
+// 20) have broken, at most 25 frames; write_test adds the last.
+struct Frames {
+  io::PvdSeries series;
+  std::size_t written = 0, broken_at_last = 0;
+  double size;
+  Frames(const std::filesystem::path& dir, double specimen_size) : series(dir, "specimen"), size(specimen_size) {
+    std::filesystem::create_directories(dir);
+  }
+  lab::TestObserver observer() {
+    return [this](const lab::RockSimulation& sim, const lab::LoadSample& s) {
+      const std::size_t step = std::max<std::size_t>(20, sim.bonds().size() / 50);
+      if (written < 25 && (written == 0 || s.broken >= broken_at_last + step)) {
+        write_frame(series, sim, size);
+        broken_at_last = s.broken;
+        ++written;
+      }
+    };
+  }
+};
+
 // Writes one test's files; returns its summary.
-json write_test(const std::filesystem::path& dir, const std::string& name, const lab::TestResult& r,
+json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const std::string& name, const lab::TestResult& r,
                 const lab::RockSimulation& sim, const specimen::Cylinder& shape, const specimen::PackingReport& packing,
                 bool ucs, std::uint64_t seed) {
   std::filesystem::create_directories(dir);
@@ -189,11 +217,7 @@ json write_test(const std::filesystem::path& dir, const std::string& name, const
   ex::colour_bar(picture, 0.0, 0.5, "damage");
   picture.write_png(dir / "failed.png");
 
-  io::PvdSeries series(dir, "specimen");
-  series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
-                                  {"bonds", io::bond_grid(sim)},
-                                  {"breaks", io::break_grid(sim)},
-                                  {"plates", io::wall_grid(sim.walls(), 1.2 * R)}});
+  write_frame(series, sim, R);
 
   json j = {{"test", ucs ? "uniaxial compression" : "Brazilian"},
             {"specimen", {{"diameter_mm", 2e3 * R}, {"height_mm", 1e3 * H}}},
@@ -265,10 +289,14 @@ int main(int argc, char** argv) try {
     r.bond = b;
     const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
     std::optional<lab::RockSimulation> kept;
-    const lab::TestResult u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, {}, &kept);
-    const json ju = write_test(out / ("ucs" + tag), "UCS " + o.rock, u, *kept, cylinder, ucs_pack.report, true, o.seed);
-    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, loading, {}, &kept);
-    const json jt = write_test(out / ("brazilian" + tag), "Brazilian " + o.rock, t, *kept, disc, disc_pack.report, false, o.seed);
+    Frames ucs_frames(out / ("ucs" + tag), cylinder.radius());
+    const lab::TestResult u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, ucs_frames.observer(), &kept);
+    const json ju = write_test(out / ("ucs" + tag), ucs_frames.series, "UCS " + o.rock, u, *kept, cylinder,
+                               ucs_pack.report, true, o.seed);
+    Frames disc_frames(out / ("brazilian" + tag), disc.radius());
+    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, loading, disc_frames.observer(), &kept);
+    const json jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
+                               disc_pack.report, false, o.seed);
     std::printf("  bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
                 "nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
                 b.youngs_modulus / 1e9, b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6,

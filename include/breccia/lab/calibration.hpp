@@ -185,10 +185,9 @@ template <class Measure>
     if (!step.allFinite()) {
       step = jacobian.completeOrthogonalDecomposition().solve(goal - y);
     }
-    const double largest = step.cwiseAbs().maxCoeff();
-    if (largest > options.max_log_step) {
-      step *= options.max_log_step / largest;
-    }
+    // Each logarithm moves by at most max_log_step (clamped one by one, so that a long step of the
+    // ratio does not hold back the modulus, which the first run already knows well).
+    step = step.cwiseMax(-options.max_log_step).cwiseMin(options.max_log_step);
     const Vec u_next = u + step;
     const Vec y_next = evaluate(u_next, "Newton step");
     const Vec dy = y_next - y;
