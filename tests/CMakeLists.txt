@@ -39,6 +39,7 @@ breccia_add_test(test_bond_chain)
 breccia_add_test(test_bond_failure)
 breccia_add_test(test_bond_energy)
 breccia_add_test(test_packing)
+breccia_add_test(test_calibration)
 breccia_add_test(test_lab SLOW)
 
 # Every public header compiles on its own (and twice in one unit: include guards).

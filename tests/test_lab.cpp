@@ -1,6 +1,5 @@
-// The virtual laboratory: the calibration routine solves synthetic problems with known answers; small
-// UCS and Brazilian specimens give finite, positive, reproducible figures; bonding is reported.
-#include "breccia/lab/calibration.hpp"
+// The virtual laboratory: small UCS and Brazilian specimens give finite, positive, reproducible
+// figures; bonding is reported; what mass scaling changes. (The calibration routine: test_calibration.)
 #include "breccia/lab/platen_tests.hpp"
 
 #include <doctest/doctest.h>
@@ -13,61 +12,7 @@ using namespace breccia::lab;
 
 namespace {
 
-// A synthetic rock whose macroscopic figures are power laws of the bond parameters, with a known
-// exact answer: E = 0.45 E_b, T = 0.09 S_t^a S_c^(1-a), UCS = 0.6 S_t^b S_c^(1-b) (and E_b^0.02 on the
-// strengths, so that the rows are not exactly those of the first Jacobian). S_s must follow S_t.
-struct PowerLawRock {
-  double a = 0.9;   // T's exponent on S_t
-  double b = 0.55;  // UCS's exponent on S_t
-  double compression_fraction_t = 0.1;
-  double compression_fraction_u = 0.45;
-  bool shear = false;  // the second strength is S_s (S_c must then follow S_t) instead of S_c
-  int runs = 0;
-  Measurement operator()(const bond::TimoshenkoBeamParameters& p) {
-    ++runs;
-    const double fixed = shear ? p.compressive_strength : p.shear_strength;
-    REQUIRE(fixed == doctest::Approx(p.tensile_strength * (shear ? 320.0 / 67.5 : 1.0)).epsilon(1e-12));
-    const double second = shear ? p.shear_strength : p.compressive_strength;
-    const double stiff = std::pow(p.youngs_modulus / 2e10, 0.02);
-    Measurement m;
-    m.youngs = 0.45 * p.youngs_modulus;
-    m.tensile = 0.09 * std::pow(p.tensile_strength, a) * std::pow(second, 1.0 - a) * stiff;
-    m.ucs = 0.6 * std::pow(p.tensile_strength, b) * std::pow(second, 1.0 - b) * stiff;
-    (shear ? m.brazilian_shear_fraction : m.brazilian_compression_fraction) = compression_fraction_t;
-    (shear ? m.ucs_shear_fraction : m.ucs_compression_fraction) = compression_fraction_u;
-    return m;
-  }
-};
-
-bond::TimoshenkoBeamParameters start_bond() {
-  bond::TimoshenkoBeamParameters b;
-  b.youngs_modulus = 22.5e9;
-  b.tensile_strength = 67.5e6;
-  b.shear_strength = 67.5e6;
-  b.compressive_strength = 320e6;
-  return b;
-}
-
-void check_solution(const CalibrationResult& r, const CalibrationTargets& t, PowerLawRock rock) {
-  // The exact answer of the synthetic problem, solved in logarithms.
-  const double eb = t.youngs / 0.45;
-  const double stiff = std::pow(eb / 2e10, 0.02);
-  const double lt = std::log(t.tensile / (0.09 * stiff)), lu = std::log(t.ucs / (0.6 * stiff));
-  // lt = a x + (1-a) y, lu = b x + (1-b) y with x = ln S_t, y = ln S_c
-  const double det = rock.a * (1.0 - rock.b) - rock.b * (1.0 - rock.a);
-  const double x = (lt * (1.0 - rock.b) - lu * (1.0 - rock.a)) / det;
-  const double y = (rock.a * lu - rock.b * lt) / det;
-  const double second = rock.shear ? r.bond.shear_strength : r.bond.compressive_strength;
-  std::printf("  %zu runs, worst error %.2e; E_b %.4g (exact %.4g), S_t %.4g (%.4g), %s %.4g (%.4g)\n", r.runs.size(),
-              r.worst_error(), r.bond.youngs_modulus, eb, r.bond.tensile_strength, std::exp(x), rock.shear ? "S_s" : "S_c",
-              second, std::exp(y));
-  CHECK(r.converged);
-  CHECK(r.worst_error() < 0.01);
-  CHECK(r.bond.youngs_modulus == doctest::Approx(eb).epsilon(0.01));
-  CHECK(r.bond.tensile_strength == doctest::Approx(std::exp(x)).epsilon(0.03));
-  CHECK(second == doctest::Approx(std::exp(y)).epsilon(0.03));
-}
-
+// Small containers jam at a lower density than the study's specimens, hence the larger porosities.
 specimen::Packing small_specimen(const specimen::Cylinder& shape, std::uint64_t seed, double porosity) {
   specimen::PackingParameters p;
   p.porosity = porosity;
@@ -76,55 +21,6 @@ specimen::Packing small_specimen(const specimen::Cylinder& shape, std::uint64_t 
 }
 
 }  // namespace
-
-TEST_CASE("calibration solves a synthetic power-law rock to 1 %") {
-  PowerLawRock rock;
-  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
-  CalibrationOptions options;
-  options.tolerance = 0.01;
-  options.ratio = RatioStrength::compressive;
-  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
-  std::printf("synthetic rock, failure modes tell the split:\n");
-  check_solution(r, targets, rock);
-}
-
-TEST_CASE("calibration without compression breaks probes the compressive strength") {
-  PowerLawRock rock;
-  rock.compression_fraction_t = rock.compression_fraction_u = 0.0;  // says nothing about S_c
-  const CalibrationTargets targets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
-  CalibrationOptions options;
-  options.tolerance = 0.01;
-  options.ratio = RatioStrength::compressive;
-  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
-  std::printf("synthetic rock, a probing run:\n");
-  REQUIRE(r.runs.size() >= 2);
-  CHECK(r.runs[1].purpose == "probe ratio");
-  check_solution(r, targets, rock);
-}
-
-TEST_CASE("calibration with the shear strength as the ratio's lever") {
-  PowerLawRock rock;
-  rock.shear = true;
-  rock.compression_fraction_t = 0.05;  // here: shear fractions
-  rock.compression_fraction_u = 0.05;
-  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
-  CalibrationOptions options;
-  options.tolerance = 0.01;
-  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
-  std::printf("synthetic rock, shear strength as the lever:\n");
-  check_solution(r, targets, rock);
-}
-
-TEST_CASE("calibration input is checked") {
-  PowerLawRock rock;
-  CHECK_THROWS_WITH_AS((void)calibrate(rock, start_bond(), CalibrationTargets{.ucs = -1.0, .tensile = 1.0, .youngs = 1.0}),
-                       doctest::Contains("CalibrationTargets.ucs = -1"), InputError);
-  CalibrationOptions options;
-  options.max_runs = 1;
-  CHECK_THROWS_WITH_AS(
-      (void)calibrate(rock, start_bond(), CalibrationTargets{.ucs = 1.0, .tensile = 1.0, .youngs = 1.0}, options),
-      doctest::Contains("CalibrationOptions.max_runs"), InputError);
-}
 
 TEST_CASE("a small UCS specimen: finite, positive, reproducible figures; bonding reported") {
   const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
