@@ -4,6 +4,8 @@
 //
 //   pack_slab [--side L] [--porosity N] [--seed S] [--hole D] [--output DIR]
 
+#include "common/cli.hpp"
+
 #include <breccia/breccia.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/rock.hpp>
@@ -38,16 +40,7 @@ int main(int argc, char** argv) try {
       throw InputError("pack_slab: option " + option + " needs a value (see --help)");
     }
     const std::string text = argv[++k];
-    char* end = nullptr;
-    const double value = std::strtod(text.c_str(), &end);
-    const bool numeric = end != text.c_str() && *end == '\0' && std::isfinite(value);
-    const auto check = [&](double lo, double hi) {
-      if (!numeric || value < lo || value > hi) {
-        throw InputError("pack_slab: " + option + " = '" + text + "' is outside the allowed range [" +
-                         detail::format_number(lo) + ", " + detail::format_number(hi) + "]");
-      }
-      return value;
-    };
+    const auto check = [&](double lo, double hi) { return examples::parse_number("pack_slab", option, text, lo, hi); };
     if (option == "--side") {
       side = check(0.05, 0.3);
     } else if (option == "--porosity") {

@@ -12,6 +12,7 @@
 // failed.png (a central section coloured by damage), a VTK series specimen.pvd (particles, bonds,
 // breaks and plates, a frame each time another 2 % of the bonds have broken), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
 
+#include "common/cli.hpp"
 #include "common/image.hpp"
 #include "common/plot.hpp"
 #include "common/render.hpp"
@@ -77,13 +78,7 @@ void usage() {
 }
 
 double number(const std::string& option, const std::string& text, double lo, double hi) {
-  char* end = nullptr;
-  const double value = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || *end != '\0' || !std::isfinite(value) || value < lo || value > hi) {
-    throw InputError("rock_laboratory: " + option + " = '" + text + "' is outside the allowed range [" +
-                     detail::format_number(lo) + ", " + detail::format_number(hi) + "]");
-  }
-  return value;
+  return ex::parse_number("rock_laboratory", option, text, lo, hi);
 }
 
 Options parse(int argc, char** argv) {

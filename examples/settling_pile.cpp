@@ -8,6 +8,7 @@
 //
 //   settling_pile [--particles N] [--output DIR] [--seed S] [--max-time T] [--youngs-modulus E]
 
+#include "common/cli.hpp"
 #include "common/image.hpp"
 #include "common/plot.hpp"
 #include "common/render.hpp"
@@ -49,13 +50,7 @@ void usage() {
 }
 
 double parse_number(const std::string& option, const std::string& text, double lo, double hi, bool lo_open) {
-  char* end = nullptr;
-  const double value = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || *end != '\0' || !std::isfinite(value) || (lo_open ? value <= lo : value < lo) || value > hi) {
-    throw InputError("settling_pile: " + option + " = '" + text + "' is outside the allowed range " +
-                     (lo_open ? "(" : "[") + detail::format_number(lo) + ", " + detail::format_number(hi) + "]");
-  }
-  return value;
+  return ex::parse_number("settling_pile", option, text, lo, hi, lo_open);
 }
 
 Options parse(int argc, char** argv) {
