@@ -175,10 +175,10 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
                 bool ucs, std::uint64_t seed) {
   std::filesystem::create_directories(dir);
   {
-    io::CsvWriter csv(dir / "curve.csv", {"time_s", "closure_m", "strain", "force_N", "stress_Pa", "lateral_strain",
-                                          "broken_bonds"});
+    io::CsvWriter csv(dir / "curve.csv", {"time_s", "closure_m", "strain", "force_N", "stress_Pa", "gauge_axial_strain",
+                                          "gauge_lateral_strain", "broken_bonds"});
     for (const lab::LoadSample& s : r.curve) {
-      const double row[] = {s.time, s.closure, s.strain, s.force, s.stress, s.lateral_strain,
+      const double row[] = {s.time, s.closure, s.strain, s.force, s.stress, s.gauge_strain, s.lateral_strain,
                             static_cast<double>(s.broken)};
       csv.write_row(row);
     }
@@ -232,7 +232,9 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
   if (ucs) {
     j["ucs_MPa"] = r.peak_stress / 1e6;
     j["youngs_GPa"] = r.youngs_modulus / 1e9;
-    j["youngs_definition"] = "least-squares slope of stress against strain between 30% and 70% of the peak";
+    j["youngs_definition"] =
+        "least-squares slope of stress against the axial strain of the middle half of the specimen, between 30% and "
+        "70% of the peak";
     j["poisson"] = r.poisson_ratio;
   } else {
     j["tensile_MPa"] = r.peak_stress / 1e6;
@@ -289,7 +291,10 @@ int main(int argc, char** argv) try {
     const json ju = write_test(out / ("ucs" + tag), ucs_frames.series, "UCS " + o.rock, u, *kept, cylinder,
                                ucs_pack.report, true, o.seed);
     Frames disc_frames(out / ("brazilian" + tag), disc.radius());
-    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, loading, disc_frames.observer(), &kept);
+    lab::LoadingParameters split = loading;
+    split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
+    split.max_strain = 0.04;
+    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, split, disc_frames.observer(), &kept);
     const json jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
                                disc_pack.report, false, o.seed);
     std::printf("  bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "

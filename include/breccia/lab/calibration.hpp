@@ -128,7 +128,9 @@ template <class Measure>
   double best = std::numeric_limits<double>::infinity();
   const auto evaluate = [&](const Vec& u, const std::string& purpose) {
     CalibrationRun run;
-    run.bond = parameters(u);
+    // The start exactly as given: through logarithms its values would move by round-off, and a
+    // failing specimen's peak answers even that (by a few per cent: see README).
+    run.bond = result.runs.empty() ? start : parameters(u);
     run.measured = measure(run.bond);
     const Measurement& m = run.measured;
     if (!(m.ucs > 0.0) || !(m.tensile > 0.0) || !(m.youngs > 0.0) || !std::isfinite(m.ucs) ||

@@ -5,11 +5,13 @@
 ///
 /// - uniaxial compression of an upright cylinder (the study: Phi 100 x 200 mm): plates normal to z;
 ///   stress = mean plate force / initial cross-section, axial strain = plate closure / initial height;
-///   UCS = peak stress; Young's modulus E = least-squares slope of stress against axial strain over
-///   the rising branch between 30 % and 70 % of the peak (ISRM's "average modulus of the linear
-///   portion"); Poisson's ratio = slope of lateral extension against axial shortening over the same points, the
-///   lateral strain being the least-squares radial strain u_r = eps_lat r of the particles of the
-///   middle half of the height.
+///   UCS = peak stress. The moduli use strains measured on the specimen, as strain gauges do (the plate
+///   closure also holds the compliance of the particle-plate contacts, which does not scale with the
+///   bonds): over the particles of the middle half of the height, the axial strain is the least-squares
+///   slope of u_z against z and the lateral strain that of u_r against r. Young's modulus E = the
+///   least-squares slope of stress against that axial strain over the rising branch between 30 % and
+///   70 % of the peak (ISRM's "average modulus of the linear portion"); Poisson's ratio = the slope of
+///   lateral extension against axial shortening over the same points.
 /// - Brazilian test of a disc (the study: Phi 50 x 25 mm, axis z): plates normal to x press on two
 ///   opposite generators; tensile strength sigma_t = 2 P / (pi D t) at the peak force P (ISRM 1978).
 ///
@@ -28,6 +30,7 @@
 #include "breccia/specimen/shapes.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -59,6 +62,7 @@ struct LoadSample {
   double force = 0.0;           ///< mean of the two plates' normal forces (N)
   double stress = 0.0;          ///< UCS: force / area; Brazilian: 2 P / (pi D t) (Pa)
   double lateral_strain = 0.0;  ///< UCS: radial strain of the middle half (extension positive); else 0
+  double gauge_strain = 0.0;    ///< UCS: axial strain of the middle half (shortening positive); else 0
   std::size_t broken = 0;       ///< bonds broken so far
 };
 
@@ -120,10 +124,11 @@ inline void validate(const LoadingParameters& p) {
 }
 
 /// Squeezes the specimen between two plates normal to axis `axis`; `stress_of(force)` turns the mean
-/// plate force into the reported stress; `lateral(sim)` gives the lateral strain (or 0).
+/// plate force into the reported stress; `gauges(sim)` gives the axial and lateral strains measured on
+/// the specimen ({0, 0}: the moduli are not measured).
 template <class Lateral>
 TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, const LoadingParameters& p,
-                       Lateral&& lateral, const TestObserver& observe) {
+                       Lateral&& gauges, const TestObserver& observe) {
   const auto x = sim.particles().position();
   const auto r = sim.particles().radius();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -168,7 +173,9 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
     s.strain = s.closure / gap0;
     s.force = 0.5 * (sim.walls()[bottom].normal_force() + sim.walls()[top].normal_force());
     s.stress = s.force * stress_per_newton;
-    s.lateral_strain = lateral(sim);
+    const std::array<double, 2> strains = gauges(sim);
+    s.gauge_strain = strains[0];
+    s.lateral_strain = strains[1];
     s.broken = sim.breaks().size();
     result.curve.push_back(s);
     if (s.stress > peak) {
@@ -209,7 +216,7 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
       break;
     }
     if (s.stress >= 0.3 * result.peak_stress && s.stress <= 0.7 * result.peak_stress) {
-      strain.push_back(s.strain);
+      strain.push_back(s.gauge_strain);
       stress.push_back(s.stress);
       lat.push_back(s.lateral_strain);
     }
@@ -231,42 +238,57 @@ inline TestResult uniaxial_compression(std::span<const specimen::Sphere> spheres
   detail::validate(loading);
   RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
   const double area = std::numbers::pi * shape.radius() * shape.radius();
-  // Initial radial position and height of each particle, by id.
+  // Initial radial position and height of each particle of the middle half, by id.
   const std::size_t n = sim.particles().size();
-  std::vector<double> rho0(n, 0.0);
+  std::vector<double> rho0(n, 0.0), z0(n, 0.0);
   std::vector<char> middle(n, 0);
   const Vec3 axis_point = shape.base_centre();
+  double z_mean = 0.0, count = 0.0;
   {
     const auto x = sim.particles().position();
     const auto id = sim.particles().id();
     for (std::size_t a = 0; a < n; ++a) {
       const double h = (x[a].z() - axis_point.z()) / shape.height();
       rho0[id[a]] = std::hypot(x[a].x() - axis_point.x(), x[a].y() - axis_point.y());
+      z0[id[a]] = x[a].z();
       middle[id[a]] = h > 0.25 && h < 0.75 ? 1 : 0;
+      if (middle[id[a]] != 0) {
+        z_mean += x[a].z();
+        count += 1.0;
+      }
     }
+    z_mean = count > 0.0 ? z_mean / count : 0.0;
   }
-  const auto lateral = [&](const RockSimulation& s) {
+  // Least squares over the middle half: u_z = c + eps_z (z0 - mean z0), u_r = eps_r r0.
+  const auto gauges = [&](const RockSimulation& s) {
     const auto x = s.particles().position();
     const auto id = s.particles().id();
-    double num = 0.0, den = 0.0;
+    double zz = 0.0, uz = 0.0, rr = 0.0, ur = 0.0;
     for (std::size_t a = 0; a < s.particles().size(); ++a) {
-      if (middle[id[a]] == 0) {
+      const std::size_t k = id[a];
+      if (middle[k] == 0) {
         continue;
       }
+      const double dz = z0[k] - z_mean;
+      zz += dz * dz;
+      uz += (x[a].z() - z0[k]) * dz;
       const double rho = std::hypot(x[a].x() - axis_point.x(), x[a].y() - axis_point.y());
-      num += (rho - rho0[id[a]]) * rho0[id[a]];
-      den += rho0[id[a]] * rho0[id[a]];
+      rr += rho0[k] * rho0[k];
+      ur += (rho - rho0[k]) * rho0[k];
     }
-    return den > 0.0 ? num / den : 0.0;
+    return std::array<double, 2>{zz > 0.0 ? -uz / zz : 0.0, rr > 0.0 ? ur / rr : 0.0};
   };
-  TestResult result = detail::platen_test(sim, 2, 1.0 / area, loading, lateral, observe);
+  TestResult result = detail::platen_test(sim, 2, 1.0 / area, loading, gauges, observe);
   if (keep != nullptr) {
     keep->emplace(std::move(sim));
   }
   return result;
 }
 
-/// Brazilian test of a bonded disc (made from a packing of `shape`, axis z), plates normal to x.
+/// Brazilian test of a bonded disc (made from a packing of `shape`, axis z), plates normal to x. Flat
+/// plates crush the particles they touch first: the load drops, then climbs again as the contacts
+/// widen, until the disc splits. Use a low LoadingParameters::stop_fraction (0.3, say) so that the run
+/// does not stop at the first drop; rock_laboratory does.
 inline TestResult brazilian(std::span<const specimen::Sphere> spheres, const specimen::Cylinder& shape,
                             const RockParameters& rock, const LoadingParameters& loading,
                             const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr) {
@@ -274,7 +296,7 @@ inline TestResult brazilian(std::span<const specimen::Sphere> spheres, const spe
   RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
   const double per_newton = 2.0 / (std::numbers::pi * 2.0 * shape.radius() * shape.height());
   TestResult result =
-      detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return 0.0; }, observe);
+      detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return std::array<double, 2>{}; }, observe);
   result.poisson_ratio = 0.0;
   result.youngs_modulus = 0.0;
   if (keep != nullptr) {
