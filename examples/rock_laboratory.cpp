@@ -46,6 +46,7 @@ struct Options {
   std::string size = "full";
   double scale = 1.0;  // specimen size / the study's
   bool calibrate = false;
+  lab::RatioStrength lever = lab::RatioStrength::shear;
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
   std::uint64_t seed = 1;
@@ -66,6 +67,8 @@ void usage() {
          "                        always the study's Phi 50 x 25 mm\n"
          "  --calibrate           adjust bond E, S_t and S_s / S_t (S_c keeps its ratio to S_t) until the targets\n"
          "                        are met\n"
+         "  --lever shear|compressive|radius   what the calibration moves to set UCS / T: S_s / S_t (default),\n"
+         "                        S_c / S_t, or the bond radius multiplier lambda\n"
          "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
          "  --output DIR          default out/rock_laboratory\n"
          "  --seed S              packing seed; default 1\n"
@@ -105,6 +108,13 @@ Options parse(int argc, char** argv) {
     } else if (option == "--size") {
       o.size = value;
       o.scale = value == "full" ? 1.0 : value == "small" ? 0.3 : number(option, value, 0.3, 1.0);
+    } else if (option == "--lever") {
+      if (value != "shear" && value != "compressive" && value != "radius") {
+        throw InputError("rock_laboratory: --lever = '" + value + "': expected shear, compressive or radius");
+      }
+      o.lever = value == "shear" ? lab::RatioStrength::shear
+                : value == "compressive" ? lab::RatioStrength::compressive
+                                         : lab::RatioStrength::radius_multiplier;
     } else if (option == "--tolerance") {
       o.tolerance = number(option, value, 1e-4, 0.5);
     } else if (option == "--output") {
@@ -297,10 +307,10 @@ int main(int argc, char** argv) try {
     const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, split, disc_frames.observer(), &kept);
     const json jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
                                disc_pack.report, false, o.seed);
-    std::printf("  bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
+    std::printf("  bond E %.4g GPa, lambda %.3g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
                 "nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
-                b.youngs_modulus / 1e9, b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6,
-                u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
+                b.youngs_modulus / 1e9, b.radius_multiplier, b.tensile_strength / 1e6, b.shear_strength / 1e6,
+                b.compressive_strength / 1e6, u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
     runs.push_back({{"bond", bond_json(b)}, {"ucs", ju}, {"brazilian", jt}});
     return lab::Measurement{.ucs = u.peak_stress,
                             .tensile = t.peak_stress,
@@ -320,6 +330,7 @@ int main(int argc, char** argv) try {
   if (o.calibrate) {
     lab::CalibrationOptions co;
     co.tolerance = o.tolerance;
+    co.ratio = o.lever;
     const lab::CalibrationResult c = lab::calibrate(measure, rock.bond, targets, co);
     m = c.measured;
     final_bond = c.bond;
@@ -340,8 +351,9 @@ int main(int argc, char** argv) try {
     std::printf("(the study's own EDEM figures for Table 2: 45.67 MPa, 5.06 MPa, 15.86 GPa)\n");
   }
   if (o.calibrate) {
-    std::printf("calibration %s after %zu runs: bond E %.4g GPa, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
+    std::printf("calibration %s after %zu runs: bond E %.4g GPa, lambda %.3g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
                 converged ? "converged" : "did NOT converge", runs_done, final_bond.youngs_modulus / 1e9,
+                final_bond.radius_multiplier,
                 final_bond.tensile_strength / 1e6, final_bond.shear_strength / 1e6, final_bond.compressive_strength / 1e6);
   }
   std::printf("wall time %.0f s; outputs in %s\n", seconds, out.string().c_str());

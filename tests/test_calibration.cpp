@@ -117,3 +117,33 @@ TEST_CASE("calibration input is checked") {
       doctest::Contains("CalibrationOptions.max_runs"), InputError);
 }
 
+
+TEST_CASE("calibration with the bond radius multiplier as the lever") {
+  // E = 0.45 E_b lambda^2, T = 0.09 S_t lambda^0.5, UCS = 0.6 S_t lambda^1.2: UCS / T grows as lambda^0.7.
+  int runs = 0;
+  const auto rock = [&](const bond::TimoshenkoBeamParameters& p) {
+    ++runs;
+    REQUIRE(p.shear_strength == doctest::Approx(p.tensile_strength).epsilon(1e-12));
+    REQUIRE(p.compressive_strength == doctest::Approx(p.tensile_strength * 320.0 / 67.5).epsilon(1e-12));
+    const double l = p.radius_multiplier;
+    return Measurement{.ucs = 0.6 * p.tensile_strength * std::pow(l, 1.2),
+                       .tensile = 0.09 * p.tensile_strength * std::pow(l, 0.5),
+                       .youngs = 0.45 * p.youngs_modulus * l * l};
+  };
+  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+  CalibrationOptions options;
+  options.tolerance = 0.01;
+  options.ratio = RatioStrength::radius_multiplier;
+  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
+  // Exact: lambda^0.7 = (UCS / T) / (0.6 / 0.09); S_t = T / (0.09 lambda^0.5); E_b = E / (0.45 lambda^2).
+  const double lambda = std::pow(targets.ucs / targets.tensile / (0.6 / 0.09), 1.0 / 0.7);
+  std::printf("synthetic rock, lambda as the lever: %zu runs, worst error %.2e; lambda %.4f (exact %.4f), S_t %.4g (%.4g), "
+              "E_b %.4g (%.4g)\n",
+              r.runs.size(), r.worst_error(), r.bond.radius_multiplier, lambda, r.bond.tensile_strength,
+              targets.tensile / (0.09 * std::sqrt(lambda)), r.bond.youngs_modulus, targets.youngs / (0.45 * lambda * lambda));
+  CHECK(r.converged);
+  CHECK(r.worst_error() < 0.01);
+  CHECK(r.bond.radius_multiplier == doctest::Approx(lambda).epsilon(0.02));
+  CHECK(r.bond.tensile_strength == doctest::Approx(targets.tensile / (0.09 * std::sqrt(lambda))).epsilon(0.02));
+  CHECK(r.bond.youngs_modulus == doctest::Approx(targets.youngs / (0.45 * lambda * lambda)).epsilon(0.03));
+}

@@ -4,8 +4,9 @@
 /// Calibration of the bond micro-parameters to macroscopic targets (UCS, tensile strength, Young's
 /// modulus), by Newton steps in logarithms with Broyden updates.
 ///
-/// Unknowns u = (ln E_b, ln S_t, ln rho) with rho the ratio of a second strength to S_t: S_s / S_t
-/// (default) or S_c / S_t (CalibrationOptions::ratio); the third strength keeps its ratio to S_t.
+/// Unknowns u = (ln E_b, ln S_t, ln rho) with rho the lever of UCS / T (CalibrationOptions::ratio): the
+/// ratio S_s / S_t (default) or S_c / S_t, the other strength keeping its ratio to S_t; or the bond
+/// radius multiplier lambda, both strength ratios kept.
 /// Measurements y = (ln E, ln T, ln(UCS / T)). The first Jacobian comes from the known scalings of a bonded-particle
 /// model (Potyondy & Cundall 2004; Brown 2013):
 ///   - E is proportional to E_b and independent of the strengths;
@@ -51,15 +52,17 @@ struct Measurement {
   double brazilian_shear_fraction = 0.0;
 };
 
-/// The strength whose ratio to S_t sets UCS / T.
-enum class RatioStrength : std::uint8_t { shear, compressive };
+/// What sets UCS / T: the ratio of S_s or of S_c to S_t, or the bond radius multiplier lambda (with
+/// both strength ratios kept).
+enum class RatioStrength : std::uint8_t { shear, compressive, radius_multiplier };
 
 struct CalibrationOptions {
   RatioStrength ratio = RatioStrength::shear;
   double tolerance = 0.03;     ///< largest relative error allowed on each target, in (0, 1)
   std::size_t max_runs = 8;    ///< model evaluations allowed, >= 2
   double max_log_step = 1.0;   ///< largest change of a logarithm in one step (1: a factor e)
-  double probe = 0.5;          ///< factor on the ratio in the probing run, in (0, 1)
+  double probe = 0.5;          ///< factor on the strength ratio in the probing run, in (0, 1)
+  double radius_probe = 1.25;  ///< factor on lambda in the probing run (RatioStrength::radius_multiplier), > 1
 };
 
 struct CalibrationRun {
@@ -99,27 +102,32 @@ template <class Measure>
   require_in_range("CalibrationOptions.max_runs", static_cast<double>(options.max_runs), 2.0, 1e6, true, true);
   require_positive("CalibrationOptions.max_log_step", options.max_log_step);
   require_in_range("CalibrationOptions.probe", options.probe, 0.0, 1.0, false, false);
+  require_in_range("CalibrationOptions.radius_probe", options.radius_probe, 1.0, 4.0, false, true);
   require_positive("start.youngs_modulus", start.youngs_modulus);
   require_positive("start.tensile_strength", start.tensile_strength);
   require_positive("start.shear_strength", start.shear_strength);
   require_positive("start.compressive_strength", start.compressive_strength);
   const bool by_shear = options.ratio == RatioStrength::shear;
-  // The strength that keeps its ratio to S_t.
-  const double fixed_per_tensile =
-      by_shear ? start.compressive_strength / start.tensile_strength : start.shear_strength / start.tensile_strength;
+  const bool by_radius = options.ratio == RatioStrength::radius_multiplier;
+  const double shear_per_tensile = start.shear_strength / start.tensile_strength;
+  const double compressive_per_tensile = start.compressive_strength / start.tensile_strength;
 
   using Vec = Eigen::Vector3d;
   const auto unknowns = [&](const bond::TimoshenkoBeamParameters& b) {
-    const double second = by_shear ? b.shear_strength : b.compressive_strength;
-    return Vec(std::log(b.youngs_modulus), std::log(b.tensile_strength), std::log(second / b.tensile_strength));
+    const double lever = by_radius ? b.radius_multiplier
+                         : by_shear ? b.shear_strength / b.tensile_strength
+                                    : b.compressive_strength / b.tensile_strength;
+    return Vec(std::log(b.youngs_modulus), std::log(b.tensile_strength), std::log(lever));
   };
   const auto parameters = [&](const Vec& u) {
     bond::TimoshenkoBeamParameters b = start;
     b.youngs_modulus = std::exp(u[0]);
     b.tensile_strength = std::exp(u[1]);
-    const double second = std::exp(u[2]) * b.tensile_strength, fixed = fixed_per_tensile * b.tensile_strength;
-    b.shear_strength = by_shear ? second : fixed;
-    b.compressive_strength = by_shear ? fixed : second;
+    b.shear_strength = (by_shear ? std::exp(u[2]) : shear_per_tensile) * b.tensile_strength;
+    b.compressive_strength = (!by_shear && !by_radius ? std::exp(u[2]) : compressive_per_tensile) * b.tensile_strength;
+    if (by_radius) {
+      b.radius_multiplier = std::exp(u[2]);
+    }
     return b;
   };
   const Vec goal(std::log(targets.youngs), std::log(targets.tensile), std::log(targets.ucs / targets.tensile));
@@ -167,21 +175,23 @@ template <class Measure>
   const double c_u = std::clamp(by_shear ? first.ucs_shear_fraction : first.ucs_compression_fraction, 0.0, 1.0);
   jacobian(1, 2) = c_t;
   jacobian(2, 2) = c_u - c_t;
-  if (std::abs(c_u - c_t) < 0.05) {
-    // The failure modes say nothing about the ratio: measure its column.
+  if (by_radius || std::abs(c_u - c_t) < 0.05) {
+    // The failure modes say nothing about the lever (lambda: they never do): measure its column.
+    const double factor = by_radius ? options.radius_probe : options.probe;
     Vec probe = u;
-    probe[2] += std::log(options.probe);
+    probe[2] += std::log(factor);
     const Vec y_probe = evaluate(probe, "probe ratio");
     if (result.converged) {
       return result;
     }
-    jacobian.col(2) = (y_probe - y) / std::log(options.probe);
+    jacobian.col(2) = (y_probe - y) / std::log(factor);
     u = probe;
     y = y_probe;
   }
   while (!result.converged && result.runs.size() < options.max_runs) {
-    // A weaker second strength lowers UCS more than T: keep that entry positive, so that a ratio the
-    // runs have not yet seen respond still moves (by at most max_log_step per run).
+    // A weaker second strength lowers UCS more than T, and a thicker bond raises it more: keep that
+    // entry positive, so that a lever the runs have not yet seen respond still moves (by at most
+    // max_log_step per run).
     jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
     Vec step = jacobian.fullPivLu().solve(goal - y);
     if (!step.allFinite()) {
