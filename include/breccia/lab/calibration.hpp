@@ -79,16 +79,9 @@ struct CalibrationResult {
   Measurement measured;                 ///< and what it gave
   std::vector<CalibrationRun> runs;
   bool converged = false;
-  [[nodiscard]] double worst_error() const {
-    double worst = 0.0;
-    for (const CalibrationRun& r : runs) {
-      if (r.bond.youngs_modulus == bond.youngs_modulus && r.bond.tensile_strength == bond.tensile_strength &&
-          r.bond.shear_strength == bond.shear_strength) {
-        worst = std::max({std::abs(r.error_ucs), std::abs(r.error_tensile), std::abs(r.error_youngs)});
-      }
-    }
-    return worst;
-  }
+  /// The best run's largest relative error over the three targets.
+  [[nodiscard]] double worst_error() const noexcept { return best_error; }
+  double best_error = std::numeric_limits<double>::infinity();
 };
 
 /// measure(const bond::TimoshenkoBeamParameters&) -> Measurement runs the virtual laboratory.
@@ -133,7 +126,6 @@ template <class Measure>
   const Vec goal(std::log(targets.youngs), std::log(targets.tensile), std::log(targets.ucs / targets.tensile));
 
   CalibrationResult result;
-  double best = std::numeric_limits<double>::infinity();
   const auto evaluate = [&](const Vec& u, const std::string& purpose) {
     CalibrationRun run;
     // The start exactly as given: through logarithms its values would move by round-off, and a
@@ -152,8 +144,8 @@ template <class Measure>
     run.error_youngs = m.youngs / targets.youngs - 1.0;
     run.purpose = purpose;
     const double worst = std::max({std::abs(run.error_ucs), std::abs(run.error_tensile), std::abs(run.error_youngs)});
-    if (worst < best) {
-      best = worst;
+    if (worst < result.best_error) {
+      result.best_error = worst;
       result.bond = run.bond;
       result.measured = m;
     }

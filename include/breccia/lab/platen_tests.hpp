@@ -123,12 +123,12 @@ inline void validate(const LoadingParameters& p) {
   return d > 0.0 ? (n * sxy - sx * sy) / d : 0.0;
 }
 
-/// Squeezes the specimen between two plates normal to axis `axis`; `stress_of(force)` turns the mean
-/// plate force into the reported stress; `gauges(sim)` gives the axial and lateral strains measured on
-/// the specimen ({0, 0}: the moduli are not measured).
-template <class Lateral>
+/// Squeezes the specimen between two plates normal to axis `axis`; the reported stress is the mean
+/// plate force times stress_per_newton; `gauges(sim)` gives the axial and lateral strains measured on
+/// the specimen ({0, 0}: the moduli come out 0, not measured).
+template <class Gauges>
 TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, const LoadingParameters& p,
-                       Lateral&& gauges, const TestObserver& observe) {
+                       Gauges&& gauges, const TestObserver& observe) {
   const auto x = sim.particles().position();
   const auto r = sim.particles().radius();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -297,8 +297,6 @@ inline TestResult brazilian(std::span<const specimen::Sphere> spheres, const spe
   const double per_newton = 2.0 / (std::numbers::pi * 2.0 * shape.radius() * shape.height());
   TestResult result =
       detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return std::array<double, 2>{}; }, observe);
-  result.poisson_ratio = 0.0;
-  result.youngs_modulus = 0.0;
   if (keep != nullptr) {
     keep->emplace(std::move(sim));
   }
