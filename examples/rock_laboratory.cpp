@@ -46,6 +46,7 @@ struct Options {
   std::string size = "full";
   double scale = 1.0;  // specimen size / the study's
   bool calibrate = false;
+  bool contact_on_bonds = false;
   lab::RatioStrength lever = lab::RatioStrength::shear;
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
@@ -53,6 +54,7 @@ struct Options {
   double porosity = 0.397;
   double density_scale = 1.0;
   double speed = 0.1;
+  double timestep_fraction = 0.2;
   // Bond parameters replacing the rock's (0: keep the table's).
   double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0;
 };
@@ -77,7 +79,10 @@ void usage() {
          "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n"
          "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
          "                        in Pa, in [1e6, 1e12], replacing the table's (a calibrated set, say)\n"
-         "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n";
+         "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n"
+         "  --contact-on-bonds    let Hertz-Mindlin act on bonded pairs as well (EDEM's bonding adds bond loads to\n"
+         "                        its base contact model; the EBPM and breccia's default keep one model per pair)\n"
+         "  --timestep-fraction F time step as a fraction of the critical one, in [0.01, 1]; default 0.2\n";
 }
 
 double number(const std::string& option, const std::string& text, double lo, double hi) {
@@ -94,6 +99,10 @@ Options parse(int argc, char** argv) {
     }
     if (option == "--calibrate") {
       o.calibrate = true;
+      continue;
+    }
+    if (option == "--contact-on-bonds") {
+      o.contact_on_bonds = true;
       continue;
     }
     if (k + 1 >= argc) {
@@ -135,6 +144,8 @@ Options parse(int argc, char** argv) {
       o.compressive = number(option, value, 1e6, 1e12);
     } else if (option == "--bond-radius") {
       o.lambda = number(option, value, 0.3, 2.0);
+    } else if (option == "--timestep-fraction") {
+      o.timestep_fraction = number(option, value, 0.01, 1.0);
     } else if (option == "--speed") {
       o.speed = number(option, value, 1e-4, 1.0);
     } else {
@@ -266,6 +277,9 @@ int main(int argc, char** argv) try {
       *field = value;
     }
   }
+  if (o.contact_on_bonds) {
+    rock.bond.contact_on_bonded_pairs = true;
+  }
   const lab::CalibrationTargets targets = o.rock == "table2"
                                               ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
                                               : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
@@ -288,6 +302,7 @@ int main(int argc, char** argv) try {
   lab::LoadingParameters loading;
   loading.closing_speed = o.speed;
   loading.density_scale = o.density_scale;
+  loading.timestep_fraction = o.timestep_fraction;
 
   int run = 0;
   json runs = json::array();
