@@ -52,7 +52,7 @@ struct StillFluid {
   double density = 1000.0;
   double viscosity = 1.0;
   template <class Drag>
-  void couple(ParticleStore& particles, const Drag& drag, double /*time*/, double /*dt*/) const {
+  void couple(ParticleStore& particles, const Drag& drag, double /*time*/, double /*dt*/, bool /*advance*/) const {
     for (std::size_t a = 0; a < particles.size(); ++a) {
       const double d = 2 * particles.radius()[a];
       const Vec3 slip = particles.velocity()[a];
@@ -70,7 +70,8 @@ static_assert(ContactLaw<contact::HertzMindlin> && ContactLaw<contact::None>);
 static_assert(BondLaw<bond::None> && BondLaw<LinearSpringBond>);
 static_assert(DragLaw<drag::None> && DragLaw<StokesDrag>);
 static_assert(Integrator<integrate::SymplecticEuler> && Integrator<integrate::VelocityVerlet>);
-static_assert(FluidModel<fluid::None> && FluidModel<StillFluid>);
+static_assert(FluidModel<fluid::None> && FluidModel<StillFluid> && FluidModel<fluid::Grid>);
+static_assert(DragLaw<drag::Gidaspow> && DragLaw<drag::Ergun> && DragLaw<drag::WenYu>);
 static_assert(!ContactLaw<NotALaw> && !BondLaw<NotALaw> && !DragLaw<NotALaw> && !Integrator<NotALaw> &&
               !FluidModel<NotALaw>);
 static_assert(!ContactLaw<StokesDrag> && !BondLaw<contact::HertzMindlin> && !Integrator<fluid::None>);

@@ -22,8 +22,12 @@
 #include "breccia/bond/none.hpp"
 #include "breccia/bond/timoshenko_beam.hpp"
 
+#include "breccia/drag/ergun.hpp"
+#include "breccia/drag/gidaspow.hpp"
 #include "breccia/drag/none.hpp"
+#include "breccia/drag/wen_yu.hpp"
 
+#include "breccia/fluid/grid.hpp"
 #include "breccia/fluid/none.hpp"
 
 #include "breccia/integrate/motion.hpp"

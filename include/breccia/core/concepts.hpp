@@ -165,13 +165,16 @@ concept Integrator = std::copy_constructible<Method> && requires(const Method& m
   method.after_forces(particles, dt);
 };
 
-/// A fluid model coupled to the particles with drag law Drag: `couple` is called in every step after
-/// the particle forces are cleared and adds the fluid's forces to them; `enabled` false compiles it away.
+/// A fluid model coupled to the particles with drag law Drag: `couple` is called in every force
+/// evaluation after the particle forces are cleared and adds the fluid's forces to them; `advance` is
+/// true when the evaluation belongs to a time step (a model counting steps counts only those);
+/// `enabled` false compiles it away.
 template <class Model, class Drag>
-concept FluidModelFor = requires(Model& model, ParticleStore& particles, const Drag& drag, double time, double dt) {
-  { Model::enabled } -> std::convertible_to<bool>;
-  model.couple(particles, drag, time, dt);
-};
+concept FluidModelFor =
+    requires(Model& model, ParticleStore& particles, const Drag& drag, double time, double dt, bool advance) {
+      { Model::enabled } -> std::convertible_to<bool>;
+      model.couple(particles, drag, time, dt, advance);
+    };
 
 /// The drag law every fluid model must accept, to check FluidModel on its own.
 struct ArchetypeDrag {

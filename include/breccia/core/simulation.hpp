@@ -861,7 +861,7 @@ class Simulation {
       bond_forces<Advance>();
     }
     if constexpr (Fluid::enabled) {
-      fluid_.couple(particles_, drag_, time_, dt_);
+      fluid_.couple(particles_, drag_, time_, dt_, Advance);
     }
     if constexpr (Advance) {
       for (PlaneWall& wall : walls_) {

@@ -10,7 +10,8 @@ namespace breccia::fluid {
 struct None {
   static constexpr bool enabled = false;
   template <class Drag>
-  void couple(ParticleStore& /*particles*/, const Drag& /*drag*/, double /*time*/, double /*dt*/) noexcept {}
+  void couple(ParticleStore& /*particles*/, const Drag& /*drag*/, double /*time*/, double /*dt*/,
+              bool /*advance*/) noexcept {}
 };
 
 static_assert(FluidModel<None>);

@@ -1,0 +1,832 @@
+#ifndef BRECCIA_FLUID_GRID_HPP
+#define BRECCIA_FLUID_GRID_HPP
+
+/// Unresolved CFD-DEM coupling on a structured Cartesian grid (DESIGN.md sec. 4).
+///
+/// The grid covers a box with nx x ny x nz equal cells (one cell through the thickness of a slab is
+/// fine). Every `coupling_interval` DEM steps it
+///  1. deposits the particles' volume into the cells. Each particle's volume is split between cells by
+///     the product of its exact slab fractions along x, y and z (the share of the sphere's volume
+///     between two planes: spherical caps). The weights of a particle add up to one, so the deposited
+///     volume is the particles' volume to round-off; they vary smoothly as a particle crosses a face.
+///     Parts of a sphere beyond the grid's faces go to the edge cell. The solid volume is then smoothed
+///     by `smoothing_passes` passes of the (1/4, 1/2, 1/4) filter along each axis, mirrored at the faces,
+///     which keeps the total (two passes: a spread of about one cell). alpha_l = 1 - V_solid / V_cell.
+///  2. evaluates the drag law for every particle (beta_p = K/alpha_s at its interpolated alpha_l and slip)
+///     and forms per cell K = sum_p w V_p beta_p / V_cell and the beta-weighted solid velocity v_s.
+///  3. solves the fluid's mass balance, backward Euler over the interval dt_f:
+///       V [alpha_l/K_f (p - p_old) + (alpha_l - alpha_l_old)] / dt_f + sum_faces q = Q
+///     with the inertia-free momentum balance of the fluid (model A) giving the face fluxes:
+///       0 = -alpha_l (grad p - rho_l g) - K (u_l - v_s) - R u_l,
+///       alpha_l u_l = chi alpha_l v_s - lambda (grad p - rho_l g),
+///       lambda = alpha_l^2 / (K + R), chi = K / (K + R), R = alpha_l mu_l / k_open.
+///     In a packing R << K and the flux is Darcy-Forchheimer relative to the solid with the drag law's own
+///     coefficient (Ergun's for Gidaspow's dense branch). R is the liquid's own viscous resistance at the
+///     scale of a cell: k_open defaults to h^2 / (8 pi) with h = V_cell^(1/3), which makes a point force
+///     F in an empty cell move the liquid at F / (8 pi mu h), as a Stokeslet moves it at distance h. It
+///     keeps cells without particles (a borehole) finite and adds mu alpha_l / k_open to K, which in a
+///     packing of millimetre grains in cells of a few millimetres is under 1 % of K.
+///     Face mobilities are harmonic means of the cells'. K depends on the slip, so the step is repeated
+///     (Picard, the slip relaxed geometrically, which solves a pure Forchheimer law in one pass) until
+///     the slips change by less than picard_tolerance. One symmetric positive definite sparse system per
+///     pass (Eigen's SimplicialLDLT); the last pass's fluxes close the mass balance exactly.
+///  4. gives each particle F_p = V_p beta_p (u_l(x_p) - v_p) - V_p grad p(x_p), where u_l and grad p are
+///     interpolated with the particle's deposition weights. The coefficient, u_l and grad p are held
+///     until the next solve; the slip uses the particle's velocity of every step. The fluid receives
+///     the opposite force, cell by cell with the same weights (momentum_exchange()).
+/// Boundaries: each face of the box is no-flow or at a fixed pressure; cells can be held at a fixed
+/// pressure (a drained region); an inlet feeds a volumetric rate Q(t) (v_in A_in) into chosen cells,
+/// split by cell volume. Inflow, outflow and stored volume are booked every solve (history()).
+
+#include "breccia/core/concepts.hpp"
+#include "breccia/core/error.hpp"
+#include "breccia/core/particles.hpp"
+#include "breccia/core/types.hpp"
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace breccia::fluid {
+
+/// The liquid (defaults: water at 20 C).
+struct FluidProperties {
+  double density = 1000.0;      ///< rho_l (kg/m^3)
+  double viscosity = 1e-3;      ///< mu_l (Pa s)
+  double bulk_modulus = 2.2e9;  ///< K_f (Pa)
+};
+
+enum class FaceCondition : std::uint8_t { no_flow, fixed_pressure };
+
+/// Condition on one face of the grid's box.
+struct FaceBoundary {
+  FaceCondition condition = FaceCondition::no_flow;
+  double pressure = 0.0;  ///< for fixed_pressure (Pa)
+};
+
+/// The six faces, in the order of GridParameters::faces.
+enum class Face : std::uint8_t { x_minus, x_plus, y_minus, y_plus, z_minus, z_plus };
+
+struct GridParameters {
+  Vec3 lower = Vec3::Zero();   ///< corner of the box (m)
+  Vec3 upper = Vec3::Ones();   ///< opposite corner (m)
+  std::array<int, 3> cells{1, 1, 1};
+  FluidProperties fluid;
+  std::uint32_t coupling_interval = 10;  ///< DEM steps per fluid solve
+  std::array<FaceBoundary, 6> faces{};   ///< by Face; default no-flow everywhere
+  int smoothing_passes = 2;              ///< passes of the (1/4, 1/2, 1/4) filter on the solid volume
+  int picard_iterations = 12;            ///< at most, per solve
+  double picard_tolerance = 1e-4;        ///< largest relative change of a particle's slip to stop
+  double open_permeability = 0.0;        ///< k_open (m^2); 0: V_cell^(2/3) / (8 pi)
+  Vec3 gravity = Vec3::Zero();           ///< acting on the fluid (m/s^2): hydrostatic pressure, buoyancy
+  double min_fluid_fraction = 0.05;      ///< alpha_l is clipped here (overlapping particles)
+  double initial_pressure = 0.0;         ///< Pa
+  bool steady = false;                   ///< drop storage and porosity change (needs a fixed pressure)
+};
+
+/// What one solve booked.
+struct CouplingRecord {
+  double time = 0.0;            ///< end of the interval (s)
+  double interval = 0.0;        ///< dt_f (s)
+  double inlet_pressure = 0.0;  ///< volume-weighted mean over the inlet cells (Pa)
+  double inflow = 0.0;          ///< Q at time (m^3/s)
+  double outflow = 0.0;         ///< through fixed-pressure faces and into fixed cells (m^3/s)
+  double injected = 0.0;        ///< cumulative (m^3)
+  double drained = 0.0;         ///< cumulative outflow (m^3)
+  double stored = 0.0;          ///< cumulative: compression of the liquid plus gain of pore volume (m^3)
+  int picard_iterations = 0;
+};
+
+class Grid {
+ public:
+  static constexpr bool enabled = true;
+  static constexpr int max_span = 3;  ///< cells a particle may cover along one axis
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+
+  explicit Grid(GridParameters p) : p_(std::move(p)) {
+    for (int a = 0; a < 3; ++a) {
+      const std::string axis(1, static_cast<char>('x' + a));
+      require_finite("GridParameters.lower." + axis, p_.lower[a]);
+      require_finite("GridParameters.upper." + axis, p_.upper[a]);
+      if (!(p_.upper[a] > p_.lower[a])) {
+        throw InputError("breccia: GridParameters.upper." + axis + " = " + detail::format_number(p_.upper[a]) +
+                         " must exceed lower." + axis + " = " + detail::format_number(p_.lower[a]));
+      }
+      require_in_range("GridParameters.cells." + axis, p_.cells[static_cast<std::size_t>(a)], 1, 1e7, true, true);
+      n_[a] = static_cast<std::size_t>(p_.cells[static_cast<std::size_t>(a)]);
+      h_[a] = (p_.upper[a] - p_.lower[a]) / static_cast<double>(n_[a]);
+      require_finite("GridParameters.gravity." + axis, p_.gravity[a]);
+    }
+    require_positive("GridParameters.fluid.density", p_.fluid.density);
+    require_positive("GridParameters.fluid.viscosity", p_.fluid.viscosity);
+    require_positive("GridParameters.fluid.bulk_modulus", p_.fluid.bulk_modulus);
+    require_in_range("GridParameters.coupling_interval", p_.coupling_interval, 1, 1e9, true, true);
+    require_in_range("GridParameters.smoothing_passes", p_.smoothing_passes, 0, 20, true, true);
+    require_in_range("GridParameters.picard_iterations", p_.picard_iterations, 1, 1000, true, true);
+    require_in_range("GridParameters.picard_tolerance", p_.picard_tolerance, 0.0, 1.0, false, true);
+    require_non_negative("GridParameters.open_permeability", p_.open_permeability);
+    require_in_range("GridParameters.min_fluid_fraction", p_.min_fluid_fraction, 0.0, 1.0, false, false);
+    require_finite("GridParameters.initial_pressure", p_.initial_pressure);
+    for (std::size_t f = 0; f < 6; ++f) {
+      require_finite("GridParameters.faces[" + std::to_string(f) + "].pressure", p_.faces[f].pressure);
+    }
+    k_open_ = p_.open_permeability > 0.0 ? p_.open_permeability : std::pow(h_.prod(), 2.0 / 3.0) / (8.0 * pi);
+    const std::size_t cells = n_[0] * n_[1] * n_[2];
+    pressure_.assign(cells, p_.initial_pressure);
+    fixed_.assign(cells, 0);
+    fluid_fraction_.assign(cells, 1.0);
+    old_fraction_.assign(cells, 1.0);
+    solid_volume_.assign(cells, 0.0);
+    drag_.assign(cells, 0.0);
+    solid_velocity_.assign(cells, Vec3::Zero());
+    velocity_.assign(cells, Vec3::Zero());
+    gradient_.assign(cells, Vec3::Zero());
+    exchange_.assign(cells, Vec3::Zero());
+    inlet_share_.assign(cells, 0.0);
+    for (std::size_t c = 0; c < cells; ++c) {
+      gradient_[c] = p_.fluid.density * p_.gravity;  // hydrostatic until the first solve
+    }
+  }
+
+  // ------------------------------------------------------------ geometry
+
+  [[nodiscard]] const GridParameters& parameters() const noexcept { return p_; }
+  [[nodiscard]] std::size_t cell_count() const noexcept { return pressure_.size(); }
+  [[nodiscard]] std::array<std::size_t, 3> dimensions() const noexcept { return {n_[0], n_[1], n_[2]}; }
+  [[nodiscard]] Vec3 cell_size() const noexcept { return h_; }
+  [[nodiscard]] double cell_volume() const noexcept { return h_.prod(); }
+  [[nodiscard]] double open_permeability() const noexcept { return k_open_; }
+  [[nodiscard]] std::size_t index(std::size_t i, std::size_t j, std::size_t k) const noexcept {
+    return i + n_[0] * (j + n_[1] * k);
+  }
+  [[nodiscard]] std::array<std::size_t, 3> ijk(std::size_t c) const noexcept {
+    return {c % n_[0], (c / n_[0]) % n_[1], c / (n_[0] * n_[1])};
+  }
+  [[nodiscard]] Vec3 centre(std::size_t c) const noexcept {
+    const auto [i, j, k] = ijk(c);
+    return p_.lower + Vec3((static_cast<double>(i) + 0.5) * h_.x(), (static_cast<double>(j) + 0.5) * h_.y(),
+                           (static_cast<double>(k) + 0.5) * h_.z());
+  }
+  /// The cell holding x, or none outside the box (its upper faces belong to the last cells).
+  [[nodiscard]] std::size_t cell_of(const Vec3& x) const noexcept {
+    std::array<std::size_t, 3> at{};
+    for (int a = 0; a < 3; ++a) {
+      if (!(x[a] >= p_.lower[a] && x[a] <= p_.upper[a])) {
+        return none;
+      }
+      at[static_cast<std::size_t>(a)] = std::min(n_[a] - 1, static_cast<std::size_t>((x[a] - p_.lower[a]) / h_[a]));
+    }
+    return index(at[0], at[1], at[2]);
+  }
+  /// Cells whose centre satisfies pred(centre).
+  template <class Predicate>
+  [[nodiscard]] std::vector<std::size_t> cells_where(Predicate&& pred) const {
+    std::vector<std::size_t> out;
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      if (pred(centre(c))) {
+        out.push_back(c);
+      }
+    }
+    return out;
+  }
+
+  // ------------------------------------------------------------ boundaries and sources
+
+  /// Feeds rate(t) (m^3/s) into cells, split by volume (equal cells: equally). Replaces an earlier inlet.
+  void set_inlet(std::vector<std::size_t> cells, std::function<double(double)> rate) {
+    check_cells("set_inlet", cells);
+    if (cells.empty()) {
+      throw InputError("breccia: Grid::set_inlet: the inlet needs at least one cell");
+    }
+    if (!rate) {
+      throw InputError("breccia: Grid::set_inlet: the rate function is empty");
+    }
+    std::fill(inlet_share_.begin(), inlet_share_.end(), 0.0);
+    for (const std::size_t c : cells) {
+      if (fixed_[c] != 0) {
+        throw InputError("breccia: Grid::set_inlet: cell " + std::to_string(c) + " is held at a fixed pressure");
+      }
+      inlet_share_[c] = 1.0;
+    }
+    const double count = static_cast<double>(std::count(inlet_share_.begin(), inlet_share_.end(), 1.0));
+    for (double& s : inlet_share_) {
+      s /= count;
+    }
+    inlet_cells_ = std::move(cells);
+    std::sort(inlet_cells_.begin(), inlet_cells_.end());
+    inlet_cells_.erase(std::unique(inlet_cells_.begin(), inlet_cells_.end()), inlet_cells_.end());
+    rate_ = std::move(rate);
+  }
+
+  /// Holds cells at pressure (Pa) from now on; what flows into them counts as outflow.
+  void fix_pressure(const std::vector<std::size_t>& cells, double pressure) {
+    check_cells("fix_pressure", cells);
+    require_finite("Grid::fix_pressure pressure", pressure);
+    for (const std::size_t c : cells) {
+      if (inlet_share_[c] > 0.0) {
+        throw InputError("breccia: Grid::fix_pressure: cell " + std::to_string(c) + " is an inlet cell");
+      }
+      fixed_[c] = 1;
+      pressure_[c] = pressure;
+    }
+    pattern_ready_ = false;
+  }
+
+  // ------------------------------------------------------------ state
+
+  [[nodiscard]] std::span<const double> pressure() const noexcept { return pressure_; }
+  [[nodiscard]] std::span<const double> fluid_fraction() const noexcept { return fluid_fraction_; }
+  /// Solid volume per cell after smoothing (m^3).
+  [[nodiscard]] std::span<const double> solid_volume() const noexcept { return solid_volume_; }
+  /// Interstitial liquid velocity u_l per cell (m/s).
+  [[nodiscard]] std::span<const Vec3> velocity() const noexcept { return velocity_; }
+  /// Beta-weighted solid velocity per cell (m/s).
+  [[nodiscard]] std::span<const Vec3> solid_velocity() const noexcept { return solid_velocity_; }
+  /// Momentum-exchange coefficient K = sum_p w V_p beta_p / V_cell per cell (kg m^-3 s^-1).
+  [[nodiscard]] std::span<const double> drag_coefficient() const noexcept { return drag_; }
+  /// Pressure gradient per cell (Pa/m), as the particles feel it.
+  [[nodiscard]] std::span<const Vec3> pressure_gradient() const noexcept { return gradient_; }
+  /// Force on the liquid from the particles per cell at the last solve (N): minus the particles' forces.
+  [[nodiscard]] std::span<const Vec3> momentum_exchange() const noexcept { return exchange_; }
+  /// Sum of the fluid forces on the particles at the last solve (N).
+  [[nodiscard]] const Vec3& particle_force_sum() const noexcept { return force_sum_; }
+  [[nodiscard]] std::span<const std::uint8_t> fixed_cells() const noexcept { return fixed_; }
+  [[nodiscard]] std::span<const std::size_t> inlet_cells() const noexcept { return inlet_cells_; }
+  [[nodiscard]] const std::vector<CouplingRecord>& history() const noexcept { return history_; }
+  /// Particles whose centre lies outside the box at the last deposit (they feel no fluid).
+  [[nodiscard]] std::size_t uncoupled_particles() const noexcept { return uncoupled_; }
+  /// Solves so far (the first call only initialises).
+  [[nodiscard]] std::size_t solves() const noexcept { return history_.size(); }
+
+  // ------------------------------------------------------------ the policy
+
+  /// Called by the Simulation in every force evaluation; `advance` is true in a time step.
+  template <class Drag>
+  void couple(ParticleStore& particles, const Drag& drag, double time, double dt, bool advance) {
+    (void)dt;
+    if (!initialised_) {
+      deposit(particles);
+      old_fraction_ = fluid_fraction_;
+      slip_.assign(particles.size(), 0.0);
+      coefficients(particles, drag);
+      last_time_ = time;
+      initialised_ = true;
+      steps_since_ = 0;
+      exchange_due_ = true;
+    } else if (particles.structure_version() != deposited_version_) {
+      // particles added, removed or reordered: per-particle data is rebuilt, the fluid state kept
+      deposit(particles);
+      slip_.assign(particles.size(), 0.0);
+      coefficients(particles, drag);
+      exchange_due_ = true;
+    }
+    if (advance && steps_since_ >= p_.coupling_interval) {
+      solve(particles, drag, time);
+      steps_since_ = 0;
+    }
+    apply(particles);
+    if (advance) {
+      ++steps_since_;
+    }
+  }
+
+  /// Deposits the particles, then solves from the last solve's time to `time` (the DEM-free use: tests,
+  /// a fixed bed). The first call initialises instead.
+  template <class Drag>
+  void solve_now(ParticleStore& particles, const Drag& drag, double time) {
+    if (!initialised_) {
+      couple(particles, drag, time, 0.0, false);
+      return;
+    }
+    solve(particles, drag, time);
+    apply(particles);
+  }
+
+ private:
+  struct Weights {
+    std::array<std::uint32_t, 3> first{};   ///< first cell index along each axis
+    std::array<std::uint8_t, 3> count{};    ///< cells along each axis (0: particle not coupled)
+    std::array<std::array<double, max_span>, 3> w{};
+  };
+  struct Carried {                          ///< what a particle keeps between solves
+    double coefficient = 0.0;               ///< V_p beta_p (kg/s)
+    Vec3 fluid_velocity = Vec3::Zero();     ///< u_l at the particle
+    Vec3 pressure_force = Vec3::Zero();     ///< -V_p grad p
+  };
+
+  void check_cells(const char* what, const std::vector<std::size_t>& cells) const {
+    for (const std::size_t c : cells) {
+      if (c >= cell_count()) {
+        throw InputError(std::string("breccia: Grid::") + what + ": cell " + std::to_string(c) +
+                         " is outside [0, " + std::to_string(cell_count() - 1) + "]");
+      }
+    }
+  }
+
+  /// Fraction of a sphere of radius r centred at 0 lying below the plane at s.
+  [[nodiscard]] static double below(double s, double r) noexcept {
+    if (s <= -r) {
+      return 0.0;
+    }
+    if (s >= r) {
+      return 1.0;
+    }
+    const double h = s + r;
+    return h * h * (3.0 * r - h) / (4.0 * r * r * r);
+  }
+
+  template <class Visit>
+  void for_cells(const Weights& w, Visit&& visit) const {
+    for (std::uint8_t c = 0; c < w.count[2]; ++c) {
+      for (std::uint8_t b = 0; b < w.count[1]; ++b) {
+        const double wyz = w.w[1][b] * w.w[2][c];
+        const std::size_t row = index(w.first[0], w.first[1] + b, w.first[2] + c);
+        for (std::uint8_t a = 0; a < w.count[0]; ++a) {
+          visit(row + a, w.w[0][a] * wyz);
+        }
+      }
+    }
+  }
+
+  void deposit(const ParticleStore& particles) {
+    const std::size_t n = particles.size();
+    const auto x = particles.position();
+    const auto radius = particles.radius();
+    const auto id = particles.id();
+    weights_.assign(n, Weights{});
+    std::fill(solid_volume_.begin(), solid_volume_.end(), 0.0);
+    uncoupled_ = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+      if (cell_of(x[p]) == none) {
+        ++uncoupled_;
+        continue;
+      }
+      Weights& w = weights_[p];
+      const double r = radius[p];
+      for (int a = 0; a < 3; ++a) {
+        const auto axis = static_cast<std::size_t>(a);
+        const double rel = (x[p][a] - p_.lower[a]) / h_[a];
+        const auto last = static_cast<long>(n_[a]) - 1;
+        const long lo = std::clamp(static_cast<long>(std::floor(rel - r / h_[a])), 0L, last);
+        const long hi = std::clamp(static_cast<long>(std::floor(rel + r / h_[a])), 0L, last);
+        if (hi - lo + 1 > max_span) {
+          throw InputError("breccia: fluid::Grid: particle " + std::to_string(id[p]) + " of radius " +
+                           detail::format_number(r) + " m spans more than " + std::to_string(max_span) +
+                           " cells along " + std::string(1, static_cast<char>('x' + a)) +
+                           " (cell size " + detail::format_number(h_[a]) +
+                           " m): unresolved coupling needs cells at least as large as the particles' radius");
+        }
+        w.first[axis] = static_cast<std::uint32_t>(lo);
+        w.count[axis] = static_cast<std::uint8_t>(hi - lo + 1);
+        double previous = 0.0;  // cumulative fraction below the lower face of the cell (the first: all below)
+        for (long i = lo; i <= hi; ++i) {
+          const double upper_face = p_.lower[a] + static_cast<double>(i + 1) * h_[a];
+          const double cumulative = i == hi ? 1.0 : below(upper_face - x[p][a], r);
+          w.w[axis][static_cast<std::size_t>(i - lo)] = cumulative - previous;
+          previous = cumulative;
+        }
+      }
+      const double volume = 4.0 / 3.0 * pi * r * r * r;
+      for_cells(w, [&](std::size_t c, double weight) { solid_volume_[c] += volume * weight; });
+    }
+    smooth(solid_volume_);
+    const double v = cell_volume();
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      fluid_fraction_[c] = std::clamp(1.0 - solid_volume_[c] / v, p_.min_fluid_fraction, 1.0);
+    }
+    deposited_version_ = particles.structure_version();
+  }
+
+  /// Passes of the (1/4, 1/2, 1/4) filter along each axis with more than one cell, mirrored at the ends:
+  /// every value keeps a total weight of one, so the sum is kept.
+  void smooth(std::vector<double>& field) const {
+    std::vector<double> line;
+    for (int pass = 0; pass < p_.smoothing_passes; ++pass) {
+      for (int a = 0; a < 3; ++a) {
+        const std::size_t len = n_[a];
+        if (len < 2) {
+          continue;
+        }
+        const std::size_t stride = a == 0 ? 1 : a == 1 ? n_[0] : n_[0] * n_[1];
+        line.resize(len);
+        for (std::size_t c = 0; c < cell_count(); ++c) {
+          if (ijk(c)[static_cast<std::size_t>(a)] != 0) {
+            continue;  // c starts a line along a
+          }
+          for (std::size_t i = 0; i < len; ++i) {
+            line[i] = field[c + i * stride];
+          }
+          for (std::size_t i = 0; i < len; ++i) {
+            const double left = line[i == 0 ? 0 : i - 1];
+            const double right = line[i + 1 == len ? i : i + 1];
+            field[c + i * stride] = 0.25 * left + 0.5 * line[i] + 0.25 * right;
+          }
+        }
+      }
+    }
+  }
+
+  template <class T>
+  [[nodiscard]] T interpolate(const Weights& w, const std::vector<T>& field) const {
+    T value = T(field[0] * 0.0);
+    for_cells(w, [&](std::size_t c, double weight) { value += weight * field[c]; });
+    return value;
+  }
+
+  /// Drag coefficients of the particles at their present slip_, and the cells' K, v_s and mobilities.
+  template <class Drag>
+  void coefficients(const ParticleStore& particles, const Drag& drag) {
+    const std::size_t n = particles.size();
+    const auto v = particles.velocity();
+    const auto radius = particles.radius();
+    carried_.resize(n);
+    std::fill(drag_.begin(), drag_.end(), 0.0);
+    std::vector<Vec3> momentum(cell_count(), Vec3::Zero());
+    const double cell = cell_volume();
+    for (std::size_t p = 0; p < n; ++p) {
+      const Weights& w = weights_[p];
+      if (w.count[0] == 0) {
+        carried_[p] = Carried{};
+        continue;
+      }
+      const double alpha = interpolate(w, fluid_fraction_);
+      const double volume = 4.0 / 3.0 * pi * radius[p] * radius[p] * radius[p];
+      const double beta = drag.coefficient(DragInput{.fluid_fraction = alpha,
+                                                     .diameter = 2.0 * radius[p],
+                                                     .slip_speed = slip_[p],
+                                                     .fluid_density = p_.fluid.density,
+                                                     .fluid_viscosity = p_.fluid.viscosity});
+      carried_[p].coefficient = volume * beta;
+      for_cells(w, [&](std::size_t c, double weight) {
+        drag_[c] += weight * volume * beta / cell;
+        momentum[c] += weight * volume * beta / cell * v[p];
+      });
+    }
+    mobility_.resize(cell_count());
+    carry_.resize(cell_count());
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      const double alpha = fluid_fraction_[c];
+      const double friction = alpha * p_.fluid.viscosity / k_open_;
+      const double total = drag_[c] + friction;
+      mobility_[c] = alpha * alpha / total;
+      solid_velocity_[c] = drag_[c] > 0.0 ? Vec3(momentum[c] / drag_[c]) : Vec3::Zero();
+      carry_[c] = drag_[c] / total * alpha * solid_velocity_[c];  // chi alpha_l v_s
+    }
+  }
+
+  [[nodiscard]] std::size_t neighbour(std::size_t c, int axis) const noexcept {
+    return c + (axis == 0 ? 1 : axis == 1 ? n_[0] : n_[0] * n_[1]);
+  }
+
+  void build_pattern() {
+    free_index_.assign(cell_count(), none);
+    std::size_t count = 0;
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      if (fixed_[c] == 0) {
+        free_index_[c] = count++;
+      }
+    }
+    free_count_ = count;
+    pattern_ready_ = true;
+    solver_.analysed = false;
+  }
+
+  [[nodiscard]] double face_area(int axis) const noexcept {
+    return axis == 0 ? h_.y() * h_.z() : axis == 1 ? h_.x() * h_.z() : h_.x() * h_.y();
+  }
+
+  /// Flux from c to its + neighbour n along axis, split into T (p_c - p_n) + constant.
+  [[nodiscard]] std::pair<double, double> face_terms(std::size_t c, std::size_t n, int axis) const noexcept {
+    const double l = mobility_[c], r = mobility_[n];
+    const double lambda = 2.0 * l * r / (l + r);
+    const double area = face_area(axis);
+    const double t = lambda * area / h_[axis];
+    const double constant =
+        lambda * area * p_.fluid.density * p_.gravity[axis] + area * 0.5 * (carry_[c][axis] + carry_[n][axis]);
+    return {t, constant};
+  }
+
+  /// Outward flux through a fixed-pressure boundary face of c: T (p_c - p_b) + constant.
+  [[nodiscard]] std::pair<double, double> boundary_terms(std::size_t c, int axis, double sign) const noexcept {
+    const double area = face_area(axis);
+    const double t = mobility_[c] * area / (0.5 * h_[axis]);
+    const double constant = sign * (mobility_[c] * area * p_.fluid.density * p_.gravity[axis] + area * carry_[c][axis]);
+    return {t, constant};
+  }
+
+  template <class Visit>
+  void for_boundary_faces(std::size_t c, Visit&& visit) const {
+    const auto at = ijk(c);
+    for (int a = 0; a < 3; ++a) {
+      const auto axis = static_cast<std::size_t>(a);
+      for (int side = 0; side < 2; ++side) {
+        const bool on_face = side == 0 ? at[axis] == 0 : at[axis] + 1 == n_[axis];
+        const FaceBoundary& face = p_.faces[2 * axis + static_cast<std::size_t>(side)];
+        if (on_face && face.condition == FaceCondition::fixed_pressure) {
+          visit(a, side == 0 ? -1.0 : 1.0, face.pressure);
+        }
+      }
+    }
+  }
+
+  /// One linear solve of the mass balance over dt_f with the present mobilities; sets pressure_ and
+  /// returns the outflow rate (m^3/s).
+  double linear_solve(double dt_f, double inflow, const std::vector<double>& old_pressure) {
+    using Triplet = Eigen::Triplet<double>;
+    std::vector<Triplet> entries;
+    entries.reserve(7 * free_count_);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(free_count_));
+    std::vector<double> diagonal(free_count_, 0.0);
+    const double v = cell_volume();
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      const std::size_t fc = free_index_[c];
+      if (fc != none) {
+        if (!p_.steady) {
+          const double storage = v * fluid_fraction_[c] / (p_.fluid.bulk_modulus * dt_f);
+          diagonal[fc] += storage;
+          rhs[static_cast<Eigen::Index>(fc)] +=
+              storage * old_pressure[c] - v * (fluid_fraction_[c] - old_fraction_[c]) / dt_f;
+        }
+        rhs[static_cast<Eigen::Index>(fc)] += inflow * inlet_share_[c];
+        for_boundary_faces(c, [&](int axis, double sign, double pb) {
+          const auto [t, constant] = boundary_terms(c, axis, sign);
+          diagonal[fc] += t;
+          rhs[static_cast<Eigen::Index>(fc)] += t * pb - constant;
+        });
+      }
+      const auto at = ijk(c);
+      for (int a = 0; a < 3; ++a) {
+        if (at[static_cast<std::size_t>(a)] + 1 == n_[a]) {
+          continue;
+        }
+        const std::size_t n = neighbour(c, a);
+        const std::size_t fn = free_index_[n];
+        if (fc == none && fn == none) {
+          continue;
+        }
+        const auto [t, constant] = face_terms(c, n, a);
+        if (fc != none) {
+          diagonal[fc] += t;
+          rhs[static_cast<Eigen::Index>(fc)] -= constant;
+          if (fn != none) {
+            entries.emplace_back(static_cast<int>(fc), static_cast<int>(fn), -t);
+          } else {
+            rhs[static_cast<Eigen::Index>(fc)] += t * pressure_[n];
+          }
+        }
+        if (fn != none) {
+          diagonal[fn] += t;
+          rhs[static_cast<Eigen::Index>(fn)] += constant;
+          if (fc != none) {
+            entries.emplace_back(static_cast<int>(fn), static_cast<int>(fc), -t);
+          } else {
+            rhs[static_cast<Eigen::Index>(fn)] += t * pressure_[c];
+          }
+        }
+      }
+    }
+    for (std::size_t fc = 0; fc < free_count_; ++fc) {
+      entries.emplace_back(static_cast<int>(fc), static_cast<int>(fc), diagonal[fc]);
+    }
+    Eigen::SparseMatrix<double> matrix(static_cast<Eigen::Index>(free_count_), static_cast<Eigen::Index>(free_count_));
+    matrix.setFromTriplets(entries.begin(), entries.end());
+    if (!solver_.analysed) {
+      solver_.ldlt.analyzePattern(matrix);
+      solver_.analysed = true;
+    }
+    solver_.ldlt.factorize(matrix);
+    if (solver_.ldlt.info() != Eigen::Success) {
+      throw std::runtime_error("breccia: fluid::Grid: the pressure system is singular at t = " +
+                             detail::format_number(last_time_ + dt_f) +
+                             " s (a steady solve needs a fixed-pressure face or fixed cells)");
+    }
+    const Eigen::VectorXd solution = solver_.ldlt.solve(rhs);
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      if (free_index_[c] != none) {
+        const double value = solution[static_cast<Eigen::Index>(free_index_[c])];
+        if (!std::isfinite(value)) {
+          throw std::runtime_error("breccia: fluid::Grid: pressure of cell " + std::to_string(c) +
+                                 " is not finite at t = " + detail::format_number(last_time_ + dt_f) + " s");
+        }
+        pressure_[c] = value;
+      }
+    }
+    return fluxes();
+  }
+
+  /// Face fluxes from the present pressure: cell velocities, pressure gradients; returns the outflow rate.
+  double fluxes() {
+    std::vector<std::array<double, 6>> q(cell_count(), std::array<double, 6>{});  // outward, by Face order
+    std::vector<std::array<double, 6>> face_pressure(cell_count(), std::array<double, 6>{});
+    double outflow = 0.0;
+    const double rho = p_.fluid.density;
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      const auto at = ijk(c);
+      for (int a = 0; a < 3; ++a) {
+        const auto axis = static_cast<std::size_t>(a);
+        const double half = 0.5 * h_[a];
+        // defaults for faces on the box: no flow, the pressure that gives no pressure-driven flux
+        if (at[axis] == 0) {
+          face_pressure[c][2 * axis] = pressure_[c] - rho * p_.gravity[a] * half;
+        }
+        if (at[axis] + 1 == n_[axis]) {
+          face_pressure[c][2 * axis + 1] = pressure_[c] + rho * p_.gravity[a] * half;
+        }
+        if (at[axis] + 1 < n_[axis]) {
+          const std::size_t n = neighbour(c, a);
+          const auto [t, constant] = face_terms(c, n, a);
+          const double flux = t * (pressure_[c] - pressure_[n]) + constant;
+          q[c][2 * axis + 1] = flux;
+          q[n][2 * axis] = -flux;
+          if (fixed_[c] != fixed_[n]) {
+            outflow += fixed_[n] != 0 ? flux : -flux;
+          }
+          // face pressure from flux continuity (potential p - rho g x, mobility-weighted)
+          const double l = mobility_[c], r = mobility_[n];
+          const double potential = (l * (pressure_[c] + rho * p_.gravity[a] * half) +
+                                    r * (pressure_[n] - rho * p_.gravity[a] * half)) / (l + r);
+          face_pressure[c][2 * axis + 1] = potential;
+          face_pressure[n][2 * axis] = potential;
+        }
+      }
+      for_boundary_faces(c, [&](int a, double sign, double pb) {
+        const auto axis = static_cast<std::size_t>(a);
+        const auto [t, constant] = boundary_terms(c, a, sign);
+        const double flux = t * (pressure_[c] - pb) + constant;
+        q[c][2 * axis + (sign > 0 ? 1 : 0)] = flux;
+        face_pressure[c][2 * axis + (sign > 0 ? 1 : 0)] = pb;
+        if (fixed_[c] == 0) {
+          outflow += flux;
+        }
+      });
+    }
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      Vec3 flux_density, gradient;
+      for (int a = 0; a < 3; ++a) {
+        const auto axis = static_cast<std::size_t>(a);
+        flux_density[a] = 0.5 * (q[c][2 * axis + 1] - q[c][2 * axis]) / face_area(a);
+        gradient[a] = (face_pressure[c][2 * axis + 1] - face_pressure[c][2 * axis]) / h_[a];
+      }
+      velocity_[c] = flux_density / fluid_fraction_[c];
+      gradient_[c] = gradient;
+    }
+    return outflow;
+  }
+
+  template <class Drag>
+  void solve(ParticleStore& particles, const Drag& drag, double time) {
+    const double dt_f = time - last_time_;
+    if (!(dt_f > 0.0) && !p_.steady) {
+      return;  // nothing elapsed
+    }
+    if (!pattern_ready_) {
+      build_pattern();
+    }
+    if (p_.steady && free_count_ == cell_count() &&
+        std::none_of(p_.faces.begin(), p_.faces.end(),
+                     [](const FaceBoundary& f) { return f.condition == FaceCondition::fixed_pressure; })) {
+      throw InputError("breccia: fluid::Grid: GridParameters.steady needs a fixed-pressure face or fixed cells "
+                       "(otherwise the pressure is defined only up to a constant)");
+    }
+    deposit(particles);
+    if (slip_.size() != particles.size()) {
+      slip_.assign(particles.size(), 0.0);
+    }
+    const std::vector<double> old_pressure = pressure_;
+    const double inflow = rate_ ? rate_(time) : 0.0;
+    require_finite("inlet rate", inflow);
+    const auto v = particles.velocity();
+    double outflow = 0.0;
+    int iterations = 0;
+    for (int it = 0; it < p_.picard_iterations; ++it) {
+      coefficients(particles, drag);
+      outflow = linear_solve(dt_f, inflow, old_pressure);
+      ++iterations;
+      double change = 0.0;
+      for (std::size_t p = 0; p < particles.size(); ++p) {
+        if (weights_[p].count[0] == 0) {
+          continue;
+        }
+        const double fresh = (interpolate(weights_[p], velocity_) - v[p]).norm();
+        const double relaxed = slip_[p] > 0.0 && fresh > 0.0 ? std::sqrt(slip_[p] * fresh) : fresh;
+        change = std::max(change, std::abs(fresh - slip_[p]) / std::max(fresh, 1e-300));
+        slip_[p] = relaxed;
+      }
+      if (change <= p_.picard_tolerance) {
+        break;
+      }
+    }
+    // book the step
+    CouplingRecord r;
+    r.time = time;
+    r.interval = dt_f;
+    r.inflow = inflow;
+    r.outflow = outflow;
+    r.picard_iterations = iterations;
+    double stored = 0.0, inlet_volume = 0.0, inlet_pressure = 0.0;
+    const double cell = cell_volume();
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      if (fixed_[c] == 0 && !p_.steady) {
+        stored += cell * (fluid_fraction_[c] / p_.fluid.bulk_modulus * (pressure_[c] - old_pressure[c]) +
+                          fluid_fraction_[c] - old_fraction_[c]);
+      }
+      if (inlet_share_[c] > 0.0) {
+        inlet_volume += cell;
+        inlet_pressure += cell * pressure_[c];
+      }
+    }
+    r.inlet_pressure = inlet_volume > 0.0 ? inlet_pressure / inlet_volume : 0.0;
+    const CouplingRecord previous = history_.empty() ? CouplingRecord{} : history_.back();
+    r.injected = previous.injected + inflow * dt_f;
+    r.drained = previous.drained + outflow * dt_f;
+    r.stored = previous.stored + stored;
+    history_.push_back(r);
+    // what the particles carry until the next solve
+    for (std::size_t p = 0; p < particles.size(); ++p) {
+      if (weights_[p].count[0] == 0) {
+        continue;
+      }
+      carried_[p].fluid_velocity = interpolate(weights_[p], velocity_);
+      const double volume = 4.0 / 3.0 * pi * std::pow(particles.radius()[p], 3);
+      carried_[p].pressure_force = -volume * interpolate(weights_[p], gradient_);
+    }
+    old_fraction_ = fluid_fraction_;
+    last_time_ = time;
+    exchange_due_ = true;
+  }
+
+  /// Adds the fluid forces to the particles (every force evaluation); after a solve also books the
+  /// opposite force on the cells.
+  void apply(ParticleStore& particles) {
+    auto force = particles.force();
+    const auto v = particles.velocity();
+    if (exchange_due_) {
+      std::fill(exchange_.begin(), exchange_.end(), Vec3::Zero());
+      force_sum_.setZero();
+    }
+    for (std::size_t p = 0; p < particles.size(); ++p) {
+      if (weights_[p].count[0] == 0) {
+        continue;
+      }
+      const Carried& k = carried_[p];
+      const Vec3 f = k.coefficient * (k.fluid_velocity - v[p]) + k.pressure_force;
+      force[p] += f;
+      if (exchange_due_) {
+        force_sum_ += f;
+        for_cells(weights_[p], [&](std::size_t c, double weight) { exchange_[c] -= weight * f; });
+      }
+    }
+    exchange_due_ = false;
+  }
+
+  GridParameters p_;
+  Eigen::Array<std::size_t, 3, 1> n_;
+  Vec3 h_;
+  double k_open_ = 0.0;
+  std::vector<double> pressure_, fluid_fraction_, old_fraction_, solid_volume_, drag_, mobility_, inlet_share_;
+  std::vector<Vec3> solid_velocity_, velocity_, gradient_, exchange_, carry_;
+  std::vector<std::uint8_t> fixed_;
+  std::vector<std::size_t> inlet_cells_, free_index_;
+  std::size_t free_count_ = 0;
+  std::function<double(double)> rate_;
+  std::vector<Weights> weights_;
+  std::vector<Carried> carried_;
+  std::vector<double> slip_;
+  std::vector<CouplingRecord> history_;
+  Vec3 force_sum_ = Vec3::Zero();
+  /// Eigen's solvers cannot be copied; a copied Grid analyses its pattern afresh.
+  struct Factorisation {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    bool analysed = false;
+    Factorisation() = default;
+    Factorisation(const Factorisation& /*other*/) {}
+    Factorisation& operator=(const Factorisation& /*other*/) {
+      analysed = false;
+      return *this;
+    }
+    ~Factorisation() = default;
+  };
+  Factorisation solver_;
+  std::uint64_t deposited_version_ = 0;
+  std::uint32_t steps_since_ = 0;
+  std::size_t uncoupled_ = 0;
+  double last_time_ = 0.0;
+  bool initialised_ = false, pattern_ready_ = false, exchange_due_ = false;
+};
+
+}  // namespace breccia::fluid
+
+#endif  // BRECCIA_FLUID_GRID_HPP
