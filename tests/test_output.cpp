@@ -3,6 +3,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -245,4 +246,44 @@ TEST_CASE("bonds as line cells and breaks as points, in the same .pvd series as 
   // The earlier frame has no break yet: an empty, valid grid.
   CHECK(slurp(scratch / "bonds" / "run_breaks_000000.vtu").find("NumberOfPoints=\"0\" NumberOfCells=\"0\"") !=
         std::string::npos);
+}
+
+TEST_CASE("the fluid grid as .vti image data in the particles' .pvd series, and its history as CSV") {
+  std::filesystem::remove_all(scratch);
+  MaterialTable table;
+  table.add({.name = "grain", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500});
+  fluid::GridParameters g;
+  g.lower = Vec3(-0.01, 0, 0);
+  g.upper = Vec3(0.02, 0.02, 0.01);
+  g.cells = {3, 2, 1};
+  g.faces[static_cast<std::size_t>(fluid::Face::x_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  fluid::Grid grid(g);
+  grid.set_inlet({0}, [](double) { return 1e-6; });
+  ParticleStore store;
+  store.add({.position = Vec3(0.004, 0.005, 0.005), .radius = 2e-3, .motion = Motion::fixed}, table);
+  io::PvdSeries series(scratch / "flow", "run");
+  io::FluidHistory history(scratch / "flow" / "fluid.csv");
+  for (int frame = 0; frame < 2; ++frame) {
+    grid.solve_now(store, drag::Gidaspow{}, 1e-3 * frame);
+    history.write(grid);
+    series.write_frame(1e-3 * frame, {{"particles", io::particle_grid(store)}, {"fluid", io::fluid_image(grid)}});
+  }
+  const std::string pvd = slurp(series.collection_path());
+  CHECK(pvd.find("part=\"1\" file=\"run_fluid_000001.vti\"") != std::string::npos);
+  const std::string vti = slurp(scratch / "flow" / "run_fluid_000001.vti");
+  CHECK(vti.find("<ImageData WholeExtent=\"0 3 0 2 0 1\" Origin=\"-0.01 0 0\" Spacing=\"0.01 0.01 0.01\">") !=
+        std::string::npos);
+  const auto arrays = read_vtu(vti);
+  CHECK(as<double>(arrays.at("pressure_Pa")) == std::vector<double>(grid.pressure().begin(), grid.pressure().end()));
+  CHECK(as<double>(arrays.at("porosity")) ==
+        std::vector<double>(grid.fluid_fraction().begin(), grid.fluid_fraction().end()));
+  CHECK(as<double>(arrays.at("velocity_m_s")).size() == 18);
+  CHECK(as<std::uint8_t>(arrays.at("inlet")) == std::vector<std::uint8_t>{1, 0, 0, 0, 0, 0});
+  // the first call only initialises; the second solve is booked
+  const std::string csv = slurp(history.path());
+  CHECK(csv.rfind("time_s,interval_s,inlet_pressure_Pa,inflow_m3_s,outflow_m3_s,injected_m3,drained_m3,stored_m3,"
+                  "imbalance_m3,picard_iterations\n0.001,0.001,",
+                  0) == 0);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
+  CHECK(grid.history().back().injected == doctest::Approx(1e-9).epsilon(1e-12));
 }

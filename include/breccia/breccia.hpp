@@ -36,6 +36,7 @@
 
 #include "breccia/io/atomic_file.hpp"
 #include "breccia/io/csv.hpp"
+#include "breccia/io/fluid_output.hpp"
 #include "breccia/io/progress.hpp"
 #include "breccia/io/time_series.hpp"
 #include "breccia/io/vtk.hpp"

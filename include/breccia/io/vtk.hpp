@@ -1,18 +1,21 @@
 #ifndef BRECCIA_IO_VTK_HPP
 #define BRECCIA_IO_VTK_HPP
 
-/// VTK XML output for ParaView: unstructured grids (.vtu) with appended raw binary data, and a .pvd
-/// collection that strings frames into a time series.
+/// VTK XML output for ParaView: unstructured grids (.vtu) and image data (.vti, a structured grid of
+/// equal cells) with appended raw binary data, and a .pvd collection that strings frames of both into
+/// a time series.
 ///
 /// Format: "VTK XML file formats" (Kitware, VTK User's Guide, ch. 19): UnstructuredGrid with Points,
-/// Cells (connectivity, offsets, types) and PointData/CellData; header_type UInt64, little-endian, data
-/// appended raw after an underscore, each array preceded by its byte count.
+/// Cells (connectivity, offsets, types) and PointData/CellData; ImageData with WholeExtent, Origin and
+/// Spacing and CellData; header_type UInt64, little-endian, data appended raw after an underscore, each
+/// array preceded by its byte count.
 
 #include "breccia/core/particles.hpp"
 #include "breccia/core/types.hpp"
 #include "breccia/core/wall.hpp"
 #include "breccia/io/atomic_file.hpp"
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -27,6 +30,7 @@
 #include <string>
 #include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 namespace breccia::io {
@@ -36,9 +40,88 @@ static_assert(std::endian::native == std::endian::little, "breccia's VTK writer 
 /// VTK cell type codes used here.
 enum class CellType : std::uint8_t { vertex = 1, line = 3, quad = 9 };
 
+namespace detail {
+
+/// Named data arrays and the appended raw section they are written to.
+class AppendedData {
+ public:
+  struct Array {
+    std::string name;
+    std::string type;
+    int components;
+    std::vector<unsigned char> bytes;
+  };
+
+  template <class T>
+  static void add(std::vector<Array>& to, const std::string& name, std::span<const T> values, int components) {
+    Array a{name, type_name<T>(), components, std::vector<unsigned char>(values.size_bytes())};
+    if (!values.empty()) {
+      std::memcpy(a.bytes.data(), values.data(), values.size_bytes());
+    }
+    to.push_back(std::move(a));
+  }
+  static void add_vectors(std::vector<Array>& to, const std::string& name, std::span<const Vec3> values) {
+    static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+    add(to, name, std::span<const double>(values.empty() ? nullptr : values.data()->data(), 3 * values.size()), 3);
+  }
+
+  /// The DataArray tag of a block of `bytes` bytes at `data`, which is queued for the appended section.
+  std::string tag(const std::string& type, const std::string& name, int components, const void* data,
+                  std::uint64_t bytes) {
+    blocks_.push_back({data, bytes});
+    std::ostringstream out;
+    out << "<DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\"" << components
+        << "\" format=\"appended\" offset=\"" << offset_ << "\"/>\n";
+    offset_ += sizeof(std::uint64_t) + bytes;
+    return out.str();
+  }
+  /// A <PointData> or <CellData> section of arrays.
+  std::string section(const char* name, const std::vector<Array>& arrays) {
+    std::string out = std::string("<") + name + ">\n";
+    for (const Array& a : arrays) {
+      out += tag(a.type, a.name, a.components, a.bytes.data(), a.bytes.size());
+    }
+    return out + "</" + name + ">\n";
+  }
+  /// Writes the XML head, then every queued block, then closes the file.
+  void write(std::ostream& out, const std::string& xml) const {
+    out << xml << "<AppendedData encoding=\"raw\">\n_";
+    for (const Block& b : blocks_) {
+      out.write(reinterpret_cast<const char*>(&b.bytes), sizeof(b.bytes));
+      if (b.bytes > 0) {
+        out.write(static_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
+      }
+    }
+    out << "\n</AppendedData>\n</VTKFile>\n";
+  }
+
+ private:
+  template <class T>
+  static std::string type_name() {
+    if constexpr (std::is_same_v<T, double>) {
+      return "Float64";
+    } else if constexpr (std::is_same_v<T, std::uint32_t>) {
+      return "UInt32";
+    } else {
+      static_assert(std::is_same_v<T, std::uint8_t>);
+      return "UInt8";
+    }
+  }
+  struct Block {
+    const void* data;
+    std::uint64_t bytes;
+  };
+  std::vector<Block> blocks_;
+  std::uint64_t offset_ = 0;
+};
+
+}  // namespace detail
+
 /// An unstructured grid assembled in memory and written in one go.
 class UnstructuredGrid {
  public:
+  static constexpr const char* extension = ".vtu";
+
   void set_points(std::span<const Vec3> points) {
     points_.assign(points.begin(), points.end());
   }
@@ -60,14 +143,14 @@ class UnstructuredGrid {
     types_.push_back(static_cast<std::uint8_t>(type));
   }
 
-  void add_point_data(const std::string& name, std::span<const double> values) { add(point_data_, name, values, 1); }
-  void add_point_data(const std::string& name, std::span<const Vec3> values) { add_vectors(point_data_, name, values); }
-  void add_point_data(const std::string& name, std::span<const std::uint32_t> values) { add(point_data_, name, values, 1); }
-  void add_point_data(const std::string& name, std::span<const std::uint8_t> values) { add(point_data_, name, values, 1); }
-  void add_cell_data(const std::string& name, std::span<const double> values) { add(cell_data_, name, values, 1); }
-  void add_cell_data(const std::string& name, std::span<const Vec3> values) { add_vectors(cell_data_, name, values); }
-  void add_cell_data(const std::string& name, std::span<const std::uint32_t> values) { add(cell_data_, name, values, 1); }
-  void add_cell_data(const std::string& name, std::span<const std::uint8_t> values) { add(cell_data_, name, values, 1); }
+  void add_point_data(const std::string& name, std::span<const double> values) { Data::add(point_data_, name, values, 1); }
+  void add_point_data(const std::string& name, std::span<const Vec3> values) { Data::add_vectors(point_data_, name, values); }
+  void add_point_data(const std::string& name, std::span<const std::uint32_t> values) { Data::add(point_data_, name, values, 1); }
+  void add_point_data(const std::string& name, std::span<const std::uint8_t> values) { Data::add(point_data_, name, values, 1); }
+  void add_cell_data(const std::string& name, std::span<const double> values) { Data::add(cell_data_, name, values, 1); }
+  void add_cell_data(const std::string& name, std::span<const Vec3> values) { Data::add_vectors(cell_data_, name, values); }
+  void add_cell_data(const std::string& name, std::span<const std::uint32_t> values) { Data::add(cell_data_, name, values, 1); }
+  void add_cell_data(const std::string& name, std::span<const std::uint8_t> values) { Data::add(cell_data_, name, values, 1); }
 
   [[nodiscard]] std::size_t point_count() const noexcept { return points_.size(); }
   [[nodiscard]] std::size_t cell_count() const noexcept { return types_.size(); }
@@ -78,97 +161,89 @@ class UnstructuredGrid {
   }
 
   void write(std::ostream& out) const {
-    struct Block {
-      const void* data;
-      std::uint64_t bytes;
-    };
-    std::vector<Block> blocks;
-    std::uint64_t offset = 0;
-    const auto reference = [&](const void* data, std::uint64_t bytes) {
-      blocks.push_back({data, bytes});
-      const std::uint64_t here = offset;
-      offset += sizeof(std::uint64_t) + bytes;
-      return here;
-    };
-    const auto array_tag = [](const std::string& type, const std::string& name, int components, std::uint64_t at) {
-      std::ostringstream tag;
-      tag << "<DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\"" << components
-          << "\" format=\"appended\" offset=\"" << at << "\"/>\n";
-      return tag.str();
-    };
+    Data data;
     std::ostringstream xml;
     xml << "<?xml version=\"1.0\"?>\n"
         << "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
         << "<UnstructuredGrid>\n"
         << "<Piece NumberOfPoints=\"" << points_.size() << "\" NumberOfCells=\"" << types_.size() << "\">\n";
-    const auto data_section = [&](const char* tag, const std::vector<Array>& arrays) {
-      xml << "<" << tag << ">\n";
-      for (const Array& a : arrays) {
-        xml << array_tag(a.type, a.name, a.components, reference(a.bytes.data(), a.bytes.size()));
-      }
-      xml << "</" << tag << ">\n";
-    };
-    data_section("PointData", point_data_);
-    data_section("CellData", cell_data_);
+    xml << data.section("PointData", point_data_) << data.section("CellData", cell_data_);
     xml << "<Points>\n"
-        << array_tag("Float64", "Points", 3, reference(points_.data(), points_.size() * sizeof(Vec3))) << "</Points>\n"
+        << data.tag("Float64", "Points", 3, points_.data(), points_.size() * sizeof(Vec3)) << "</Points>\n"
         << "<Cells>\n"
-        << array_tag("Int64", "connectivity", 1,
-                     reference(connectivity_.data(), connectivity_.size() * sizeof(std::int64_t)))
-        << array_tag("Int64", "offsets", 1, reference(offsets_.data(), offsets_.size() * sizeof(std::int64_t)))
-        << array_tag("UInt8", "types", 1, reference(types_.data(), types_.size())) << "</Cells>\n"
-        << "</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_";
-    out << xml.str();
-    for (const Block& b : blocks) {
-      out.write(reinterpret_cast<const char*>(&b.bytes), sizeof(b.bytes));
-      if (b.bytes > 0) {
-        out.write(static_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
-      }
-    }
-    out << "\n</AppendedData>\n</VTKFile>\n";
+        << data.tag("Int64", "connectivity", 1, connectivity_.data(), connectivity_.size() * sizeof(std::int64_t))
+        << data.tag("Int64", "offsets", 1, offsets_.data(), offsets_.size() * sizeof(std::int64_t))
+        << data.tag("UInt8", "types", 1, types_.data(), types_.size()) << "</Cells>\n"
+        << "</Piece>\n</UnstructuredGrid>\n";
+    data.write(out, xml.str());
   }
 
  private:
-  static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
-
-  struct Array {
-    std::string name;
-    std::string type;
-    int components;
-    std::vector<unsigned char> bytes;
-  };
-
-  template <class T>
-  static std::string type_name() {
-    if constexpr (std::is_same_v<T, double>) {
-      return "Float64";
-    } else if constexpr (std::is_same_v<T, std::uint32_t>) {
-      return "UInt32";
-    } else {
-      static_assert(std::is_same_v<T, std::uint8_t>);
-      return "UInt8";
-    }
-  }
-
-  template <class T>
-  void add(std::vector<Array>& to, const std::string& name, std::span<const T> values, int components) {
-    Array a{name, type_name<T>(), components, std::vector<unsigned char>(values.size_bytes())};
-    if (!values.empty()) {
-      std::memcpy(a.bytes.data(), values.data(), values.size_bytes());
-    }
-    to.push_back(std::move(a));
-  }
-  void add_vectors(std::vector<Array>& to, const std::string& name, std::span<const Vec3> values) {
-    add(to, name, std::span<const double>(values.empty() ? nullptr : values.data()->data(), 3 * values.size()), 3);
-  }
-
+  using Data = detail::AppendedData;
   std::vector<Vec3> points_;
   std::vector<std::int64_t> connectivity_;
   std::vector<std::int64_t> offsets_;
   std::vector<std::uint8_t> types_;
-  std::vector<Array> point_data_;
-  std::vector<Array> cell_data_;
+  std::vector<Data::Array> point_data_;
+  std::vector<Data::Array> cell_data_;
 };
+
+/// A box of nx x ny x nz equal cells (VTK ImageData) with data per cell; cell (i, j, k) is value
+/// i + nx (j + ny k), x fastest.
+class ImageData {
+ public:
+  static constexpr const char* extension = ".vti";
+
+  ImageData(const Vec3& origin, const Vec3& spacing, std::array<std::size_t, 3> cells)
+      : origin_(origin), spacing_(spacing), cells_(cells) {}
+
+  void add_cell_data(const std::string& name, std::span<const double> values) {
+    check(name, values.size());
+    Data::add(cell_data_, name, values, 1);
+  }
+  void add_cell_data(const std::string& name, std::span<const Vec3> values) {
+    check(name, values.size());
+    Data::add_vectors(cell_data_, name, values);
+  }
+  void add_cell_data(const std::string& name, std::span<const std::uint8_t> values) {
+    check(name, values.size());
+    Data::add(cell_data_, name, values, 1);
+  }
+  [[nodiscard]] std::size_t cell_count() const noexcept { return cells_[0] * cells_[1] * cells_[2]; }
+
+  void write(const std::filesystem::path& path) const {
+    write_atomically(path, [this](std::ostream& out) { write(out); });
+  }
+  void write(std::ostream& out) const {
+    Data data;
+    std::ostringstream xml;
+    xml << std::setprecision(17);
+    std::ostringstream extent;
+    extent << "0 " << cells_[0] << " 0 " << cells_[1] << " 0 " << cells_[2];
+    xml << "<?xml version=\"1.0\"?>\n"
+        << "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+        << "<ImageData WholeExtent=\"" << extent.str() << "\" Origin=\"" << origin_.x() << " " << origin_.y() << " "
+        << origin_.z() << "\" Spacing=\"" << spacing_.x() << " " << spacing_.y() << " " << spacing_.z() << "\">\n"
+        << "<Piece Extent=\"" << extent.str() << "\">\n<PointData>\n</PointData>\n"
+        << data.section("CellData", cell_data_) << "</Piece>\n</ImageData>\n";
+    data.write(out, xml.str());
+  }
+
+ private:
+  using Data = detail::AppendedData;
+  void check(const std::string& name, std::size_t size) const {
+    if (size != cell_count()) {
+      throw std::invalid_argument("breccia: ImageData array " + name + " has " + std::to_string(size) +
+                                  " values for " + std::to_string(cell_count()) + " cells");
+    }
+  }
+  Vec3 origin_, spacing_;
+  std::array<std::size_t, 3> cells_;
+  std::vector<Data::Array> cell_data_;
+};
+
+/// What a frame of a PvdSeries is made of.
+using DataSet = std::variant<UnstructuredGrid, ImageData>;
 
 /// The particles as VTK vertices with id, radius, velocity, angular_velocity, force, torque, material
 /// and motion. In ParaView: Glyph filter, sphere glyph, scale by "radius" (scale factor 2 for diameter).
@@ -223,18 +298,23 @@ class UnstructuredGrid {
 class PvdSeries {
  public:
   /// The series lives in directory; the collection is directory/name.pvd and its frames
-  /// directory/name_<part>_<frame>.vtu.
+  /// directory/name_<part>_<frame>.vtu (or .vti for image data).
   PvdSeries(std::filesystem::path directory, std::string name) : directory_(std::move(directory)), name_(std::move(name)) {
     std::filesystem::create_directories(directory_);
   }
 
   /// Writes one frame: each (part name, grid) pair becomes a file, listed at `time` in the collection.
-  void write_frame(double time, const std::vector<std::pair<std::string, UnstructuredGrid>>& parts) {
+  void write_frame(double time, const std::vector<std::pair<std::string, DataSet>>& parts) {
     std::ostringstream index;
     index << std::setw(6) << std::setfill('0') << frames_;
     for (std::size_t p = 0; p < parts.size(); ++p) {
-      const std::string file = name_ + "_" + parts[p].first + "_" + index.str() + ".vtu";
-      parts[p].second.write(directory_ / file);
+      const std::string file = std::visit(
+          [&](const auto& set) {
+            const std::string name = name_ + "_" + parts[p].first + "_" + index.str() + set.extension;
+            set.write(directory_ / name);
+            return name;
+          },
+          parts[p].second);
       entries_.push_back({time, static_cast<int>(p), file});
     }
     ++frames_;

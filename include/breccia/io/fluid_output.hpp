@@ -1,0 +1,65 @@
+#ifndef BRECCIA_IO_FLUID_OUTPUT_HPP
+#define BRECCIA_IO_FLUID_OUTPUT_HPP
+
+/// Output of a fluid::Grid: the grid as VTK image data (a part of a PvdSeries frame beside the
+/// particles), and its booking of every solve as CSV.
+///
+/// Image data, per cell: porosity (alpha_l), pressure_Pa, velocity_m_s (interstitial liquid velocity),
+/// solid_velocity_m_s, drag_coefficient (K, kg m^-3 s^-1), pressure_gradient_Pa_m, fixed (1: held at a
+/// fixed pressure), inlet (1: fed by the inlet).
+/// CSV columns: time_s, interval_s, inlet_pressure_Pa, inflow_m3_s, outflow_m3_s, injected_m3, drained_m3,
+/// stored_m3, imbalance_m3 (injected - drained - stored), picard_iterations.
+
+#include "breccia/fluid/grid.hpp"
+#include "breccia/io/csv.hpp"
+#include "breccia/io/vtk.hpp"
+
+#include <filesystem>
+#include <vector>
+
+namespace breccia::io {
+
+[[nodiscard]] inline ImageData fluid_image(const fluid::Grid& grid) {
+  ImageData image(grid.parameters().lower, grid.cell_size(), grid.dimensions());
+  image.add_cell_data("porosity", grid.fluid_fraction());
+  image.add_cell_data("pressure_Pa", grid.pressure());
+  image.add_cell_data("velocity_m_s", grid.velocity());
+  image.add_cell_data("solid_velocity_m_s", grid.solid_velocity());
+  image.add_cell_data("drag_coefficient", grid.drag_coefficient());
+  image.add_cell_data("pressure_gradient_Pa_m", grid.pressure_gradient());
+  image.add_cell_data("fixed", grid.fixed_cells());
+  std::vector<std::uint8_t> inlet(grid.cell_count(), 0);
+  for (const std::size_t c : grid.inlet_cells()) {
+    inlet[c] = 1;
+  }
+  image.add_cell_data("inlet", std::span<const std::uint8_t>(inlet));
+  return image;
+}
+
+/// Appends the solves booked since the last call to a CSV file (opened, with its header, on the first).
+class FluidHistory {
+ public:
+  explicit FluidHistory(const std::filesystem::path& path) : csv_(path, columns()) {}
+
+  void write(const fluid::Grid& grid) {
+    const auto& history = grid.history();
+    for (; written_ < history.size(); ++written_) {
+      const fluid::CouplingRecord& r = history[written_];
+      csv_.write_row({r.time, r.interval, r.inlet_pressure, r.inflow, r.outflow, r.injected, r.drained, r.stored,
+                      r.injected - r.drained - r.stored, static_cast<double>(r.picard_iterations)});
+    }
+  }
+  [[nodiscard]] const std::filesystem::path& path() const noexcept { return csv_.path(); }
+  [[nodiscard]] static std::vector<std::string> columns() {
+    return {"time_s",      "interval_s", "inlet_pressure_Pa", "inflow_m3_s", "outflow_m3_s",
+            "injected_m3", "drained_m3", "stored_m3",         "imbalance_m3", "picard_iterations"};
+  }
+
+ private:
+  CsvWriter csv_;
+  std::size_t written_ = 0;
+};
+
+}  // namespace breccia::io
+
+#endif  // BRECCIA_IO_FLUID_OUTPUT_HPP
