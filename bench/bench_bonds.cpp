@@ -4,10 +4,9 @@
 //
 //   build/bench/bench_bonds --benchmark_out=bonds.json --benchmark_out_format=json
 //
-// The argument is the particle count; the slab's side follows from it at solid fraction 0.52 (the
-// densest the test packer reaches in a 10 mm slab; 42,162 particles fill the study's 300 mm square).
+// The argument is the particle count (see slab.hpp).
 #include "breccia/breccia.hpp"
-#include "packing.hpp"
+#include "slab.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -22,35 +21,7 @@ namespace {
 
 using BondedSim = Simulation<contact::HertzMindlin, bond::TimoshenkoBeam>;
 
-constexpr double thickness = 0.01;
-constexpr double solid_fraction = 0.52;
-constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform in [0.5, 2] mm
-
-BondedSim bonded_slab(std::size_t count) {
-  MaterialTable table;
-  table.add({.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2650, .restitution = 0.5,
-             .sliding_friction = 0.5, .rolling_friction = 0.5});
-  BondedSim sim(table, {},
-                bond::TimoshenkoBeam({.youngs_modulus = 22.5e9, .poisson_ratio = 0.2, .radius_multiplier = 1.0,
-                                      .contact_radius_multiplier = 1.1, .tensile_strength = 67.5e6,
-                                      .compressive_strength = 320e6, .shear_strength = 67.5e6}));
-  const double side = std::sqrt(static_cast<double>(count) * mean_volume / (solid_fraction * thickness));
-  static std::map<std::size_t, std::vector<testing::Sphere>> made;  // each size is packed once per run
-  if (made.count(count) == 0) {
-    made[count] =
-        testing::dense_spheres(count, 0.5e-3, 2e-3, Vec3::Zero(), Vec3(side, side, thickness), solid_fraction, 42, 1e-2);
-  }
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> gauss(0.0, 1e-3);
-  for (const auto& s : made[count]) {
-    sim.add_particle({.position = s.centre, .radius = s.radius, .velocity = Vec3(gauss(rng), gauss(rng), gauss(rng)),
-                      .angular_velocity = Vec3(gauss(rng), gauss(rng), gauss(rng))});
-  }
-  sim.create_bonds();
-  sim.set_timestep(sim.timestep_limits().recommended());
-  sim.run(10);  // frames and stored loads away from their initial values
-  return sim;
-}
+BondedSim bonded_slab(std::size_t count) { return bench::bonded_slab<BondedSim>(count); }
 
 template <bool CheckFailure>
 void bond_kernel(benchmark::State& state) {

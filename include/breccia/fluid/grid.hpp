@@ -28,7 +28,7 @@
 ///     packing of millimetre grains in cells of a few millimetres is under 1 % of K.
 ///     Face mobilities are harmonic means of the cells'. K depends on the slip, so the step is repeated
 ///     (Picard, the slip relaxed geometrically, which solves a pure Forchheimer law in one pass) until
-///     the slips change by less than picard_tolerance. One symmetric positive definite sparse system per
+///     no cell's mobility changes by more than picard_tolerance. One symmetric positive definite sparse system per
 ///     pass (Eigen's SimplicialLDLT); the last pass's fluxes close the mass balance exactly.
 ///  4. gives each particle F_p = V_p beta_p (u_l(x_p) - v_p) - V_p grad p(x_p), where u_l and grad p are
 ///     interpolated with the particle's deposition weights. The coefficient, u_l and grad p are held
@@ -89,7 +89,7 @@ struct GridParameters {
   std::array<FaceBoundary, 6> faces{};   ///< by Face; default no-flow everywhere
   int smoothing_passes = 2;              ///< passes of the (1/4, 1/2, 1/4) filter on the solid volume
   int picard_iterations = 12;            ///< at most, per solve
-  double picard_tolerance = 1e-4;        ///< largest relative change of a particle's slip to stop
+  double picard_tolerance = 1e-3;        ///< stop when no cell's mobility changes by more than this
   double open_permeability = 0.0;        ///< k_open (m^2); 0: V_cell^(2/3) / (8 pi)
   Vec3 gravity = Vec3::Zero();           ///< acting on the fluid (m/s^2): hydrostatic pressure, buoyancy
   double min_fluid_fraction = 0.05;      ///< alpha_l is clipped here (overlapping particles)
@@ -366,15 +366,16 @@ class Grid {
     const auto x = particles.position();
     const auto radius = particles.radius();
     const auto id = particles.id();
-    weights_.assign(n, Weights{});
+    weights_.resize(n);
     std::fill(solid_volume_.begin(), solid_volume_.end(), 0.0);
     uncoupled_ = 0;
     for (std::size_t p = 0; p < n; ++p) {
+      Weights& w = weights_[p];
       if (cell_of(x[p]) == none) {
+        w.count = {0, 0, 0};
         ++uncoupled_;
         continue;
       }
-      Weights& w = weights_[p];
       const double r = radius[p];
       for (int a = 0; a < 3; ++a) {
         const auto axis = static_cast<std::size_t>(a);
@@ -454,7 +455,8 @@ class Grid {
     const auto radius = particles.radius();
     carried_.resize(n);
     std::fill(drag_.begin(), drag_.end(), 0.0);
-    std::vector<Vec3> momentum(cell_count(), Vec3::Zero());
+    std::vector<Vec3>& momentum = momentum_;
+    momentum.assign(cell_count(), Vec3::Zero());
     const double cell = cell_volume();
     for (std::size_t p = 0; p < n; ++p) {
       const Weights& w = weights_[p];
@@ -470,9 +472,11 @@ class Grid {
                                                      .fluid_density = p_.fluid.density,
                                                      .fluid_viscosity = p_.fluid.viscosity});
       carried_[p].coefficient = volume * beta;
+      const double share = volume * beta / cell;
+      const Vec3 carried_momentum = share * v[p];
       for_cells(w, [&](std::size_t c, double weight) {
-        drag_[c] += weight * volume * beta / cell;
-        momentum[c] += weight * volume * beta / cell * v[p];
+        drag_[c] += weight * share;
+        momentum[c] += weight * carried_momentum;
       });
     }
     mobility_.resize(cell_count());
@@ -711,22 +715,29 @@ class Grid {
     const auto v = particles.velocity();
     double outflow = 0.0;
     int iterations = 0;
-    for (int it = 0; it < p_.picard_iterations; ++it) {
-      coefficients(particles, drag);
+    coefficients(particles, drag);  // at the slips of the last solve
+    std::vector<double> used;
+    for (int it = 1;; ++it) {
       outflow = linear_solve(dt_f, inflow, old_pressure);
-      ++iterations;
-      double change = 0.0;
+      iterations = it;
       for (std::size_t p = 0; p < particles.size(); ++p) {
         if (weights_[p].count[0] == 0) {
           continue;
         }
         const double fresh = (interpolate(weights_[p], velocity_) - v[p]).norm();
-        const double relaxed = slip_[p] > 0.0 && fresh > 0.0 ? std::sqrt(slip_[p] * fresh) : fresh;
-        change = std::max(change, std::abs(fresh - slip_[p]) / std::max(fresh, 1e-300));
-        slip_[p] = relaxed;
+        slip_[p] = slip_[p] > 0.0 && fresh > 0.0 ? std::sqrt(slip_[p] * fresh) : fresh;
+      }
+      if (it == p_.picard_iterations) {
+        break;
+      }
+      used = mobility_;
+      coefficients(particles, drag);
+      double change = 0.0;
+      for (std::size_t c = 0; c < cell_count(); ++c) {
+        change = std::max(change, std::abs(mobility_[c] - used[c]) / used[c]);
       }
       if (change <= p_.picard_tolerance) {
-        break;
+        break;  // the solve just made used mobilities within the tolerance of these
       }
     }
     // book the step
@@ -760,8 +771,8 @@ class Grid {
         continue;
       }
       carried_[p].fluid_velocity = interpolate(weights_[p], velocity_);
-      const double volume = 4.0 / 3.0 * pi * std::pow(particles.radius()[p], 3);
-      carried_[p].pressure_force = -volume * interpolate(weights_[p], gradient_);
+      const double r = particles.radius()[p];
+      carried_[p].pressure_force = -(4.0 / 3.0 * pi * r * r * r) * interpolate(weights_[p], gradient_);
     }
     old_fraction_ = fluid_fraction_;
     last_time_ = time;
@@ -797,7 +808,7 @@ class Grid {
   Vec3 h_;
   double k_open_ = 0.0;
   std::vector<double> pressure_, fluid_fraction_, old_fraction_, solid_volume_, drag_, mobility_, inlet_share_;
-  std::vector<Vec3> solid_velocity_, velocity_, gradient_, exchange_, carry_;
+  std::vector<Vec3> solid_velocity_, velocity_, gradient_, exchange_, carry_, momentum_;
   std::vector<std::uint8_t> fixed_;
   std::vector<std::size_t> inlet_cells_, free_index_;
   std::size_t free_count_ = 0;
