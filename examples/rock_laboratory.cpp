@@ -47,6 +47,7 @@ struct Options {
   double scale = 1.0;  // specimen size / the study's
   bool calibrate = false;
   bool contact_on_bonds = false;
+  bool calibrated = false;  // --bonds calibrated
   lab::RatioStrength lever = lab::RatioStrength::shear;
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
@@ -64,6 +65,8 @@ void usage() {
       << "usage: rock_laboratory [options]\n"
          "  --rock table2|table4  the study's Table 2 rock (targets Table 1: UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa)\n"
          "                        or its second rock, Table 4 bonds (UCS 152 MPa, T 18.54 MPa, E 39.99 GPa); default table2\n"
+         "  --bonds study|calibrated   the table's bonds (default), or breccia's set calibrated to the targets'\n"
+         "                        E and T (lab::calibrated_table2/4)\n"
          "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
          "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
          "                        always the study's Phi 50 x 25 mm\n"
@@ -114,6 +117,11 @@ Options parse(int argc, char** argv) {
         throw InputError("rock_laboratory: --rock = '" + value + "': expected table2 or table4");
       }
       o.rock = value;
+    } else if (option == "--bonds") {
+      if (value != "study" && value != "calibrated") {
+        throw InputError("rock_laboratory: --bonds = '" + value + "': expected study or calibrated");
+      }
+      o.calibrated = value == "calibrated";
     } else if (option == "--size") {
       o.size = value;
       o.scale = value == "full" ? 1.0 : value == "small" ? 0.3 : number(option, value, 0.3, 1.0);
@@ -269,7 +277,8 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
 int main(int argc, char** argv) try {
   const Options o = parse(argc, argv);
   const auto started = std::chrono::steady_clock::now();
-  lab::RockParameters rock = o.rock == "table2" ? lab::study_table2() : lab::study_table4();
+  lab::RockParameters rock = o.rock == "table2" ? (o.calibrated ? lab::calibrated_table2() : lab::study_table2())
+                                               : (o.calibrated ? lab::calibrated_table4() : lab::study_table4());
   for (auto [value, field] : {std::pair{o.bond_youngs, &rock.bond.youngs_modulus}, std::pair{o.tensile, &rock.bond.tensile_strength},
                               std::pair{o.shear, &rock.bond.shear_strength}, std::pair{o.compressive, &rock.bond.compressive_strength},
                               std::pair{o.lambda, &rock.bond.radius_multiplier}}) {

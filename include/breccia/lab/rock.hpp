@@ -63,6 +63,35 @@ struct RockParameters {
   return rock;
 }
 
+/// Table 2's rock with its bonds calibrated by breccia to the study's Table 1 Young's modulus and
+/// tensile strength: E_b x 1.202 (27.05 GPa) and the three strengths x 0.834 (S_t = S_s = 56.29 MPa,
+/// S_c = 266.8 MPa), from one step of the known scalings (E ~ E_b, T ~ the strengths) off Table 2's
+/// own result. Measured with `rock_laboratory --rock table2 --bonds calibrated --size small
+/// --density-scale 25` (UCS cylinder Phi 30 x 60 mm, disc Phi 50 x 25 mm): E 15.68 GPa (+0.3 %),
+/// T 5.05 MPa (-1.4 %), UCS 27.3 MPa (-40 %). UCS / T of breccia's EBPM stays near 5.4 whatever the
+/// bond strengths and lambda (README, "Specimens and the virtual laboratory"); hydraulic fracturing is
+/// governed by E and T, which this set matches.
+[[nodiscard]] inline RockParameters calibrated_table2() {
+  RockParameters rock = study_table2();
+  rock.bond.youngs_modulus = 27.05e9;
+  rock.bond.tensile_strength = 56.29e6;
+  rock.bond.shear_strength = 56.29e6;
+  rock.bond.compressive_strength = 266.8e6;
+  return rock;
+}
+
+/// The second rock calibrated the same way to E 39.99 GPa and T 18.54 MPa: E_b 68.49 GPa,
+/// S_t = S_s = 206.0 MPa, S_c = 895.7 MPa. Measured as above (`--rock table4 --bonds calibrated`):
+/// E 39.79 GPa (-0.5 %), T 18.27 MPa (-1.5 %), UCS 97.2 MPa (-36 %).
+[[nodiscard]] inline RockParameters calibrated_table4() {
+  RockParameters rock = study_table4();
+  rock.bond.youngs_modulus = 68.49e9;
+  rock.bond.tensile_strength = 206.0e6;
+  rock.bond.shear_strength = 206.0e6;
+  rock.bond.compressive_strength = 895.7e6;
+  return rock;
+}
+
 /// The simulation every laboratory test and example of the study uses: Hertz-Mindlin contacts,
 /// Timoshenko-beam bonds, symplectic Euler.
 using RockSimulation =
