@@ -16,6 +16,7 @@ option(BRECCIA_BUILD_TESTS "Build the breccia test suite" ${PROJECT_IS_TOP_LEVEL
 option(BRECCIA_BUILD_EXAMPLES "Build the breccia example programs" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_BUILD_BENCHMARKS "Build the breccia microbenchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
+option(BRECCIA_OPENMP "Run breccia's loops on OpenMP threads when OpenMP is found" ON)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -27,6 +28,14 @@ target_include_directories(breccia INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(breccia INTERFACE Eigen3::Eigen)
+set(BRECCIA_WITH_OPENMP OFF)
+if(BRECCIA_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(breccia INTERFACE OpenMP::OpenMP_CXX)
+    set(BRECCIA_WITH_OPENMP ON)
+  endif()
+endif()
 
 if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

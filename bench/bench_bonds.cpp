@@ -55,7 +55,11 @@ void BM_BondKernelNoFailureCheck(benchmark::State& state) { bond_kernel<false>(s
 // One full step of the bonded slab: neighbour upkeep, contacts between unbonded touching pairs, the
 // bond loop (kinematics gather, law, force scatter) and the integrator.
 void BM_BondedSlabStep(benchmark::State& state) {
-  BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
+  const auto count = static_cast<std::size_t>(state.range(0));
+  (void)bench::slab_spheres(count);  // packed outside the measurement of memory
+  const std::size_t before = bench::heap_bytes();
+  BondedSim sim = bonded_slab(count);
+  const double bytes = static_cast<double>(bench::heap_bytes() - before);
   for (auto _ : state) {
     sim.step();
   }
@@ -63,6 +67,50 @@ void BM_BondedSlabStep(benchmark::State& state) {
   state.counters["bonds"] = static_cast<double>(sim.intact_bond_count());
   state.counters["bonds_per_particle"] = static_cast<double>(sim.intact_bond_count()) / static_cast<double>(sim.particles().size());
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
+  state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
+}
+
+// One full step of the same slab unbonded under gravity: radii grown by 0.5 % so that touching
+// neighbours press on each other, six walls (the faces of the slab's box), Hertz-Mindlin with
+// rolling friction 0.5 (the study's particles), settled for 500 steps before the timing.
+void BM_GranularSlabStep(benchmark::State& state) {
+  const auto count = static_cast<std::size_t>(state.range(0));
+  const auto& spheres = bench::slab_spheres(count);
+  const std::size_t before = bench::heap_bytes();
+  Simulation<> sim(bench::rock_table());
+  for (const auto& s : spheres) {
+    sim.add_particle({.position = s.centre, .radius = 1.005 * s.radius});
+  }
+  const double side = bench::slab_side(count);
+  const Vec3 far(side, side, bench::thickness);
+  for (int k = 0; k < 3; ++k) {
+    sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::Unit(k), 0));
+    sim.add_wall(PlaneWall::fixed(far, -Vec3::Unit(k), 0));
+  }
+  sim.set_gravity(Vec3(0, 0, -9.81));
+  sim.set_timestep(sim.timestep_limits().recommended());
+  sim.run(500);
+  const double bytes = static_cast<double>(bench::heap_bytes() - before);
+  for (auto _ : state) {
+    sim.step();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["contacts"] = static_cast<double>(sim.contact_count());
+  state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
+}
+
+// The integrator alone (symplectic Euler: kick with the rolling limiter, drift) on the slab's particles.
+void BM_Integrator(benchmark::State& state) {
+  BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
+  ParticleStore particles = sim.particles();
+  const integrate::SymplecticEuler method;
+  const double dt = 1e-12;  // moves nothing measurable: the timing is what counts
+  for (auto _ : state) {
+    method.before_forces(particles, dt);
+    method.after_forces(particles, dt);
+    benchmark::DoNotOptimize(particles.position().data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(particles.size()));
 }
 
 }  // namespace
@@ -70,5 +118,7 @@ void BM_BondedSlabStep(benchmark::State& state) {
 BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -9,6 +9,7 @@
 #include "packing.hpp"
 
 #include <cmath>
+#include <malloc.h>
 #include <map>
 #include <random>
 #include <utility>
@@ -21,6 +22,9 @@ using namespace breccia;
 inline constexpr double thickness = 0.01;
 inline constexpr double solid_fraction = 0.52;
 inline constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform in [0.5, 2] mm
+
+/// Bytes the heap holds now (glibc's mallinfo2): differences measure what a specimen costs.
+[[nodiscard]] inline std::size_t heap_bytes() { return mallinfo2().uordblks; }
 
 [[nodiscard]] inline double slab_side(std::size_t count) {
   return std::sqrt(static_cast<double>(count) * mean_volume / (solid_fraction * thickness));

@@ -9,6 +9,7 @@
 #include "breccia/core/error.hpp"
 #include "breccia/core/material.hpp"
 #include "breccia/core/neighbor_list.hpp"
+#include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/simulation.hpp"
 #include "breccia/core/timestep.hpp"

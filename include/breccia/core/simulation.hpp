@@ -25,6 +25,7 @@
 #include "breccia/core/error.hpp"
 #include "breccia/core/material.hpp"
 #include "breccia/core/neighbor_list.hpp"
+#include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/timestep.hpp"
 #include "breccia/core/types.hpp"
@@ -879,31 +880,54 @@ class Simulation {
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
     const auto pairs = neighbors_.pairs();
-    for (std::size_t p = 0; p < pairs.size(); ++p) {
-      if (is_excluded(p)) {
-        continue;
-      }
-      const auto [i, j] = pairs[p];
-      const auto touch = touching(i, j);
-      if (!touch) {
-        if constexpr (Advance) {
-          pair_state_[p] = typename Contact::state_type{};
+    // In chunks: the loads of each pair computed in parallel into its slot, then summed onto the
+    // particles by one thread in key order (parallel.hpp).
+    for (std::size_t begin = 0; begin < pairs.size(); begin += parallel_chunk) {
+      const std::size_t count = std::min(parallel_chunk, pairs.size() - begin);
+      pair_out_.resize(count);
+      pair_flag_.resize(count);
+      BRECCIA_OMP(parallel for schedule(static) if (count > parallel_threshold()))
+      for (std::size_t q = 0; q < count; ++q) {
+        const std::size_t p = begin + q;
+        pair_flag_[q] = 0;
+        if (is_excluded(p)) {
+          continue;
         }
-        continue;
+        const auto [i, j] = pairs[p];
+        const auto touch = touching(i, j);
+        if (!touch) {
+          if constexpr (Advance) {
+            pair_state_[p] = typename Contact::state_type{};
+          }
+          continue;
+        }
+        if (touch->overlap > std::min(radius[i], radius[j])) {
+          pair_flag_[q] = 2;
+          pair_out_[q].normal_force = touch->overlap;
+          continue;
+        }
+        const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
+        typename Contact::state_type scratch;
+        pair_out_[q] = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
+        pair_flag_[q] = 1;
       }
-      if (touch->overlap > std::min(radius[i], radius[j])) {
-        fail_overlap(i, j, touch->overlap);
+      for (std::size_t q = 0; q < count; ++q) {
+        if (pair_flag_[q] == 0) {
+          continue;
+        }
+        const auto [i, j] = pairs[begin + q];
+        if (pair_flag_[q] == 2) {
+          fail_overlap(i, j, pair_out_[q].normal_force);
+        }
+        const ContactForces& f = pair_out_[q];
+        force[i] -= f.force;
+        force[j] += f.force;
+        torque[i] += f.torque_i;
+        torque[j] += f.torque_j;
+        rolling[i] += f.rolling_i;
+        rolling[j] += f.rolling_j;
+        ++contact_count_;
       }
-      const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
-      typename Contact::state_type scratch;
-      const ContactForces f = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
-      force[i] -= f.force;
-      force[j] += f.force;
-      torque[i] += f.torque_i;
-      torque[j] += f.torque_j;
-      rolling[i] += f.rolling_i;
-      rolling[j] += f.rolling_j;
-      ++contact_count_;
     }
   }
 
@@ -950,38 +974,53 @@ class Simulation {
     const auto w = particles_.angular_velocity();
     auto force = particles_.force();
     auto torque = particles_.torque();
-    for (BondRecord& b : bonds_) {
-      if (!b.intact) {
-        continue;
-      }
-      // A bond's loads advance by the motion since they were last brought up to date: v dt when the
-      // particles drifted since, nothing when they did not (a bond created after the last step; with an
-      // integrator that drifts before the forces, any evaluation outside a step).
-      const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-      BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
-      if (still) {
-        k.velocity_i.setZero();
-        k.velocity_j.setZero();
-        k.angular_velocity_i.setZero();
-        k.angular_velocity_j.setZero();
-      }
-      if constexpr (Advance) {
-        b.fresh = false;
-      }
-      typename Bond::state_type scratch;
-      const BondForces f = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
-      if (f.broken) {
-        if constexpr (Advance) {
-          b.intact = false;
-          breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), f.failure_mode});
-          release_pair(pair_key(b.id_i, b.id_j));
+    // In chunks: each intact bond's loads computed in parallel into its slot, then breaks recorded and
+    // reactions summed by one thread in key order (parallel.hpp).
+    for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
+      const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
+      bond_out_.resize(count);
+      BRECCIA_OMP(parallel for schedule(static) if (count > parallel_threshold()))
+      for (std::size_t q = 0; q < count; ++q) {
+        BondRecord& b = bonds_[begin + q];
+        if (!b.intact) {
+          continue;
         }
-        continue;
+        // A bond's loads advance by the motion since they were last brought up to date: v dt when the
+        // particles drifted since, nothing when they did not (a bond created after the last step; with
+        // an integrator that drifts before the forces, any evaluation outside a step).
+        const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
+        BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+        if (still) {
+          k.velocity_i.setZero();
+          k.velocity_j.setZero();
+          k.angular_velocity_i.setZero();
+          k.angular_velocity_j.setZero();
+        }
+        if constexpr (Advance) {
+          b.fresh = false;
+        }
+        typename Bond::state_type scratch;
+        bond_out_[q] = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
       }
-      force[b.i] -= f.force;
-      force[b.j] += f.force;
-      torque[b.i] += f.torque_i;
-      torque[b.j] += f.torque_j;
+      for (std::size_t q = 0; q < count; ++q) {
+        BondRecord& b = bonds_[begin + q];
+        if (!b.intact) {
+          continue;
+        }
+        const BondForces& f = bond_out_[q];
+        if (f.broken) {
+          if constexpr (Advance) {
+            b.intact = false;
+            breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), f.failure_mode});
+            release_pair(pair_key(b.id_i, b.id_j));
+          }
+          continue;
+        }
+        force[b.i] -= f.force;
+        force[b.j] += f.force;
+        torque[b.i] += f.torque_i;
+        torque[b.j] += f.torque_j;
+      }
     }
   }
 
@@ -1012,6 +1051,9 @@ class Simulation {
   std::vector<PlaneWall> walls_;
   std::vector<BondRecord> bonds_;
   std::vector<BondBreak> breaks_;
+  std::vector<BondForces> bond_out_;        // scratch of one chunk of the bond loop
+  std::vector<ContactForces> pair_out_;     // scratch of one chunk of the pair loop
+  std::vector<std::uint8_t> pair_flag_;     // 0 nothing, 1 loads in pair_out_, 2 overlap too large
   std::vector<PointLoad> loads_;
   std::vector<std::uint32_t> load_index_;
 

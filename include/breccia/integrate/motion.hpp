@@ -5,6 +5,7 @@
 /// and orientations from velocities), with the optional global damping and the rolling-friction limiter.
 
 #include "breccia/core/error.hpp"
+#include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/types.hpp"
 
@@ -62,6 +63,7 @@ inline void kick(ParticleStore& particles, double dt, double global_damping) noe
   const auto rolling = particles.rolling_resistance();
   auto velocity = particles.velocity();
   auto spin = particles.angular_velocity();
+  BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
   for (std::size_t a = 0; a < n; ++a) {
     if (motion[a] == Motion::fixed || motion[a] == Motion::prescribed) {
       if (motion[a] == Motion::fixed) {
@@ -103,6 +105,7 @@ inline void drift(ParticleStore& particles, double dt) noexcept {
   const auto spin = particles.angular_velocity();
   auto position = particles.position();
   auto orientation = particles.orientation();
+  BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
   for (std::size_t a = 0; a < n; ++a) {
     if (motion[a] == Motion::fixed) {
       continue;
