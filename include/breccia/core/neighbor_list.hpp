@@ -200,6 +200,7 @@ class VerletList {
       pairs_[p] = {entries_[p].i, entries_[p].j};
       keys_[p] = entries_[p].key;
     }
+    std::vector<Entry>().swap(entries_);  // build scratch: 16 bytes a pair not held between builds
   }
 
   double skin_ = 1e-4;

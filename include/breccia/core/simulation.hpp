@@ -618,6 +618,8 @@ class Simulation {
         ++q;
       }
     }
+    std::vector<std::uint64_t>().swap(old_keys_);  // scratch of the carry-over, not held between builds
+    std::vector<typename Contact::state_type>().swap(old_states_);
     if constexpr (Bond::enabled) {
       // Intact bonds keep their pairs out of the contact law.
       excluded_.assign(keys.size(), 0);
