@@ -38,9 +38,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -772,6 +774,19 @@ class Simulation {
     return Touch{distance > 0.0 ? Vec3(d / distance) : Vec3(Vec3::Zero()), reach - distance};
   }
 
+  /// Makes a history fresh; one that is fresh already is only read (most pairs of a Verlet list do not
+  /// touch, and a write per pair and step costs memory bandwidth).
+  template <class State>
+  static void forget(State& state) noexcept {
+    static const State fresh{};
+    if constexpr (std::is_trivially_copyable_v<State>) {
+      if (std::memcmp(&state, &fresh, sizeof(State)) == 0) {
+        return;
+      }
+    }
+    state = fresh;
+  }
+
   /// The history a law updates: the stored one in a time step, a copy of it otherwise.
   template <bool Advance, class State>
   [[nodiscard]] static State& history(State& stored, State& scratch) {
@@ -899,7 +914,7 @@ class Simulation {
         const auto touch = touching(i, j);
         if (!touch) {
           if constexpr (Advance) {
-            pair_state_[p] = typename Contact::state_type{};
+            forget(pair_state_[p]);
           }
           continue;
         }
@@ -948,7 +963,7 @@ class Simulation {
         const double overlap = radius[a] - wall.distance(x[a]);
         if (overlap <= 0.0) {
           if constexpr (Advance) {
-            c.state = typename Contact::state_type{};
+            forget(c.state);
           }
           continue;
         }
