@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 #include <vector>
 
 using namespace breccia;
@@ -51,6 +52,14 @@ ParticleStore lattice(const fluid::GridParameters& g, std::array<int, 3> per_cel
     }
   }
   return store;
+}
+
+// alpha_l of a cell of volume `cell` holding 16 lattice spheres, and the mobility alpha_l^2 / (K + R) of
+// that uniform medium from Ergun's law at zero slip (K = alpha_s beta) and R = mu alpha_l / k_open.
+std::pair<double, double> lattice_mobility(double radius, double cell, double mu, double open_permeability) {
+  const double alpha = 1.0 - 16.0 * sphere_volume(radius) / cell;
+  const double k = (1 - alpha) * 150.0 * (1 - alpha) * mu / (alpha * 4 * radius * radius);
+  return {alpha, alpha * alpha / (k + alpha * mu / open_permeability)};
 }
 
 }  // namespace
@@ -273,9 +282,7 @@ TEST_CASE("steady radial flow from a hole in a uniform porous slab: p(r) = Q ln(
   grid.solve_now(slab, drag::Gidaspow{}, 0.0);
   grid.solve_now(slab, drag::Gidaspow{}, 1.0);
   // the mobility alpha_l^2 / (K + R) of the uniform medium, from Ergun's law at zero slip
-  const double alpha = 1.0 - 16.0 * sphere_volume(radius) / (h * h * t);
-  const double k = (1 - alpha) * 150.0 * (1 - alpha) * water_viscosity / (alpha * 4 * radius * radius);
-  const double lambda = alpha * alpha / (k + alpha * water_viscosity / grid.open_permeability());
+  const auto [alpha, lambda] = lattice_mobility(radius, h * h * t, water_viscosity, grid.open_permeability());
   const double slope = q / (2.0 * pi * t * lambda);
   CHECK(grid.fluid_fraction()[0] == doctest::Approx(alpha).epsilon(1e-12));
   // fit p = a - s ln r over the cells between 3 h and 0.7 R
@@ -323,9 +330,7 @@ TEST_CASE("1-D compressible pressure diffusion: p = p0 erfc(x / (2 sqrt(D t)))")
   const double radius = 1e-3;
   ParticleStore column = lattice(g, {2, 2, 4}, radius, table);
   fluid::Grid grid(g);
-  const double alpha = 1.0 - 16.0 * sphere_volume(radius) / (h * h * 0.01);
-  const double k = (1 - alpha) * 150.0 * (1 - alpha) * mu / (alpha * 4 * radius * radius);
-  const double lambda = alpha * alpha / (k + alpha * mu / grid.open_permeability());
+  const auto [alpha, lambda] = lattice_mobility(radius, h * h * 0.01, mu, grid.open_permeability());
   const double diffusivity = lambda * 2.2e9 / alpha;
   const double end = 0.15 * 0.15 / (4.0 * diffusivity);  // 2 sqrt(D t) = 0.15 m
   const int steps = 2000;

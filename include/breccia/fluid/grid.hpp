@@ -633,8 +633,10 @@ class Grid {
 
   /// Face fluxes from the present pressure: cell velocities, pressure gradients; returns the outflow rate.
   double fluxes() {
-    std::vector<std::array<double, 6>> q(cell_count(), std::array<double, 6>{});  // outward, by Face order
-    std::vector<std::array<double, 6>> face_pressure(cell_count(), std::array<double, 6>{});
+    auto& q = face_flux_;               // outward, by Face order
+    auto& face_pressure = face_pressure_;
+    q.assign(cell_count(), std::array<double, 6>{});
+    face_pressure.assign(cell_count(), std::array<double, 6>{});
     double outflow = 0.0;
     const double rho = p_.fluid.density;
     for (std::size_t c = 0; c < cell_count(); ++c) {
@@ -810,6 +812,7 @@ class Grid {
   std::vector<double> pressure_, fluid_fraction_, old_fraction_, solid_volume_, drag_, mobility_, inlet_share_;
   std::vector<Vec3> solid_velocity_, velocity_, gradient_, exchange_, carry_, momentum_;
   std::vector<std::uint8_t> fixed_;
+  std::vector<std::array<double, 6>> face_flux_, face_pressure_;  // scratch of fluxes(), kept between passes
   std::vector<std::size_t> inlet_cells_, free_index_;
   std::size_t free_count_ = 0;
   std::function<double(double)> rate_;
