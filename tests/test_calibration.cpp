@@ -147,3 +147,58 @@ TEST_CASE("calibration with the bond radius multiplier as the lever") {
   CHECK(r.bond.tensile_strength == doctest::Approx(targets.tensile / (0.09 * std::sqrt(lambda))).epsilon(0.02));
   CHECK(r.bond.youngs_modulus == doctest::Approx(targets.youngs / (0.45 * lambda * lambda)).epsilon(0.03));
 }
+
+TEST_CASE("calibration with the contact radius multiplier as the lever, with and without a known sensitivity") {
+  // A synthetic rock whose moduli and strengths grow with the bonding reach lambda_c as measured
+  // bonded packings do (more bonds per particle): E = 0.58 E_b (lambda_c / 1.1)^2.6,
+  // T = 0.09 S_t (lambda_c / 1.1)^2.2, UCS = 0.49 S_t (lambda_c / 1.1)^3.2, so UCS / T = 5.44 (lambda_c / 1.1).
+  int runs = 0;
+  const auto rock = [&](const bond::TimoshenkoBeamParameters& p) {
+    ++runs;
+    REQUIRE(p.radius_multiplier == 1.0);
+    REQUIRE(p.contact_radius_multiplier >= 1.0);
+    REQUIRE(p.contact_radius_multiplier <= 2.0);
+    const double g = p.contact_radius_multiplier / 1.1;
+    return Measurement{.ucs = 0.49 * p.tensile_strength * std::pow(g, 3.2),
+                       .tensile = 0.09 * p.tensile_strength * std::pow(g, 2.2),
+                       .youngs = 0.58 * p.youngs_modulus * std::pow(g, 2.6)};
+  };
+  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+  // Exact: lambda_c = 1.1 (UCS / T) / (0.49 / 0.09); S_t = T / (0.09 g^2.2); E_b = E / (0.58 g^2.6).
+  const double g = targets.ucs / targets.tensile / (0.49 / 0.09);
+  for (const bool known : {false, true}) {
+    runs = 0;
+    CalibrationOptions options;
+    options.tolerance = 0.01;
+    options.ratio = RatioStrength::contact_radius;
+    if (known) {
+      options.lever_sensitivity = Eigen::Vector3d(2.6, 2.2, 1.0);
+      options.max_log_step = 2.0;  // E_b and S_t have to fall by more than a factor e here
+    }
+    const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
+    std::printf("synthetic rock, lambda_c as the lever (%s sensitivity): %zu runs, worst error %.2e; lambda_c %.4f "
+                "(exact %.4f), S_t %.4g (%.4g), E_b %.4g (%.4g)\n",
+                known ? "known" : "probed", r.runs.size(), r.worst_error(), r.bond.contact_radius_multiplier, 1.1 * g,
+                r.bond.tensile_strength, targets.tensile / (0.09 * std::pow(g, 2.2)), r.bond.youngs_modulus,
+                targets.youngs / (0.58 * std::pow(g, 2.6)));
+    CHECK(r.converged);
+    CHECK(r.worst_error() < 0.01);
+    CHECK(r.bond.contact_radius_multiplier == doctest::Approx(1.1 * g).epsilon(0.01));
+    CHECK(r.bond.tensile_strength == doctest::Approx(targets.tensile / (0.09 * std::pow(g, 2.2))).epsilon(0.03));
+    CHECK(r.bond.youngs_modulus == doctest::Approx(targets.youngs / (0.58 * std::pow(g, 2.6))).epsilon(0.03));
+    CHECK(r.runs.size() == static_cast<std::size_t>(runs));
+    if (known) {
+      // The exact Jacobian: one Newton step from the start solves a problem that is linear in logarithms.
+      CHECK(r.runs.size() == 2);
+      CHECK(r.runs[1].purpose == "Newton step");
+    }
+  }
+  CalibrationOptions bad;
+  bad.ratio = RatioStrength::contact_radius;
+  bad.lever_sensitivity = Eigen::Vector3d(1.0, std::nan(""), 0.0);
+  CHECK_THROWS_WITH_AS((void)calibrate(rock, start_bond(), targets, bad), doctest::Contains("lever_sensitivity"), InputError);
+  bad.lever_sensitivity.reset();
+  bad.contact_radius_max = 1.05;
+  CHECK_THROWS_WITH_AS((void)calibrate(rock, start_bond(), targets, bad),
+                       doctest::Contains("start.contact_radius_multiplier = 1.1"), InputError);
+}

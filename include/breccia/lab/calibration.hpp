@@ -6,7 +6,8 @@
 ///
 /// Unknowns u = (ln E_b, ln S_t, ln rho) with rho the lever of UCS / T (CalibrationOptions::ratio): the
 /// ratio S_s / S_t (default) or S_c / S_t, the other strength keeping its ratio to S_t; or the bond
-/// radius multiplier lambda, both strength ratios kept.
+/// radius multiplier lambda, or the contact radius multiplier lambda_c (the bonding reach, which sets
+/// the bond coordination number; kept in [1, contact_radius_max]), both strength ratios kept.
 /// Measurements y = (ln E, ln T, ln(UCS / T)). The first Jacobian comes from the known scalings of a bonded-particle
 /// model (Potyondy & Cundall 2004; Brown 2013):
 ///   - E is proportional to E_b and independent of the strengths;
@@ -16,9 +17,12 @@
 ///   - how T and UCS depend on rho is read off the failure modes up to the peak (the fraction of
 ///     breaks in the second strength's mode, shear or compression, is each test's exponent on it), or,
 ///     when the two tests have alike fractions (so they say nothing about the ratio), measured by one
-///     extra run with rho lowered.
+///     extra run with rho lowered; or given (CalibrationOptions::lever_sensitivity) when earlier runs
+///     have measured it.
 /// Each later run corrects the Jacobian by Broyden's rank-one update; a step changes no logarithm by
-/// more than max_log_step. The first run that meets every target within the tolerance ends it.
+/// more than max_log_step. When UCS / T is already within reach of the tolerance (both errors can be
+/// brought inside it by S_t alone, see ratio_band), the step holds the lever and moves only E_b and S_t,
+/// so that the two strengths miss by equal factors on either side. The first run that meets every target within the tolerance ends it.
 
 #include "breccia/bond/timoshenko_beam.hpp"
 #include "breccia/core/error.hpp"
@@ -30,6 +34,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,9 +57,9 @@ struct Measurement {
   double brazilian_shear_fraction = 0.0;
 };
 
-/// What sets UCS / T: the ratio of S_s or of S_c to S_t, or the bond radius multiplier lambda (with
-/// both strength ratios kept).
-enum class RatioStrength : std::uint8_t { shear, compressive, radius_multiplier };
+/// What sets UCS / T: the ratio of S_s or of S_c to S_t, the bond radius multiplier lambda, or the
+/// contact radius multiplier lambda_c (with both strength ratios kept).
+enum class RatioStrength : std::uint8_t { shear, compressive, radius_multiplier, contact_radius };
 
 struct CalibrationOptions {
   RatioStrength ratio = RatioStrength::shear;
@@ -62,7 +67,13 @@ struct CalibrationOptions {
   std::size_t max_runs = 8;    ///< model evaluations allowed, >= 2
   double max_log_step = 1.0;   ///< largest change of a logarithm in one step (1: a factor e)
   double probe = 0.5;          ///< factor on the strength ratio in the probing run, in (0, 1)
-  double radius_probe = 1.25;  ///< factor on lambda in the probing run (RatioStrength::radius_multiplier), > 1
+  double radius_probe = 1.25;  ///< factor on lambda or lambda_c in the probing run (radius levers), in [0.25, 4], not 1
+  /// Fraction of the ratio band within which the lever is held and S_t centres the errors of UCS and T:
+  /// a ratio UCS/T within a factor (1 + tolerance)^(2 ratio_band) of the target's; in [0, 1] (0: never).
+  double ratio_band = 0.9;
+  double contact_radius_max = 2.0;  ///< largest lambda_c a step may reach (RatioStrength::contact_radius), in (1, 10]
+  /// d(ln E, ln T, ln UCS/T)/d ln(lever), when known (from earlier runs): the probing run is skipped.
+  std::optional<Eigen::Vector3d> lever_sensitivity;
 };
 
 struct CalibrationRun {
@@ -95,19 +106,36 @@ template <class Measure>
   require_in_range("CalibrationOptions.max_runs", static_cast<double>(options.max_runs), 2.0, 1e6, true, true);
   require_positive("CalibrationOptions.max_log_step", options.max_log_step);
   require_in_range("CalibrationOptions.probe", options.probe, 0.0, 1.0, false, false);
-  require_in_range("CalibrationOptions.radius_probe", options.radius_probe, 1.0, 4.0, false, true);
+  require_in_range("CalibrationOptions.radius_probe", options.radius_probe, 0.25, 4.0, true, true);
+  if (std::abs(options.radius_probe - 1.0) < 1e-3) {
+    throw InputError("breccia: calibrate: CalibrationOptions.radius_probe = " +
+                     breccia::detail::format_number(options.radius_probe) +
+                     ": a probing run needs a factor away from 1 (allowed: [0.25, 4] without (0.999, 1.001))");
+  }
+  require_in_range("CalibrationOptions.ratio_band", options.ratio_band, 0.0, 1.0, true, true);
+  require_in_range("CalibrationOptions.contact_radius_max", options.contact_radius_max, 1.0, 10.0, false, true);
+  if (options.lever_sensitivity && !options.lever_sensitivity->allFinite()) {
+    throw InputError("breccia: calibrate: CalibrationOptions.lever_sensitivity is not finite; expected three finite "
+                     "derivatives d(ln E, ln T, ln UCS/T)/d ln(lever)");
+  }
   require_positive("start.youngs_modulus", start.youngs_modulus);
   require_positive("start.tensile_strength", start.tensile_strength);
   require_positive("start.shear_strength", start.shear_strength);
   require_positive("start.compressive_strength", start.compressive_strength);
   const bool by_shear = options.ratio == RatioStrength::shear;
-  const bool by_radius = options.ratio == RatioStrength::radius_multiplier;
+  const bool by_contact = options.ratio == RatioStrength::contact_radius;
+  const bool by_radius = options.ratio == RatioStrength::radius_multiplier || by_contact;
+  if (by_contact) {
+    require_in_range("start.contact_radius_multiplier", start.contact_radius_multiplier, 1.0,
+                     options.contact_radius_max, true, true);
+  }
   const double shear_per_tensile = start.shear_strength / start.tensile_strength;
   const double compressive_per_tensile = start.compressive_strength / start.tensile_strength;
 
   using Vec = Eigen::Vector3d;
   const auto unknowns = [&](const bond::TimoshenkoBeamParameters& b) {
-    const double lever = by_radius ? b.radius_multiplier
+    const double lever = by_contact  ? b.contact_radius_multiplier
+                         : by_radius ? b.radius_multiplier
                          : by_shear ? b.shear_strength / b.tensile_strength
                                     : b.compressive_strength / b.tensile_strength;
     return Vec(std::log(b.youngs_modulus), std::log(b.tensile_strength), std::log(lever));
@@ -118,7 +146,9 @@ template <class Measure>
     b.tensile_strength = std::exp(u[1]);
     b.shear_strength = (by_shear ? std::exp(u[2]) : shear_per_tensile) * b.tensile_strength;
     b.compressive_strength = (!by_shear && !by_radius ? std::exp(u[2]) : compressive_per_tensile) * b.tensile_strength;
-    if (by_radius) {
+    if (by_contact) {
+      b.contact_radius_multiplier = std::exp(u[2]);
+    } else if (by_radius) {
       b.radius_multiplier = std::exp(u[2]);
     }
     return b;
@@ -167,9 +197,14 @@ template <class Measure>
   const double c_u = std::clamp(by_shear ? first.ucs_shear_fraction : first.ucs_compression_fraction, 0.0, 1.0);
   jacobian(1, 2) = c_t;
   jacobian(2, 2) = c_u - c_t;
-  if (by_radius || std::abs(c_u - c_t) < 0.05) {
+  if (options.lever_sensitivity) {
+    jacobian.col(2) = *options.lever_sensitivity;
+  } else if (by_radius || std::abs(c_u - c_t) < 0.05) {
     // The failure modes say nothing about the lever (lambda: they never do): measure its column.
-    const double factor = by_radius ? options.radius_probe : options.probe;
+    double factor = by_radius ? options.radius_probe : options.probe;
+    if (by_contact && (std::exp(u[2]) * factor > options.contact_radius_max || std::exp(u[2]) * factor < 1.0)) {
+      factor = 1.0 / factor;  // probe the other way from a reach near either end of the allowed range
+    }
     Vec probe = u;
     probe[2] += std::log(factor);
     const Vec y_probe = evaluate(probe, "probe ratio");
@@ -185,13 +220,28 @@ template <class Measure>
     // entry positive, so that a lever the runs have not yet seen respond still moves (by at most
     // max_log_step per run).
     jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
-    Vec step = jacobian.fullPivLu().solve(goal - y);
-    if (!step.allFinite()) {
-      step = jacobian.completeOrthogonalDecomposition().solve(goal - y);
+    Vec step;
+    const double ratio_gap = goal[2] - y[2];  // ln(target UCS/T / measured UCS/T)
+    if (std::abs(ratio_gap) <= 2.0 * std::log1p(options.tolerance) * options.ratio_band) {
+      // UCS / T is near enough: aim T at target x sqrt(measured ratio / target ratio)^-1, so that UCS and T
+      // miss by the same factor on either side, and hold the lever. A lever whose effect is small
+      // against the scatter of the peaks (lambda_c near 1.7, README) is then not asked to settle the last
+      // per cent it cannot resolve.
+      const Eigen::Vector2d rhs(goal[0] - y[0], goal[1] + 0.5 * ratio_gap - y[1]);
+      const Eigen::Vector2d s2 = jacobian.topLeftCorner<2, 2>().fullPivLu().solve(rhs);
+      step = Vec(s2[0], s2[1], 0.0);
+    } else {
+      step = jacobian.fullPivLu().solve(goal - y);
+      if (!step.allFinite()) {
+        step = jacobian.completeOrthogonalDecomposition().solve(goal - y);
+      }
     }
     // Each logarithm moves by at most max_log_step (clamped one by one, so that a long step of the
     // ratio does not hold back the modulus, which the first run already knows well).
     step = step.cwiseMax(-options.max_log_step).cwiseMin(options.max_log_step);
+    if (by_contact) {  // lambda_c stays in [1, contact_radius_max]: a smaller one would bond nothing new
+      step[2] = std::clamp(u[2] + step[2], 0.0, std::log(options.contact_radius_max)) - u[2];
+    }
     const Vec u_next = u + step;
     const Vec y_next = evaluate(u_next, "Newton step");
     const Vec dy = y_next - y;
