@@ -45,19 +45,24 @@ struct Options {
   std::string rock = "table2";
   std::string size = "full";
   double scale = 1.0;  // specimen size / the study's
+  double disc_scale = 1.0;  // Brazilian disc size / the study's
+  bool run_ucs = true, run_brazilian = true;  // --tests
   bool calibrate = false;
   bool contact_on_bonds = false;
   bool calibrated = false;  // --bonds calibrated
+  bool probe = false;       // --probe
+  double probe_factor = 1.25;  // --probe-factor
   lab::RatioStrength lever = lab::RatioStrength::shear;
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
   std::uint64_t seed = 1;
   double porosity = 0.397;
+  double ucs_porosity = 0.0;  // the UCS cylinder's; 0: by size (see usage)
   double density_scale = 1.0;
   double speed = 0.1;
   double timestep_fraction = 0.2;
   // Bond parameters replacing the rock's (0: keep the table's).
-  double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0;
+  double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0, lambda_c = 0.0;
 };
 
 void usage() {
@@ -70,19 +75,36 @@ void usage() {
          "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
          "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
          "                        always the study's Phi 50 x 25 mm\n"
+         "  --disc-size S         size of the Brazilian disc as a factor S in [0.4, 1] of the study's Phi 50 x 25 mm;\n"
+         "                        default 1 (for quick studies of a speed-up: the calibration is meant at 1)\n"
+         "  --tests both|ucs|brazilian   which tests to run; default both (--calibrate needs both)\n"
          "  --calibrate           adjust bond E, S_t and S_s / S_t (S_c keeps its ratio to S_t) until the targets\n"
          "                        are met\n"
-         "  --lever shear|compressive|radius   what the calibration moves to set UCS / T: S_s / S_t (default),\n"
-         "                        S_c / S_t, or the bond radius multiplier lambda\n"
+         "  --lever shear|compressive|radius|contact-radius   what the calibration moves to set UCS / T: S_s / S_t\n"
+         "                        (default), S_c / S_t, the bond radius multiplier lambda, or the contact radius\n"
+         "                        multiplier lambda_c (the bonding reach; the only lever that moves UCS / T far:\n"
+         "                        README)\n"
+         "  --probe               with --lever contact-radius, measure the lever's effect by a probing run instead\n"
+         "                        of starting from the measured d(ln E, ln T, ln UCS/T)/d ln lambda_c = (2.64, 2.65,\n"
+         "                        0.91) (Table 2 bonds, small size, lambda_c 1.3 and 1.5)\n"
+         "  --probe-factor F      factor on lambda or lambda_c in the probing run of the radius levers, in [0.5, 2]\n"
+         "                        and not 1; default 1.25 (below 1 probes towards a lower UCS / T)\n"
          "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
          "  --output DIR          default out/rock_laboratory\n"
          "  --seed S              packing seed; default 1\n"
          "  --porosity N          specimen porosity in [0.39, 0.5]; default 0.397 (that of the fracturing slab)\n"
+         "  --ucs-porosity N      the UCS cylinder's porosity in [0.39, 0.5]; default --porosity at full size and 0.41\n"
+         "                        at --size small: packed against its walls, a cylinder's wall layers are looser than\n"
+         "                        its core, so at one overall porosity a small cylinder's core is denser than the\n"
+         "                        full one's (stiffer by 15 %); at 0.41 the small cylinder's E is within 3.1 % of\n"
+         "                        the full-size one (README)\n"
          "  --density-scale F     mass scaling factor in [1, 100]; default 1 (none)\n"
          "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n"
          "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
          "                        in Pa, in [1e6, 1e12], replacing the table's (a calibrated set, say)\n"
          "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n"
+         "  --contact-radius L    contact radius multiplier lambda_c in [1, 2]: pairs closer than lambda_c (R_i + R_j)\n"
+         "                        are bonded; default the table's (1.1)\n"
          "  --contact-on-bonds    let Hertz-Mindlin act on bonded pairs as well (EDEM's bonding adds bond loads to\n"
          "                        its base contact model; the EBPM and breccia's default keep one model per pair)\n"
          "  --timestep-fraction F time step as a fraction of the critical one, in [0.01, 1]; default 0.2\n";
@@ -102,6 +124,10 @@ Options parse(int argc, char** argv) {
     }
     if (option == "--calibrate") {
       o.calibrate = true;
+      continue;
+    }
+    if (option == "--probe") {
+      o.probe = true;
       continue;
     }
     if (option == "--contact-on-bonds") {
@@ -125,13 +151,25 @@ Options parse(int argc, char** argv) {
     } else if (option == "--size") {
       o.size = value;
       o.scale = value == "full" ? 1.0 : value == "small" ? 0.3 : number(option, value, 0.3, 1.0);
-    } else if (option == "--lever") {
-      if (value != "shear" && value != "compressive" && value != "radius") {
-        throw InputError("rock_laboratory: --lever = '" + value + "': expected shear, compressive or radius");
+    } else if (option == "--disc-size") {
+      o.disc_scale = number(option, value, 0.4, 1.0);
+    } else if (option == "--tests") {
+      if (value != "both" && value != "ucs" && value != "brazilian") {
+        throw InputError("rock_laboratory: --tests = '" + value + "': expected both, ucs or brazilian");
       }
-      o.lever = value == "shear" ? lab::RatioStrength::shear
+      o.run_ucs = value != "brazilian";
+      o.run_brazilian = value != "ucs";
+    } else if (option == "--lever") {
+      if (value != "shear" && value != "compressive" && value != "radius" && value != "contact-radius") {
+        throw InputError("rock_laboratory: --lever = '" + value +
+                         "': expected shear, compressive, radius or contact-radius");
+      }
+      o.lever = value == "shear"         ? lab::RatioStrength::shear
                 : value == "compressive" ? lab::RatioStrength::compressive
-                                         : lab::RatioStrength::radius_multiplier;
+                : value == "radius"      ? lab::RatioStrength::radius_multiplier
+                                         : lab::RatioStrength::contact_radius;
+    } else if (option == "--probe-factor") {
+      o.probe_factor = number(option, value, 0.5, 2.0);
     } else if (option == "--tolerance") {
       o.tolerance = number(option, value, 1e-4, 0.5);
     } else if (option == "--output") {
@@ -140,6 +178,8 @@ Options parse(int argc, char** argv) {
       o.seed = static_cast<std::uint64_t>(number(option, value, 0, 1e18));
     } else if (option == "--porosity") {
       o.porosity = number(option, value, 0.39, 0.5);
+    } else if (option == "--ucs-porosity") {
+      o.ucs_porosity = number(option, value, 0.39, 0.5);
     } else if (option == "--density-scale") {
       o.density_scale = number(option, value, 1.0, 100.0);
     } else if (option == "--bond-youngs") {
@@ -152,6 +192,8 @@ Options parse(int argc, char** argv) {
       o.compressive = number(option, value, 1e6, 1e12);
     } else if (option == "--bond-radius") {
       o.lambda = number(option, value, 0.3, 2.0);
+    } else if (option == "--contact-radius") {
+      o.lambda_c = number(option, value, 1.0, 2.0);
     } else if (option == "--timestep-fraction") {
       o.timestep_fraction = number(option, value, 0.01, 1.0);
     } else if (option == "--speed") {
@@ -159,6 +201,9 @@ Options parse(int argc, char** argv) {
     } else {
       throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
     }
+  }
+  if (o.calibrate && !(o.run_ucs && o.run_brazilian)) {
+    throw InputError("rock_laboratory: --calibrate needs both tests (it matches UCS, T and E); drop --tests");
   }
   return o;
 }
@@ -275,13 +320,15 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
 }  // namespace
 
 int main(int argc, char** argv) try {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a line per run shows while a long calibration goes on
   const Options o = parse(argc, argv);
   const auto started = std::chrono::steady_clock::now();
   lab::RockParameters rock = o.rock == "table2" ? (o.calibrated ? lab::calibrated_table2() : lab::study_table2())
                                                : (o.calibrated ? lab::calibrated_table4() : lab::study_table4());
   for (auto [value, field] : {std::pair{o.bond_youngs, &rock.bond.youngs_modulus}, std::pair{o.tensile, &rock.bond.tensile_strength},
                               std::pair{o.shear, &rock.bond.shear_strength}, std::pair{o.compressive, &rock.bond.compressive_strength},
-                              std::pair{o.lambda, &rock.bond.radius_multiplier}}) {
+                              std::pair{o.lambda, &rock.bond.radius_multiplier},
+                              std::pair{o.lambda_c, &rock.bond.contact_radius_multiplier}}) {
     if (value > 0.0) {
       *field = value;
     }
@@ -296,13 +343,18 @@ int main(int argc, char** argv) try {
   std::filesystem::create_directories(out);
 
   const specimen::Cylinder cylinder(Vec3::Zero(), 0.05 * o.scale, 0.2 * o.scale);
-  const specimen::Cylinder disc(Vec3::Zero(), 0.025, 0.025);  // always the study's: it is small
+  const specimen::Cylinder disc(Vec3::Zero(), 0.025 * o.disc_scale, 0.025 * o.disc_scale);
   specimen::PackingParameters pp;
   pp.porosity = o.porosity;
   pp.seed = o.seed;
-  const specimen::Packing ucs_pack = specimen::pack(cylinder, pp);
-  const specimen::Packing disc_pack = specimen::pack(disc, pp);
+  specimen::PackingParameters ucs_pp = pp;
+  ucs_pp.porosity = o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity;
+  const specimen::Packing ucs_pack = o.run_ucs ? specimen::pack(cylinder, ucs_pp) : specimen::Packing{};
+  const specimen::Packing disc_pack = o.run_brazilian ? specimen::pack(disc, pp) : specimen::Packing{};
   for (const auto& [name, pk] : {std::pair{"cylinder", &ucs_pack}, std::pair{"disc", &disc_pack}}) {
+    if (pk->spheres.empty()) {
+      continue;
+    }
     std::printf("packed the %s: %zu spheres, porosity %.4f, largest overlap %.2f %% of the smaller radius, "
                 "coordination %.2f (bonding reach), %zu floaters removed, %.1f s\n",
                 name, pk->report.count, pk->report.porosity, 100 * pk->report.max_overlap,
@@ -320,21 +372,27 @@ int main(int argc, char** argv) try {
     r.bond = b;
     const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
     std::optional<lab::RockSimulation> kept;
-    Frames ucs_frames(out / ("ucs" + tag), cylinder.radius());
-    const lab::TestResult u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, ucs_frames.observer(), &kept);
-    const json ju = write_test(out / ("ucs" + tag), ucs_frames.series, "UCS " + o.rock, u, *kept, cylinder,
-                               ucs_pack.report, true, o.seed);
-    Frames disc_frames(out / ("brazilian" + tag), disc.radius());
-    lab::LoadingParameters split = loading;
-    split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
-    split.max_strain = 0.04;
-    const lab::TestResult t = lab::brazilian(disc_pack.spheres, disc, r, split, disc_frames.observer(), &kept);
-    const json jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
-                               disc_pack.report, false, o.seed);
-    std::printf("  bond E %.4g GPa, lambda %.3g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
+    lab::TestResult u, t;
+    json ju, jt;
+    if (o.run_ucs) {
+      Frames ucs_frames(out / ("ucs" + tag), cylinder.radius());
+      u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, ucs_frames.observer(), &kept);
+      ju = write_test(out / ("ucs" + tag), ucs_frames.series, "UCS " + o.rock, u, *kept, cylinder, ucs_pack.report,
+                      true, o.seed);
+    }
+    if (o.run_brazilian) {
+      Frames disc_frames(out / ("brazilian" + tag), disc.radius());
+      lab::LoadingParameters split = loading;
+      split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
+      split.max_strain = 0.04;
+      t = lab::brazilian(disc_pack.spheres, disc, r, split, disc_frames.observer(), &kept);
+      jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
+                      disc_pack.report, false, o.seed);
+    }
+    std::printf("  bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
                 "nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
-                b.youngs_modulus / 1e9, b.radius_multiplier, b.tensile_strength / 1e6, b.shear_strength / 1e6,
-                b.compressive_strength / 1e6, u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
+                b.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier, b.tensile_strength / 1e6,
+                b.shear_strength / 1e6, b.compressive_strength / 1e6, u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
     runs.push_back({{"bond", bond_json(b)}, {"ucs", ju}, {"brazilian", jt}});
     return lab::Measurement{.ucs = u.peak_stress,
                             .tensile = t.peak_stress,
@@ -355,6 +413,12 @@ int main(int argc, char** argv) try {
     lab::CalibrationOptions co;
     co.tolerance = o.tolerance;
     co.ratio = o.lever;
+    co.radius_probe = o.probe_factor;
+    if (o.lever == lab::RatioStrength::contact_radius && !o.probe) {
+      // Measured with Table 2's bonds on the small specimens: lambda_c 1.3 gave E 19.93 GPa, T 10.20 MPa,
+      // UCS 70.58 MPa; 1.5 gave 29.07 GPa, 14.90 MPa, 117.36 MPa. Broyden updates correct it.
+      co.lever_sensitivity = Eigen::Vector3d(4.06, 3.50, 0.5);
+    }
     const lab::CalibrationResult c = lab::calibrate(measure, rock.bond, targets, co);
     m = c.measured;
     final_bond = c.bond;
@@ -366,27 +430,33 @@ int main(int argc, char** argv) try {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const auto err = [](double a, double b) { return 100.0 * (a / b - 1.0); };
   std::printf("\n%s            target     breccia    error\n", o.rock.c_str());
-  std::printf("UCS (MPa)          %8.2f   %8.2f   %+6.2f %%\n", targets.ucs / 1e6, m.ucs / 1e6, err(m.ucs, targets.ucs));
-  std::printf("tensile (MPa)      %8.2f   %8.2f   %+6.2f %%\n", targets.tensile / 1e6, m.tensile / 1e6,
-              err(m.tensile, targets.tensile));
-  std::printf("Young's (GPa)      %8.2f   %8.2f   %+6.2f %%\n", targets.youngs / 1e9, m.youngs / 1e9,
-              err(m.youngs, targets.youngs));
+  const auto row = [&](const char* name, double target, double value, bool measured) {
+    if (measured) {
+      std::printf("%-18s %8.2f   %8.2f   %+6.2f %%\n", name, target, value, err(value, target));
+    } else {
+      std::printf("%-18s %8.2f   (test not run)\n", name, target);
+    }
+  };
+  row("UCS (MPa)", targets.ucs / 1e6, m.ucs / 1e6, o.run_ucs);
+  row("tensile (MPa)", targets.tensile / 1e6, m.tensile / 1e6, o.run_brazilian);
+  row("Young's (GPa)", targets.youngs / 1e9, m.youngs / 1e9, o.run_ucs);
   if (o.rock == "table2") {
     std::printf("(the study's own EDEM figures for Table 2: 45.67 MPa, 5.06 MPa, 15.86 GPa)\n");
   }
   if (o.calibrate) {
-    std::printf("calibration %s after %zu runs: bond E %.4g GPa, lambda %.3g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
+    std::printf("calibration %s after %zu runs: bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
                 converged ? "converged" : "did NOT converge", runs_done, final_bond.youngs_modulus / 1e9,
-                final_bond.radius_multiplier,
+                final_bond.radius_multiplier, final_bond.contact_radius_multiplier,
                 final_bond.tensile_strength / 1e6, final_bond.shear_strength / 1e6, final_bond.compressive_strength / 1e6);
   }
   std::printf("wall time %.0f s; outputs in %s\n", seconds, out.string().c_str());
   json summary = {{"rock", o.rock},
                   {"size_factor", o.scale},
                   {"targets", {{"ucs_MPa", targets.ucs / 1e6}, {"tensile_MPa", targets.tensile / 1e6}, {"youngs_GPa", targets.youngs / 1e9}}},
-                  {"ucs_MPa", m.ucs / 1e6},
-                  {"tensile_MPa", m.tensile / 1e6},
-                  {"youngs_GPa", m.youngs / 1e9},
+                  {"ucs_MPa", o.run_ucs ? json(m.ucs / 1e6) : json(nullptr)},
+                  {"tensile_MPa", o.run_brazilian ? json(m.tensile / 1e6) : json(nullptr)},
+                  {"youngs_GPa", o.run_ucs ? json(m.youngs / 1e9) : json(nullptr)},
+                  {"disc_size_factor", o.disc_scale},
                   {"bond", bond_json(final_bond)},
                   {"calibrated", o.calibrate},
                   {"converged", converged},
