@@ -52,6 +52,7 @@ struct Options {
   bool calibrated = false;  // --bonds calibrated
   bool probe = false;       // --probe
   double probe_factor = 1.25;  // --probe-factor
+  std::optional<Eigen::Vector3d> sensitivity;  // --sensitivity
   lab::RatioStrength lever = lab::RatioStrength::shear;
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
@@ -85,10 +86,12 @@ void usage() {
          "                        multiplier lambda_c (the bonding reach; the only lever that moves UCS / T far:\n"
          "                        README)\n"
          "  --probe               with --lever contact-radius, measure the lever's effect by a probing run instead\n"
-         "                        of starting from the measured d(ln E, ln T, ln UCS/T)/d ln lambda_c = (2.64, 2.65,\n"
-         "                        0.91) (Table 2 bonds, small size, lambda_c 1.3 and 1.5)\n"
+         "                        of starting from the measured d(ln E, ln T, ln UCS/T)/d ln lambda_c = (4.06, 3.50,\n"
+         "                        0.5) (Table 2 bonds, small size, lambda_c 1.5 to 1.8)\n"
          "  --probe-factor F      factor on lambda or lambda_c in the probing run of the radius levers, in [0.5, 2]\n"
          "                        and not 1; default 1.25 (below 1 probes towards a lower UCS / T)\n"
+         "  --sensitivity a,b,c   d(ln E, ln T, ln UCS/T)/d ln(lever) when known (from earlier runs, another rock's\n"
+         "                        probe say): the probing run is skipped and Broyden updates correct it\n"
          "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
          "  --output DIR          default out/rock_laboratory\n"
          "  --seed S              packing seed; default 1\n"
@@ -170,6 +173,18 @@ Options parse(int argc, char** argv) {
                                          : lab::RatioStrength::contact_radius;
     } else if (option == "--probe-factor") {
       o.probe_factor = number(option, value, 0.5, 2.0);
+    } else if (option == "--sensitivity") {
+      Eigen::Vector3d v;
+      std::size_t start = 0;
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t comma = c < 2 ? value.find(',', start) : value.size();
+        if (comma == std::string::npos) {
+          throw InputError("rock_laboratory: --sensitivity = '" + value + "': expected three numbers a,b,c");
+        }
+        v[c] = number(option, value.substr(start, comma - start), -100.0, 100.0);
+        start = comma + 1;
+      }
+      o.sensitivity = v;
     } else if (option == "--tolerance") {
       o.tolerance = number(option, value, 1e-4, 0.5);
     } else if (option == "--output") {
@@ -414,9 +429,13 @@ int main(int argc, char** argv) try {
     co.tolerance = o.tolerance;
     co.ratio = o.lever;
     co.radius_probe = o.probe_factor;
-    if (o.lever == lab::RatioStrength::contact_radius && !o.probe) {
-      // Measured with Table 2's bonds on the small specimens: lambda_c 1.3 gave E 19.93 GPa, T 10.20 MPa,
-      // UCS 70.58 MPa; 1.5 gave 29.07 GPa, 14.90 MPa, 117.36 MPa. Broyden updates correct it.
+    if (o.sensitivity) {
+      co.lever_sensitivity = o.sensitivity;
+    }
+    if (o.lever == lab::RatioStrength::contact_radius && !o.probe && !o.sensitivity) {
+      // The secant from lambda_c 1.5 to 1.795 (UCS cylinder Phi 30 x 60 mm at porosity 0.397, density scale
+      // 25): E / E_b 1.292 -> 2.68, T / S_t 0.221 -> 0.414, UCS / T 7.88 -> 8.02 (8.41 at 1.7: UCS / T is
+      // near its largest there, and within the scatter of the peaks). Broyden updates correct it.
       co.lever_sensitivity = Eigen::Vector3d(4.06, 3.50, 0.5);
     }
     const lab::CalibrationResult c = lab::calibrate(measure, rock.bond, targets, co);

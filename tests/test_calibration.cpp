@@ -202,3 +202,32 @@ TEST_CASE("calibration with the contact radius multiplier as the lever, with and
   CHECK_THROWS_WITH_AS((void)calibrate(rock, start_bond(), targets, bad),
                        doctest::Contains("start.contact_radius_multiplier = 1.1"), InputError);
 }
+
+TEST_CASE("a start whose UCS / T is within reach: no probing run, the lever held, the errors centred") {
+  // E = 0.6 E_b lambda^2, T = 0.1 S_t lambda^2.5, UCS = 0.87 S_t lambda^2.5: UCS / T = 8.7 whatever
+  // lambda, 1.6 % below the target's 8.836. One step on E_b and S_t alone meets all three within 3 %,
+  // UCS and T missing by the same factor sqrt(8.836 / 8.7) on either side.
+  const auto rock = [](const bond::TimoshenkoBeamParameters& p) {
+    const double l = p.radius_multiplier;
+    return Measurement{.ucs = 0.87 * p.tensile_strength * std::pow(l, 2.5),
+                       .tensile = 0.1 * p.tensile_strength * std::pow(l, 2.5),
+                       .youngs = 0.6 * p.youngs_modulus * l * l};
+  };
+  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+  CalibrationOptions options;
+  options.ratio = RatioStrength::radius_multiplier;
+  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
+  const double half_gap = std::sqrt(targets.ucs / targets.tensile / 8.7);
+  std::printf("ratio within reach: %zu runs (%s, %s), errors UCS %+.3f %%, T %+.3f %%, E %+.3f %% (expected %+.3f %%, "
+              "%+.3f %%, 0)\n",
+              r.runs.size(), r.runs[0].purpose.c_str(), r.runs.back().purpose.c_str(), 100 * r.runs.back().error_ucs,
+              100 * r.runs.back().error_tensile, 100 * r.runs.back().error_youngs, 100 * (1.0 / half_gap - 1.0),
+              100 * (half_gap - 1.0));
+  REQUIRE(r.runs.size() == 2);
+  CHECK(r.converged);
+  CHECK(r.runs[1].purpose == "Newton step");
+  CHECK(r.runs[1].bond.radius_multiplier == start_bond().radius_multiplier);  // the lever held
+  CHECK(r.runs[1].error_tensile == doctest::Approx(half_gap - 1.0).epsilon(1e-9));
+  CHECK(r.runs[1].error_ucs == doctest::Approx(1.0 / half_gap - 1.0).epsilon(1e-9));
+  CHECK(std::abs(r.runs[1].error_youngs) < 1e-12);
+}

@@ -197,9 +197,12 @@ template <class Measure>
   const double c_u = std::clamp(by_shear ? first.ucs_shear_fraction : first.ucs_compression_fraction, 0.0, 1.0);
   jacobian(1, 2) = c_t;
   jacobian(2, 2) = c_u - c_t;
+  const double band = 2.0 * std::log1p(options.tolerance) * options.ratio_band;
+  const bool ratio_within_reach = std::abs(goal[2] - y[2]) <= band;
   if (options.lever_sensitivity) {
     jacobian.col(2) = *options.lever_sensitivity;
-  } else if (by_radius || std::abs(c_u - c_t) < 0.05) {
+  } else if (!ratio_within_reach && (by_radius || std::abs(c_u - c_t) < 0.05)) {
+    // (When UCS / T is already within reach the first step holds the lever, and its column is not needed.)
     // The failure modes say nothing about the lever (lambda: they never do): measure its column.
     double factor = by_radius ? options.radius_probe : options.probe;
     if (by_contact && (std::exp(u[2]) * factor > options.contact_radius_max || std::exp(u[2]) * factor < 1.0)) {
@@ -222,7 +225,7 @@ template <class Measure>
     jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
     Vec step;
     const double ratio_gap = goal[2] - y[2];  // ln(target UCS/T / measured UCS/T)
-    if (std::abs(ratio_gap) <= 2.0 * std::log1p(options.tolerance) * options.ratio_band) {
+    if (std::abs(ratio_gap) <= band) {
       // UCS / T is near enough: aim T at target x sqrt(measured ratio / target ratio)^-1, so that UCS and T
       // miss by the same factor on either side, and hold the lever. A lever whose effect is small
       // against the scatter of the peaks (lambda_c near 1.7, README) is then not asked to settle the last
