@@ -60,8 +60,10 @@ breccia_set_warnings(breccia_header_check)
 list(LENGTH breccia_public_headers breccia_public_header_count)
 add_test(NAME "headers: each of ${breccia_public_header_count} public headers compiles alone"
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target breccia_header_check)
+# Both this and the package test below use the build tree itself (one builds in it, one installs from
+# it), so ctest -j2 never runs them at once (seen once: the package test failed beside it).
 set_tests_properties("headers: each of ${breccia_public_header_count} public headers compiles alone"
-  PROPERTIES LABELS unit)
+  PROPERTIES LABELS unit RESOURCE_LOCK breccia_build_tree)
 
 # The installed package works with find_package, and add_subdirectory works without switches.
 add_test(NAME "package: find_package after install, and add_subdirectory"
@@ -71,4 +73,5 @@ add_test(NAME "package: find_package after install, and add_subdirectory"
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
-set_tests_properties("package: find_package after install, and add_subdirectory" PROPERTIES LABELS unit)
+set_tests_properties("package: find_package after install, and add_subdirectory" PROPERTIES LABELS unit
+  RESOURCE_LOCK breccia_build_tree)
