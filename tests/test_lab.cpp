@@ -116,3 +116,25 @@ TEST_CASE("mass scaling by 25 against none: what it changes in E, T and the UCS 
   CHECK(std::abs(du) < 0.06);
   CHECK(std::abs(dt) < 0.12);
 }
+
+TEST_CASE("the small UCS cylinder stands for the study's full-size one: E within 10 %") {
+  // Full size, Phi 100 x 200 mm at porosity 0.397, Table 2's bonds, mass scaling 25: E 11.29 GPa
+  // (`rock_laboratory --rock table2 --size full --density-scale 25`, 84,926 particles, 5,133 s; README).
+  // A cylinder packed against its walls has looser wall layers and so, at one overall porosity, a
+  // denser core the smaller it is: at 0.397 the Phi 30 x 60 mm cylinder gave 13.01 GPa (+15 %). At 0.41
+  // its core matches the full-size one's, and `rock_laboratory --size small` packs it so.
+  constexpr double full_size_youngs = 11.29e9;
+  const specimen::Cylinder shape(Vec3(0, 0, 0), 0.015, 0.06);
+  specimen::PackingParameters p;
+  p.porosity = 0.41;
+  p.seed = 1;
+  const specimen::Packing pk = specimen::pack(shape, p);
+  LoadingParameters loading;
+  loading.density_scale = 25.0;
+  const TestResult r = uniaxial_compression(pk.spheres, shape, study_table2(), loading);
+  std::printf("Phi 30 x 60 mm at porosity %.4f (%zu particles): E %.3f GPa against the full size's %.2f (%+.1f %%), "
+              "UCS %.2f MPa against 23.45\n",
+              pk.report.porosity, pk.report.count, r.youngs_modulus / 1e9, full_size_youngs / 1e9,
+              100 * (r.youngs_modulus / full_size_youngs - 1.0), r.peak_stress / 1e6);
+  CHECK(r.youngs_modulus == doctest::Approx(full_size_youngs).epsilon(0.10));
+}

@@ -63,32 +63,36 @@ struct RockParameters {
   return rock;
 }
 
-/// Table 2's rock with its bonds calibrated by breccia to the study's Table 1 Young's modulus and
-/// tensile strength: E_b x 1.202 (27.05 GPa) and the three strengths x 0.834 (S_t = S_s = 56.29 MPa,
-/// S_c = 266.8 MPa), from one step of the known scalings (E ~ E_b, T ~ the strengths) off Table 2's
-/// own result. Measured with `rock_laboratory --rock table2 --bonds calibrated --size small
-/// --density-scale 25` (UCS cylinder Phi 30 x 60 mm, disc Phi 50 x 25 mm): E 15.68 GPa (+0.3 %),
-/// T 5.05 MPa (-1.4 %), UCS 27.3 MPa (-40 %). UCS / T of breccia's EBPM stays near 5.4 whatever the
-/// bond strengths and lambda (README, "Specimens and the virtual laboratory"); hydraulic fracturing is
-/// governed by E and T, which this set matches.
+/// Table 2's rock with its bonds calibrated by breccia to the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa,
+/// E 15.64 GPa). The study's own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of
+/// 8.84 (5.4 on the small cylinder, 3.8 at full size); a bonding reach lambda_c = 1.4 and bond radius
+/// multiplier lambda = 1.5 can (README, "Specimens and the virtual laboratory"). E_b and the strengths
+/// (S_s = S_t, S_c / S_t = Table 2's 4.74) come from `rock_laboratory --rock table2 --size small
+/// --calibrate`, without mass scaling: UCS cylinder Phi 30 x 60 mm at porosity 0.41, disc Phi 50 x 25 mm.
+/// It converged in 2 runs (2,660 s): UCS 46.32 MPa (+2.4 %), T 5.27 MPa (+2.9 %), E 15.63 GPa (-0.06 %).
 [[nodiscard]] inline RockParameters calibrated_table2() {
   RockParameters rock = study_table2();
-  rock.bond.youngs_modulus = 27.05e9;
-  rock.bond.tensile_strength = 56.29e6;
-  rock.bond.shear_strength = 56.29e6;
-  rock.bond.compressive_strength = 266.8e6;
+  rock.bond.contact_radius_multiplier = 1.4;
+  rock.bond.radius_multiplier = 1.5;
+  rock.bond.youngs_modulus = 6.546e9;
+  rock.bond.tensile_strength = 12.84e6;
+  rock.bond.shear_strength = 12.84e6;
+  rock.bond.compressive_strength = 60.85e6;
   return rock;
 }
 
-/// The second rock calibrated the same way to E 39.99 GPa and T 18.54 MPa: E_b 68.49 GPa,
-/// S_t = S_s = 206.0 MPa, S_c = 895.7 MPa. Measured as above (`--rock table4 --bonds calibrated`):
-/// E 39.79 GPa (-0.5 %), T 18.27 MPa (-1.5 %), UCS 97.2 MPa (-36 %).
+/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa) with the same geometry, lambda_c = 1.4
+/// and lambda = 1.5, S_s = S_t and Table 4's S_c / S_t = 4.35. Measured as above (`--rock table4`, no
+/// mass scaling): UCS 150.13 MPa (-1.2 %), T 20.38 MPa (+9.9 %), E 39.77 GPa (-0.6 %); UCS / T is 7.37
+/// against the target's 8.20, so the next step moves lambda, and at 56 min a run it was not taken yet.
 [[nodiscard]] inline RockParameters calibrated_table4() {
   RockParameters rock = study_table4();
-  rock.bond.youngs_modulus = 68.49e9;
-  rock.bond.tensile_strength = 206.0e6;
-  rock.bond.shear_strength = 206.0e6;
-  rock.bond.compressive_strength = 895.7e6;
+  rock.bond.contact_radius_multiplier = 1.4;
+  rock.bond.radius_multiplier = 1.5;
+  rock.bond.youngs_modulus = 16.63e9;
+  rock.bond.tensile_strength = 45.3e6;
+  rock.bond.shear_strength = 45.3e6;
+  rock.bond.compressive_strength = 197e6;
   return rock;
 }
 
