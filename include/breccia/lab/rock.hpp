@@ -74,10 +74,10 @@ struct RockParameters {
   RockParameters rock = study_table2();
   rock.bond.contact_radius_multiplier = 1.4;
   rock.bond.radius_multiplier = 1.5;
-  rock.bond.youngs_modulus = 6.546e9;
-  rock.bond.tensile_strength = 12.84e6;
-  rock.bond.shear_strength = 12.84e6;
-  rock.bond.compressive_strength = 60.85e6;
+  rock.bond.youngs_modulus = 6.546158231194305e9;
+  rock.bond.tensile_strength = 12.836451191252234e6;
+  rock.bond.shear_strength = 12.836451191252234e6;
+  rock.bond.compressive_strength = 60.849508997058315e6;
   return rock;
 }
 
