@@ -22,7 +22,8 @@
 /// Each later run corrects the Jacobian by Broyden's rank-one update; a step changes no logarithm by
 /// more than max_log_step. When UCS / T is already within reach of the tolerance (both errors can be
 /// brought inside it by S_t alone, see ratio_band), the step holds the lever and moves only E_b and S_t,
-/// so that the two strengths miss by equal factors on either side. The first run that meets every target within the tolerance ends it.
+/// so that the two strengths miss by equal factors on either side. The first run that meets every
+/// target within the tolerance ends it.
 
 #include "breccia/bond/timoshenko_beam.hpp"
 #include "breccia/core/error.hpp"
