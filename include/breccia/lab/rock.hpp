@@ -70,6 +70,8 @@ struct RockParameters {
 /// (S_s = S_t, S_c / S_t = Table 2's 4.74) come from `rock_laboratory --rock table2 --size small
 /// --calibrate`, without mass scaling: UCS cylinder Phi 30 x 60 mm at porosity 0.41, disc Phi 50 x 25 mm.
 /// It converged in 2 runs (2,660 s): UCS 46.32 MPa (+2.4 %), T 5.27 MPa (+2.9 %), E 15.63 GPa (-0.06 %).
+/// Repeated with these values (`--bonds calibrated`): UCS 47.89 MPa (+5.9 %), T 5.52 MPa (+7.8 %), E 15.61
+/// GPa: a single specimen's peaks scatter by more than 3 % under last-digit changes.
 [[nodiscard]] inline RockParameters calibrated_table2() {
   RockParameters rock = study_table2();
   rock.bond.contact_radius_multiplier = 1.4;
