@@ -63,6 +63,21 @@ struct RockParameters {
   return rock;
 }
 
+namespace detail {
+/// A rock with its bonds set to the given geometry, modulus and strengths (S_s = S_t).
+[[nodiscard]] inline RockParameters with_bonds(RockParameters rock, double contact_radius_multiplier,
+                                               double radius_multiplier, double youngs, double tensile,
+                                               double compressive) {
+  rock.bond.contact_radius_multiplier = contact_radius_multiplier;
+  rock.bond.radius_multiplier = radius_multiplier;
+  rock.bond.youngs_modulus = youngs;
+  rock.bond.tensile_strength = tensile;
+  rock.bond.shear_strength = tensile;
+  rock.bond.compressive_strength = compressive;
+  return rock;
+}
+}  // namespace detail
+
 /// Table 2's rock with its bonds calibrated by breccia to the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa,
 /// E 15.64 GPa). The study's own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of
 /// 8.84 (5.4 on the small cylinder, 3.8 at full size); a bonding reach lambda_c = 1.4 and bond radius
@@ -73,14 +88,7 @@ struct RockParameters {
 /// Repeated with these values (`--bonds calibrated`): UCS 47.89 MPa (+5.9 %), T 5.52 MPa (+7.8 %), E 15.61
 /// GPa: a single specimen's peaks scatter by more than 3 % under last-digit changes.
 [[nodiscard]] inline RockParameters calibrated_table2() {
-  RockParameters rock = study_table2();
-  rock.bond.contact_radius_multiplier = 1.4;
-  rock.bond.radius_multiplier = 1.5;
-  rock.bond.youngs_modulus = 6.546158231194305e9;
-  rock.bond.tensile_strength = 12.836451191252234e6;
-  rock.bond.shear_strength = 12.836451191252234e6;
-  rock.bond.compressive_strength = 60.849508997058315e6;
-  return rock;
+  return detail::with_bonds(study_table2(), 1.4, 1.5, 6.546158231194305e9, 12.836451191252234e6, 60.849508997058315e6);
 }
 
 /// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa) with the same geometry, lambda_c = 1.4
@@ -88,14 +96,7 @@ struct RockParameters {
 /// mass scaling): UCS 150.13 MPa (-1.2 %), T 20.38 MPa (+9.9 %), E 39.77 GPa (-0.6 %); UCS / T is 7.37
 /// against the target's 8.20, so the next step moves lambda, and at 56 min a run it was not taken yet.
 [[nodiscard]] inline RockParameters calibrated_table4() {
-  RockParameters rock = study_table4();
-  rock.bond.contact_radius_multiplier = 1.4;
-  rock.bond.radius_multiplier = 1.5;
-  rock.bond.youngs_modulus = 16.63e9;
-  rock.bond.tensile_strength = 45.3e6;
-  rock.bond.shear_strength = 45.3e6;
-  rock.bond.compressive_strength = 197e6;
-  return rock;
+  return detail::with_bonds(study_table4(), 1.4, 1.5, 16.63e9, 45.3e6, 197e6);
 }
 
 /// The simulation every laboratory test and example of the study uses: Hertz-Mindlin contacts,
