@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 using namespace breccia;
 using namespace breccia::lab;
@@ -230,4 +231,104 @@ TEST_CASE("a start whose UCS / T is within reach: no probing run, the lever held
   CHECK(r.runs[1].error_tensile == doctest::Approx(half_gap - 1.0).epsilon(1e-9));
   CHECK(r.runs[1].error_ucs == doctest::Approx(1.0 / half_gap - 1.0).epsilon(1e-9));
   CHECK(std::abs(r.runs[1].error_youngs) < 1e-12);
+}
+
+TEST_CASE("a ratio UCS / T that falls with the bond modulus: the cross term given, one step meets and centres") {
+  // E = 0.6 E_b lambda^2, T = 0.1 S_t lambda^2.5, UCS = 0.87 S_t lambda^2.5 (E_b / E*)^-0.18 with E* the E_b that
+  // meets the target E: UCS / T = 8.934 at the start (E_b 22.5 GPa), 8.7 at E*. Told the -0.18, the one step
+  // on E_b and S_t centres the errors on the ratio it will meet (8.7); without it, on the ratio it saw.
+  const double e_star = 15.64e9 / 0.6;
+  const auto rock = [&](const bond::TimoshenkoBeamParameters& p) {
+    const double l = p.radius_multiplier;
+    return Measurement{.ucs = 0.87 * p.tensile_strength * std::pow(l, 2.5) * std::pow(p.youngs_modulus / e_star, -0.18),
+                       .tensile = 0.1 * p.tensile_strength * std::pow(l, 2.5),
+                       .youngs = 0.6 * p.youngs_modulus * l * l};
+  };
+  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+  const double half_gap = std::sqrt(targets.ucs / targets.tensile / 8.7);
+  for (const bool told : {true, false}) {
+    CalibrationOptions options;
+    options.ratio = RatioStrength::radius_multiplier;
+    options.max_runs = 2;
+    if (told) {
+      options.ratio_per_bond_youngs = -0.18;
+    }
+    const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
+    REQUIRE(r.runs.size() == 2);
+    std::printf("ratio falling with E_b (%s): errors UCS %+.3f %%, T %+.3f %%, E %+.3f %% (centred: %+.3f %%, %+.3f %%)\n",
+                told ? "told" : "not told", 100 * r.runs[1].error_ucs, 100 * r.runs[1].error_tensile,
+                100 * r.runs[1].error_youngs, 100 * (1.0 / half_gap - 1.0), 100 * (half_gap - 1.0));
+    CHECK(r.runs[1].bond.radius_multiplier == 1.0);  // the lever held: the ratio was within reach
+    CHECK(std::abs(r.runs[1].error_youngs) < 1e-12);
+    if (told) {
+      CHECK(r.runs[1].error_tensile == doctest::Approx(half_gap - 1.0).epsilon(1e-9));
+      CHECK(r.runs[1].error_ucs == doctest::Approx(1.0 / half_gap - 1.0).epsilon(1e-9));
+    } else {  // centred on the start's 8.934, it misses by T -0.55 % and UCS -2.08 %
+      CHECK(r.runs[1].error_tensile < half_gap - 1.0 - 0.005);
+    }
+  }
+  CalibrationOptions bad;
+  bad.ratio_per_bond_youngs = 2.5;
+  CHECK_THROWS_WITH_AS((void)calibrate(rock, start_bond(), targets, bad),
+                       doctest::Contains("CalibrationOptions.ratio_per_bond_youngs = 2.5"), InputError);
+}
+
+TEST_CASE("the contact radius as the lever with the ratio's E_b term known: one Newton step solves it") {
+  // The synthetic rock of the lambda_c case above with UCS / T also falling as E_b^-0.18: with the whole
+  // exact Jacobian (lever column and E_b term), one step solves a problem linear in logarithms; without
+  // the E_b term Broyden updates need more runs.
+  const auto rock = [](const bond::TimoshenkoBeamParameters& p) {
+    const double g = p.contact_radius_multiplier / 1.1;
+    return Measurement{.ucs = 0.49 * p.tensile_strength * std::pow(g, 3.2) * std::pow(p.youngs_modulus / 2e10, -0.18),
+                       .tensile = 0.09 * p.tensile_strength * std::pow(g, 2.2),
+                       .youngs = 0.58 * p.youngs_modulus * std::pow(g, 2.6)};
+  };
+  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+  std::size_t runs_told = 0, runs_not = 0;
+  for (const bool told : {true, false}) {
+    CalibrationOptions options;
+    options.tolerance = 0.01;
+    options.ratio = RatioStrength::contact_radius;
+    options.lever_sensitivity = Eigen::Vector3d(2.6, 2.2, 1.0);
+    options.max_log_step = 2.0;
+    options.ratio_per_bond_youngs = told ? -0.18 : 0.0;
+    const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
+    // Exact: with x = ln g, E_b = E / (0.58 g^2.6) and UCS / T = 5.44 g (E_b / 2e10)^-0.18.
+    const double lhs = std::log(targets.ucs / targets.tensile / (0.49 / 0.09)) +
+                       0.18 * std::log(targets.youngs / 0.58 / 2e10);
+    const double x = lhs / (1.0 + 0.18 * 2.6);
+    std::printf("lambda_c lever, ratio's E_b term %s: %zu runs, worst error %.2e, lambda_c %.4f (exact %.4f)\n",
+                told ? "told" : "not told", r.runs.size(), r.worst_error(), r.bond.contact_radius_multiplier,
+                1.1 * std::exp(x));
+    CHECK(r.converged);
+    CHECK(r.bond.contact_radius_multiplier == doctest::Approx(1.1 * std::exp(x)).epsilon(0.01));
+    (told ? runs_told : runs_not) = r.runs.size();
+  }
+  CHECK(runs_told == 2);
+  CHECK(runs_not > runs_told);
+}
+
+TEST_CASE("the mean over specimens and its standard error") {
+  const Measurement a{.ucs = 40e6, .tensile = 5e6, .youngs = 15e9, .ucs_compression_fraction = 0.1,
+                      .brazilian_compression_fraction = 0.2, .ucs_shear_fraction = 0.0, .brazilian_shear_fraction = 0.3};
+  const Measurement b{.ucs = 46e6, .tensile = 6e6, .youngs = 16e9, .ucs_compression_fraction = 0.3,
+                      .brazilian_compression_fraction = 0.4, .ucs_shear_fraction = 0.2, .brazilian_shear_fraction = 0.1};
+  const Measurement c{.ucs = 46e6, .tensile = 4e6, .youngs = 17e9};
+  const std::vector<Measurement> three{a, b, c};
+  const Measurement mean = mean_measurement(three);
+  CHECK(mean.ucs == doctest::Approx(44e6));
+  CHECK(mean.tensile == doctest::Approx(5e6));
+  CHECK(mean.youngs == doctest::Approx(16e9));
+  CHECK(mean.ucs_compression_fraction == doctest::Approx(0.4 / 3));
+  CHECK(mean.brazilian_shear_fraction == doctest::Approx(0.4 / 3));
+  // Sample variances (n - 1): UCS (16 + 4 + 4) / 2 = 12 (MPa^2), T 1, E 1 (GPa^2); over n = 3.
+  const Measurement error = standard_error(three);
+  CHECK(error.ucs == doctest::Approx(std::sqrt(12.0 / 3.0) * 1e6));
+  CHECK(error.tensile == doctest::Approx(std::sqrt(1.0 / 3.0) * 1e6));
+  CHECK(error.youngs == doctest::Approx(std::sqrt(1.0 / 3.0) * 1e9));
+  const std::vector<Measurement> one{b};
+  CHECK(standard_error(one).ucs == 0.0);
+  CHECK(mean_measurement(one).tensile == 6e6);
+  CHECK_THROWS_WITH_AS((void)mean_measurement(std::span<const Measurement>{}), doctest::Contains("at least one"),
+                       InputError);
 }

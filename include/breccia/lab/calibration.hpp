@@ -20,7 +20,8 @@
 ///     extra run with rho lowered; or given (CalibrationOptions::lever_sensitivity) when earlier runs
 ///     have measured it.
 /// Each later run corrects the Jacobian by Broyden's rank-one update; a step changes no logarithm by
-/// more than max_log_step. When UCS / T is already within reach of the tolerance (both errors can be
+/// more than max_log_step. The ratio's dependence on E_b (ratio_per_bond_youngs) may be given as well.
+/// When UCS / T is already within reach of the tolerance (both errors can be
 /// brought inside it by S_t alone, see ratio_band), the step holds the lever and moves only E_b and S_t,
 /// so that the two strengths miss by equal factors on either side. The first run that meets every
 /// target within the tolerance ends it.
@@ -36,6 +37,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -75,7 +77,59 @@ struct CalibrationOptions {
   double contact_radius_max = 2.0;  ///< largest lambda_c a step may reach (RatioStrength::contact_radius), in (1, 10]
   /// d(ln E, ln T, ln UCS/T)/d ln(lever), when known (from earlier runs): the probing run is skipped.
   std::optional<Eigen::Vector3d> lever_sensitivity;
+  /// d ln(UCS/T) / d ln E_b in the first Jacobian, in [-2, 2]. The scalings take 0: the ratio independent
+  /// of the bond modulus. A bonded-particle rock departs from that where the contacts that act after
+  /// the bonds break (Hertz-Mindlin, set by the particles' modulus) carry part of the peak: the stiffer
+  /// the bonds against the particles, the smaller their share and the lower UCS / T (README).
+  double ratio_per_bond_youngs = 0.0;
 };
+
+/// The mean of several specimens' measurements, field by field (a calibration on the mean over
+/// seeds: a single specimen's peaks scatter by several per cent). At least one measurement.
+[[nodiscard]] inline Measurement mean_measurement(std::span<const Measurement> specimens) {
+  if (specimens.empty()) {
+    throw InputError("breccia: mean_measurement: no measurement given (expected at least one specimen)");
+  }
+  Measurement sum;
+  for (const Measurement& m : specimens) {
+    sum.ucs += m.ucs;
+    sum.tensile += m.tensile;
+    sum.youngs += m.youngs;
+    sum.ucs_compression_fraction += m.ucs_compression_fraction;
+    sum.brazilian_compression_fraction += m.brazilian_compression_fraction;
+    sum.ucs_shear_fraction += m.ucs_shear_fraction;
+    sum.brazilian_shear_fraction += m.brazilian_shear_fraction;
+  }
+  const double n = static_cast<double>(specimens.size());
+  return Measurement{.ucs = sum.ucs / n,
+                     .tensile = sum.tensile / n,
+                     .youngs = sum.youngs / n,
+                     .ucs_compression_fraction = sum.ucs_compression_fraction / n,
+                     .brazilian_compression_fraction = sum.brazilian_compression_fraction / n,
+                     .ucs_shear_fraction = sum.ucs_shear_fraction / n,
+                     .brazilian_shear_fraction = sum.brazilian_shear_fraction / n};
+}
+
+/// The standard error of that mean for UCS, T and E: the sample standard deviation (n - 1 in the
+/// denominator) over sqrt(n); 0 for a single specimen. The failure-mode fractions are left 0.
+[[nodiscard]] inline Measurement standard_error(std::span<const Measurement> specimens) {
+  const Measurement mean = mean_measurement(specimens);
+  Measurement error;
+  const std::size_t n = specimens.size();
+  if (n < 2) {
+    return error;
+  }
+  for (const Measurement& m : specimens) {
+    error.ucs += (m.ucs - mean.ucs) * (m.ucs - mean.ucs);
+    error.tensile += (m.tensile - mean.tensile) * (m.tensile - mean.tensile);
+    error.youngs += (m.youngs - mean.youngs) * (m.youngs - mean.youngs);
+  }
+  const double scale = 1.0 / (static_cast<double>(n - 1) * static_cast<double>(n));
+  error.ucs = std::sqrt(error.ucs * scale);
+  error.tensile = std::sqrt(error.tensile * scale);
+  error.youngs = std::sqrt(error.youngs * scale);
+  return error;
+}
 
 struct CalibrationRun {
   bond::TimoshenkoBeamParameters bond;
@@ -115,6 +169,7 @@ template <class Measure>
   }
   require_in_range("CalibrationOptions.ratio_band", options.ratio_band, 0.0, 1.0, true, true);
   require_in_range("CalibrationOptions.contact_radius_max", options.contact_radius_max, 1.0, 10.0, false, true);
+  require_in_range("CalibrationOptions.ratio_per_bond_youngs", options.ratio_per_bond_youngs, -2.0, 2.0, true, true);
   if (options.lever_sensitivity && !options.lever_sensitivity->allFinite()) {
     throw InputError("breccia: calibrate: CalibrationOptions.lever_sensitivity is not finite; expected three finite "
                      "derivatives d(ln E, ln T, ln UCS/T)/d ln(lever)");
@@ -198,6 +253,7 @@ template <class Measure>
   const double c_u = std::clamp(by_shear ? first.ucs_shear_fraction : first.ucs_compression_fraction, 0.0, 1.0);
   jacobian(1, 2) = c_t;
   jacobian(2, 2) = c_u - c_t;
+  jacobian(2, 0) = options.ratio_per_bond_youngs;
   const double band = 2.0 * std::log1p(options.tolerance) * options.ratio_band;
   const bool ratio_within_reach = std::abs(goal[2] - y[2]) <= band;
   if (options.lever_sensitivity) {
@@ -231,8 +287,12 @@ template <class Measure>
       // miss by the same factor on either side, and hold the lever. A lever whose effect is small
       // against the scatter of the peaks (lambda_c near 1.7, README) is then not asked to settle the last
       // per cent it cannot resolve.
+      // What E_b and S_t themselves do to the ratio (ratio_per_bond_youngs, Broyden) is part of the gap
+      // that T splits: T row + half the ratio row's change = the T target moved by half the gap.
+      Eigen::Matrix2d a = jacobian.topLeftCorner<2, 2>();
+      a.row(1) += 0.5 * jacobian.block<1, 2>(2, 0);
       const Eigen::Vector2d rhs(goal[0] - y[0], goal[1] + 0.5 * ratio_gap - y[1]);
-      const Eigen::Vector2d s2 = jacobian.topLeftCorner<2, 2>().fullPivLu().solve(rhs);
+      const Eigen::Vector2d s2 = a.fullPivLu().solve(rhs);
       step = Vec(s2[0], s2[1], 0.0);
     } else {
       step = jacobian.fullPivLu().solve(goal - y);
