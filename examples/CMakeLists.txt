@@ -39,4 +39,23 @@ if(BRECCIA_BUILD_TESTS)
     COMMAND rock_laboratory --size small --density-scale 25
             --output ${CMAKE_CURRENT_BINARY_DIR}/rock_laboratory_test)
   set_tests_properties("example: rock_laboratory, Table 2 rock, small specimens" PROPERTIES LABELS example)
+  # Two specimens on two threads (--specimens 2 --jobs 2) give seed 2 exactly as a run of seed 2 alone:
+  # the curves agree byte for byte (quick settings: Phi 30 x 15 mm disc, 100 x mass scaling, 1 m/s).
+  set(lab_quick --size small --disc-size 0.6 --porosity 0.46 --density-scale 100 --speed 1)
+  set(lab_dir ${CMAKE_CURRENT_BINARY_DIR}/rock_laboratory_specimens)
+  add_test(NAME "example: rock_laboratory, two specimens on two threads"
+    COMMAND rock_laboratory ${lab_quick} --specimens 2 --jobs 2 --output ${lab_dir}/both)
+  add_test(NAME "example: rock_laboratory, seed 2 alone"
+    COMMAND rock_laboratory ${lab_quick} --seed 2 --output ${lab_dir}/alone)
+  set_tests_properties("example: rock_laboratory, two specimens on two threads" "example: rock_laboratory, seed 2 alone"
+    PROPERTIES LABELS example FIXTURES_SETUP lab_specimens)
+  add_test(NAME "example: rock_laboratory, a specimen's UCS curve does not depend on the others or the threads"
+    COMMAND ${CMAKE_COMMAND} -E compare_files ${lab_dir}/both/table2/ucs_seed2/curve.csv
+            ${lab_dir}/alone/table2/ucs/curve.csv)
+  add_test(NAME "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
+    COMMAND ${CMAKE_COMMAND} -E compare_files ${lab_dir}/both/table2/brazilian_seed2/curve.csv
+            ${lab_dir}/alone/table2/brazilian/curve.csv)
+  set_tests_properties("example: rock_laboratory, a specimen's UCS curve does not depend on the others or the threads"
+    "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
+    PROPERTIES LABELS example FIXTURES_REQUIRED lab_specimens)
 endif()

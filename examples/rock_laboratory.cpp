@@ -6,9 +6,13 @@
 // they meet the targets.
 //
 //   rock_laboratory [--rock table2|table4] [--size full|small|S] [--calibrate] [--tolerance F]
-//                   [--output DIR] [--seed S] [--porosity N] [--density-scale F] [--speed V]
+//                   [--output DIR] [--seed S] [--specimens N] [--jobs J] [--porosity N] [--density-scale F]
+//                   [--speed V] ... (--help lists all)
 //
-// Outputs per test (in DIR/<rock>/<ucs|brazilian>[_run<k>]): curve.csv, curve.png (stress-strain),
+// With --specimens N each parameter set is tested on N specimens (seeds S ... S + N - 1) and their mean
+// is reported and calibrated; the tests run at once on --jobs threads.
+//
+// Outputs per test (in DIR/<rock>/<ucs|brazilian>[_run<k>][_seed<s>]): curve.csv, curve.png (stress-strain),
 // failed.png (a central section coloured by damage), a VTK series specimen.pvd (particles, bonds,
 // breaks and plates, a frame each time another 2 % of the bonds have broken), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
 
@@ -32,6 +36,10 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -57,6 +65,9 @@ struct Options {
   double tolerance = 0.03;
   std::filesystem::path output = "out/rock_laboratory";
   std::uint64_t seed = 1;
+  std::size_t specimens = 1;  // --specimens: seeds seed, seed + 1, ... per parameter set, their mean used
+  std::size_t jobs = 1;       // --jobs: tests run at once
+  std::optional<double> ratio_per_youngs;  // --ratio-per-youngs
   double porosity = 0.397;
   double ucs_porosity = 0.0;  // the UCS cylinder's; 0: by size (see usage)
   double density_scale = 1.0;
@@ -95,6 +106,13 @@ void usage() {
          "  --tolerance F         calibration tolerance on each target, in (0, 0.5]; default 0.03\n"
          "  --output DIR          default out/rock_laboratory\n"
          "  --seed S              packing seed; default 1\n"
+         "  --specimens N         specimens per parameter set, packed with seeds S, S + 1, ..., S + N - 1, in [1, 16];\n"
+         "                        UCS, T and E are their means (and the calibration meets the targets on the means:\n"
+         "                        one specimen's peaks scatter by several per cent); default 1\n"
+         "  --jobs J              tests run at once on threads (each on one OpenMP thread when J > 1), in [1, 64];\n"
+         "                        default the smaller of 2 N and the hardware's threads\n"
+         "  --ratio-per-youngs X  d ln(UCS/T) / d ln E_b for the calibration's first Jacobian, in [-2, 2]; default 0\n"
+         "                        (the scalings), -0.18 with --lever contact-radius (Table 2 against Table 4's bonds)\n"
          "  --porosity N          specimen porosity in [0.39, 0.5]; default 0.397 (that of the fracturing slab)\n"
          "  --ucs-porosity N      the UCS cylinder's porosity in [0.39, 0.5]; default --porosity at full size and 0.41\n"
          "                        at --size small: packed against its walls, a cylinder's wall layers are looser than\n"
@@ -119,6 +137,7 @@ double number(const std::string& option, const std::string& text, double lo, dou
 
 Options parse(int argc, char** argv) {
   Options o;
+  bool jobs_given = false;
   for (int k = 1; k < argc; ++k) {
     const std::string option = argv[k];
     if (option == "--help" || option == "-h") {
@@ -191,6 +210,13 @@ Options parse(int argc, char** argv) {
       o.output = value;
     } else if (option == "--seed") {
       o.seed = static_cast<std::uint64_t>(number(option, value, 0, 1e18));
+    } else if (option == "--specimens") {
+      o.specimens = static_cast<std::size_t>(number(option, value, 1, 16));
+    } else if (option == "--jobs") {
+      o.jobs = static_cast<std::size_t>(number(option, value, 1, 64));
+      jobs_given = true;
+    } else if (option == "--ratio-per-youngs") {
+      o.ratio_per_youngs = number(option, value, -2.0, 2.0);
     } else if (option == "--porosity") {
       o.porosity = number(option, value, 0.39, 0.5);
     } else if (option == "--ucs-porosity") {
@@ -216,6 +242,10 @@ Options parse(int argc, char** argv) {
     } else {
       throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
     }
+  }
+  if (!jobs_given) {
+    const std::size_t tests = o.specimens * ((o.run_ucs ? 1 : 0) + (o.run_brazilian ? 1 : 0));
+    o.jobs = std::max<std::size_t>(1, std::min<std::size_t>(tests, std::thread::hardware_concurrency()));
   }
   if (o.calibrate && !(o.run_ucs && o.run_brazilian)) {
     throw InputError("rock_laboratory: --calibrate needs both tests (it matches UCS, T and E); drop --tests");
@@ -359,21 +389,32 @@ int main(int argc, char** argv) try {
 
   const specimen::Cylinder cylinder(Vec3::Zero(), 0.05 * o.scale, 0.2 * o.scale);
   const specimen::Cylinder disc(Vec3::Zero(), 0.025 * o.disc_scale, 0.025 * o.disc_scale);
-  specimen::PackingParameters pp;
-  pp.porosity = o.porosity;
-  pp.seed = o.seed;
-  specimen::PackingParameters ucs_pp = pp;
-  ucs_pp.porosity = o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity;
-  const specimen::Packing ucs_pack = o.run_ucs ? specimen::pack(cylinder, ucs_pp) : specimen::Packing{};
-  const specimen::Packing disc_pack = o.run_brazilian ? specimen::pack(disc, pp) : specimen::Packing{};
-  for (const auto& [name, pk] : {std::pair{"cylinder", &ucs_pack}, std::pair{"disc", &disc_pack}}) {
-    if (pk->spheres.empty()) {
-      continue;
+  // One packing pair per specimen (seeds seed, seed + 1, ...).
+  struct Specimen {
+    std::uint64_t seed;
+    specimen::Packing cylinder, disc;
+  };
+  std::vector<Specimen> specimens;
+  for (std::size_t k = 0; k < o.specimens; ++k) {
+    specimen::PackingParameters pp;
+    pp.porosity = o.porosity;
+    pp.seed = o.seed + k;
+    specimen::PackingParameters ucs_pp = pp;
+    ucs_pp.porosity = o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity;
+    Specimen sp{.seed = pp.seed,
+                .cylinder = o.run_ucs ? specimen::pack(cylinder, ucs_pp) : specimen::Packing{},
+                .disc = o.run_brazilian ? specimen::pack(disc, pp) : specimen::Packing{}};
+    for (const auto& [name, pk] : {std::pair{"cylinder", &sp.cylinder}, std::pair{"disc", &sp.disc}}) {
+      if (pk->spheres.empty()) {
+        continue;
+      }
+      std::printf("packed the %s (seed %llu): %zu spheres, porosity %.4f, largest overlap %.2f %% of the smaller "
+                  "radius, coordination %.2f (bonding reach), %zu floaters removed, %.1f s\n",
+                  name, static_cast<unsigned long long>(sp.seed), pk->report.count, pk->report.porosity,
+                  100 * pk->report.max_overlap, pk->report.coordination_bonding, pk->report.floaters_removed,
+                  pk->report.seconds);
     }
-    std::printf("packed the %s: %zu spheres, porosity %.4f, largest overlap %.2f %% of the smaller radius, "
-                "coordination %.2f (bonding reach), %zu floaters removed, %.1f s\n",
-                name, pk->report.count, pk->report.porosity, 100 * pk->report.max_overlap,
-                pk->report.coordination_bonding, pk->report.floaters_removed, pk->report.seconds);
+    specimens.push_back(std::move(sp));
   }
   lab::LoadingParameters loading;
   loading.closing_speed = o.speed;
@@ -382,40 +423,124 @@ int main(int argc, char** argv) try {
 
   int run = 0;
   json runs = json::array();
+  const std::size_t n = specimens.size();
   const auto measure = [&](const bond::TimoshenkoBeamParameters& b) {
     lab::RockParameters r = rock;
     r.bond = b;
     const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
-    std::optional<lab::RockSimulation> kept;
-    lab::TestResult u, t;
-    json ju, jt;
-    if (o.run_ucs) {
-      Frames ucs_frames(out / ("ucs" + tag), cylinder.radius());
-      u = lab::uniaxial_compression(ucs_pack.spheres, cylinder, r, loading, ucs_frames.observer(), &kept);
-      ju = write_test(out / ("ucs" + tag), ucs_frames.series, "UCS " + o.rock, u, *kept, cylinder, ucs_pack.report,
-                      true, o.seed);
+    std::vector<lab::TestResult> u(n), t(n);
+    std::vector<json> ju(n), jt(n);
+    // The tests of all specimens are independent: the Brazilian ones (the longer) first, on o.jobs
+    // threads, each simulation on one OpenMP thread when more than one runs at once.
+    std::vector<std::pair<std::size_t, bool>> tasks;  // (specimen, is UCS)
+    for (std::size_t k = 0; k < n; ++k) {
+      if (o.run_brazilian) {
+        tasks.emplace_back(k, false);
+      }
     }
-    if (o.run_brazilian) {
-      Frames disc_frames(out / ("brazilian" + tag), disc.radius());
-      lab::LoadingParameters split = loading;
-      split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
-      split.max_strain = 0.04;
-      t = lab::brazilian(disc_pack.spheres, disc, r, split, disc_frames.observer(), &kept);
-      jt = write_test(out / ("brazilian" + tag), disc_frames.series, "Brazilian " + o.rock, t, *kept, disc,
-                      disc_pack.report, false, o.seed);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (o.run_ucs) {
+        tasks.emplace_back(k, true);
+      }
     }
-    std::printf("  bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> UCS %.2f MPa, T %.2f MPa, E %.2f GPa, "
-                "nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
+    const auto dir = [&](bool ucs, std::size_t k) {
+      return out / ((ucs ? "ucs" : "brazilian") + tag + (n > 1 ? "_seed" + std::to_string(specimens[k].seed) : ""));
+    };
+    const auto run_task = [&](std::size_t k, bool ucs) {
+      std::optional<lab::RockSimulation> kept;
+      const Specimen& sp = specimens[k];
+      if (ucs) {
+        Frames frames(dir(true, k), cylinder.radius());
+        u[k] = lab::uniaxial_compression(sp.cylinder.spheres, cylinder, r, loading, frames.observer(), &kept);
+        ju[k] = write_test(dir(true, k), frames.series, "UCS " + o.rock, u[k], *kept, cylinder, sp.cylinder.report,
+                           true, sp.seed);
+      } else {
+        Frames frames(dir(false, k), disc.radius());
+        lab::LoadingParameters split = loading;
+        split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
+        split.max_strain = 0.04;
+        t[k] = lab::brazilian(sp.disc.spheres, disc, r, split, frames.observer(), &kept);
+        jt[k] = write_test(dir(false, k), frames.series, "Brazilian " + o.rock, t[k], *kept, disc, sp.disc.report,
+                           false, sp.seed);
+      }
+    };
+    const std::size_t workers = std::min(o.jobs, tasks.size());
+    if (workers <= 1) {
+      for (const auto& [k, ucs] : tasks) {
+        run_task(k, ucs);
+      }
+    } else {
+      std::atomic<std::size_t> next{0};
+      std::mutex failure_lock;
+      std::exception_ptr failure;
+      std::vector<std::thread> pool;
+      for (std::size_t w = 0; w < workers; ++w) {
+        pool.emplace_back([&] {
+          set_thread_count(1);
+          for (std::size_t i = next++; i < tasks.size(); i = next++) {
+            try {
+              run_task(tasks[i].first, tasks[i].second);
+            } catch (...) {
+              const std::lock_guard<std::mutex> guard(failure_lock);
+              if (!failure) {
+                failure = std::current_exception();
+              }
+              next = tasks.size();  // start no further test
+            }
+          }
+        });
+      }
+      for (std::thread& th : pool) {
+        th.join();
+      }
+      if (failure) {
+        std::rethrow_exception(failure);
+      }
+    }
+    std::vector<lab::Measurement> each(n);
+    json specimen_runs = json::array();
+    for (std::size_t k = 0; k < n; ++k) {
+      each[k] = lab::Measurement{.ucs = u[k].peak_stress,
+                                 .tensile = t[k].peak_stress,
+                                 .youngs = u[k].youngs_modulus,
+                                 .ucs_compression_fraction = u[k].compression_fraction_at_peak(),
+                                 .brazilian_compression_fraction = t[k].compression_fraction_at_peak(),
+                                 .ucs_shear_fraction = u[k].shear_fraction_at_peak(),
+                                 .brazilian_shear_fraction = t[k].shear_fraction_at_peak()};
+      if (n > 1) {
+        std::printf("    seed %llu: UCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
+                    static_cast<unsigned long long>(specimens[k].seed), u[k].peak_stress / 1e6, t[k].peak_stress / 1e6,
+                    u[k].youngs_modulus / 1e9, u[k].poisson_ratio, u[k].seconds, t[k].seconds);
+      }
+      specimen_runs.push_back({{"seed", specimens[k].seed}, {"ucs", ju[k]}, {"brazilian", jt[k]}});
+    }
+    const lab::Measurement mean = lab::mean_measurement(each);
+    const lab::Measurement se = lab::standard_error(each);
+    double seconds_ucs = 0.0, seconds_brazilian = 0.0, nu = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      seconds_ucs += u[k].seconds;
+      seconds_brazilian += t[k].seconds;
+      nu += u[k].poisson_ratio / static_cast<double>(n);
+    }
+    std::printf("  bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> %sUCS %.2f "
+                "MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
                 b.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier, b.tensile_strength / 1e6,
-                b.shear_strength / 1e6, b.compressive_strength / 1e6, u.peak_stress / 1e6, t.peak_stress / 1e6, u.youngs_modulus / 1e9, u.poisson_ratio, u.seconds, t.seconds);
-    runs.push_back({{"bond", bond_json(b)}, {"ucs", ju}, {"brazilian", jt}});
-    return lab::Measurement{.ucs = u.peak_stress,
-                            .tensile = t.peak_stress,
-                            .youngs = u.youngs_modulus,
-                            .ucs_compression_fraction = u.compression_fraction_at_peak(),
-                            .brazilian_compression_fraction = t.compression_fraction_at_peak(),
-                            .ucs_shear_fraction = u.shear_fraction_at_peak(),
-                            .brazilian_shear_fraction = t.shear_fraction_at_peak()};
+                b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
+                mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
+                n > 1 ? ", summed over the specimens" : "");
+    if (n > 1) {
+      std::printf("    standard error of the mean over %zu specimens: UCS %.2f MPa (%.1f %%), T %.2f MPa (%.1f %%), E %.2f "
+                  "GPa (%.1f %%)\n",
+                  n, se.ucs / 1e6, 100 * se.ucs / mean.ucs, se.tensile / 1e6, 100 * se.tensile / mean.tensile,
+                  se.youngs / 1e9, 100 * se.youngs / mean.youngs);
+    }
+    runs.push_back({{"bond", bond_json(b)},
+                    {"ucs_MPa", mean.ucs / 1e6},
+                    {"tensile_MPa", mean.tensile / 1e6},
+                    {"youngs_GPa", mean.youngs / 1e9},
+                    {"standard_error", {{"ucs_MPa", se.ucs / 1e6}, {"tensile_MPa", se.tensile / 1e6}, {"youngs_GPa", se.youngs / 1e9}}},
+                    {"specimens", specimen_runs}});
+    return mean;
   };
 
   std::printf("rock %s, UCS cylinder at %.2f of the study's size, plates closing at %g m/s, density scale %g\n",
@@ -438,6 +563,11 @@ int main(int argc, char** argv) try {
       // near its largest there, and within the scatter of the peaks). Broyden updates correct it.
       co.lever_sensitivity = Eigen::Vector3d(4.06, 3.50, 0.5);
     }
+    // UCS / T fell from 8.79 (Table 2's calibrated bonds, E_b 6.55 GPa) to 7.37 (Table 4's, 16.63 GPa)
+    // at one geometry (lambda_c 1.4, lambda 1.5): about E_b^-0.18, bonds stiffer against the particles'
+    // 40 GPa leaving the contacts a smaller share of the peak. Broyden updates correct it.
+    co.ratio_per_bond_youngs =
+        o.ratio_per_youngs ? *o.ratio_per_youngs : o.lever == lab::RatioStrength::contact_radius ? -0.18 : 0.0;
     const lab::CalibrationResult c = lab::calibrate(measure, rock.bond, targets, co);
     m = c.measured;
     final_bond = c.bond;
@@ -481,6 +611,7 @@ int main(int argc, char** argv) try {
                   {"converged", converged},
                   {"runs", runs},
                   {"seed", o.seed},
+                  {"specimens", o.specimens},
                   {"closing_speed_m_per_s", o.speed},
                   {"density_scale", o.density_scale},
                   {"wall_time_s", seconds}};
