@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <string>
 #include <vector>
 
 using namespace breccia;
@@ -191,4 +192,29 @@ TEST_CASE("bad packing input is named, with its value and range") {
   p.porosity = 0.31;
   p.max_iterations = 3000;
   CHECK_THROWS_WITH_AS((void)pack(box, p), doctest::Contains("choose a larger porosity"), InputError);
+}
+
+TEST_CASE("a jammed container is given up on long before max_iterations") {
+  // A Phi 20 x 10 mm disc cannot hold radii 0.5-2 mm at porosity 0.397 (its walls loosen too much of it):
+  // the largest overlap levels off near 2.6 % of the smaller radius. The packer says so once its rate of
+  // fall cannot reach the tolerance within the iterations left, not after all 400,000 of them.
+  PackingParameters p;
+  p.porosity = 0.397;
+  std::string message;
+  try {
+    (void)pack(Cylinder(Vec3::Zero(), 0.01, 0.01), p);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  INFO(message);
+  REQUIRE(message.find("too slowly to reach") != std::string::npos);
+  CHECK(message.find("choose a larger porosity") != std::string::npos);
+  const std::size_t at = message.find("after ");
+  REQUIRE(at != std::string::npos);
+  const unsigned long iterations = std::stoul(message.substr(at + 6));
+  std::printf("jammed disc given up after %lu FIRE iterations (of %zu allowed)\n", iterations, p.max_iterations);
+  CHECK(iterations < p.max_iterations / 4);
+  // The same container at a porosity it can reach still packs.
+  p.porosity = 0.46;
+  CHECK(pack(Cylinder(Vec3::Zero(), 0.01, 0.01), p).report.porosity == doctest::Approx(0.46).epsilon(0.01));
 }

@@ -62,7 +62,8 @@ struct PackingParameters {
   double growth_per_stage = 0.02;
   /// Largest overlap allowed at the end of a growth stage (fraction of the smaller radius).
   double stage_tolerance = 0.02;
-  /// FIRE iterations allowed in all (the packer fails with a message when they run out).
+  /// FIRE iterations allowed in all. The packer fails with a message when they run out, or earlier when the
+  /// largest overlap falls too slowly to reach the tolerance within them (a jammed container).
   std::size_t max_iterations = 400000;
   Floaters floaters = Floaters::remove;
   /// Bonding reach used to find floaters: pairs closer than this times (R_i + R_j) are neighbours.
@@ -354,6 +355,13 @@ template <class Shape>
     for (auto& w : v) {
       w.setZero();
     }
+    // A jammed container is found early: every `window` iterations the smallest overlap so far is
+    // compared with that of a window before, and when at that rate the tolerance would not be reached
+    // within the iterations left, two windows running, the packer stops (a jam levels off; waiting for
+    // max_iterations cost minutes).
+    constexpr std::size_t window = 10000;
+    double best_window = std::numeric_limits<double>::infinity(), best_before = best_window;
+    std::size_t in_window = 0, slow_windows = 0;
     while (true) {
       if (stale()) {
         rebuild();
@@ -361,6 +369,29 @@ template <class Shape>
       const double worst = forces();
       if (worst < tolerance) {
         return;
+      }
+      best_window = std::min(best_window, worst);
+      if (++in_window == window) {
+        best_window = std::min(best_window, best_before);  // the smallest so far
+        if (std::isfinite(best_before)) {
+          const double left = static_cast<double>(p.max_iterations - std::min(p.max_iterations, iterations));
+          const double gain = std::log(best_before / best_window);  // per window, >= 0
+          const double needed = std::log(best_window / tolerance);
+          slow_windows = gain * left / static_cast<double>(window) > needed ? 0 : slow_windows + 1;
+          if (slow_windows >= 2) {
+            throw InputError(
+                "breccia: pack: no packing at porosity " + breccia::detail::format_number(p.porosity) + ": after " +
+                std::to_string(iterations) + " FIRE iterations the largest overlap, " +
+                breccia::detail::format_number(best_window) + " of the smaller radius at solid fraction " +
+                breccia::detail::format_number(fraction) + ", fell by " +
+                breccia::detail::format_number(100.0 * (1.0 - best_window / best_before)) + " % in the last " +
+                std::to_string(window) + ", too slowly to reach " + breccia::detail::format_number(tolerance) +
+                " within PackingParameters.max_iterations = " + std::to_string(p.max_iterations) +
+                "; the container jams below that density: choose a larger porosity");
+          }
+        }
+        best_before = best_window;
+        in_window = 0;
       }
       if (++iterations > p.max_iterations) {
         throw InputError("breccia: pack: no packing at porosity " + breccia::detail::format_number(p.porosity) +
