@@ -78,6 +78,7 @@ void BM_GranularSlabStep(benchmark::State& state) {
   const auto& spheres = bench::slab_spheres(count);
   const std::size_t before = bench::heap_bytes();
   Simulation<> sim(bench::rock_table());
+  sim.reserve_particles(spheres.size());
   for (const auto& s : spheres) {
     sim.add_particle({.position = s.centre, .radius = 1.005 * s.radius});
   }

@@ -23,8 +23,12 @@ inline constexpr double thickness = 0.01;
 inline constexpr double solid_fraction = 0.52;
 inline constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform in [0.5, 2] mm
 
-/// Bytes the heap holds now (glibc's mallinfo2): differences measure what a specimen costs.
-[[nodiscard]] inline std::size_t heap_bytes() { return mallinfo2().uordblks; }
+/// Bytes the heap holds now (glibc's mallinfo2): differences measure what a specimen costs. In use: small blocks (uordblks) and blocks of their own mapping (hblkhd: glibc maps large
+/// arrays, above its mmap threshold, outside the heap, and uordblks alone would miss them).
+[[nodiscard]] inline std::size_t heap_bytes() {
+  const struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
 
 [[nodiscard]] inline double slab_side(std::size_t count) {
   return std::sqrt(static_cast<double>(count) * mean_volume / (solid_fraction * thickness));
@@ -61,6 +65,7 @@ template <class Sim, class... More>
   Sim sim(rock_table(), {}, table2_bond(), std::forward<More>(more)...);
   std::mt19937_64 rng(1);
   std::normal_distribution<double> gauss(0.0, 1e-3);
+  sim.reserve_particles(slab_spheres(count).size());
   for (const auto& s : slab_spheres(count)) {
     sim.add_particle({.position = s.centre, .radius = s.radius, .velocity = Vec3(gauss(rng), gauss(rng), gauss(rng)),
                       .angular_velocity = Vec3(gauss(rng), gauss(rng), gauss(rng))});

@@ -172,6 +172,18 @@ TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + P
   CHECK(rotation == doctest::Approx(t_theory).epsilon(1e-3));
 }
 
+TEST_CASE("a bond stores four of the six coefficients: c = b L / 2 and e = c L - d restore the others") {
+  const Sample sample;
+  const Beam::Coefficients k = Beam::unpack(Beam::pack(sample.k), 2.4e-3);
+  CHECK(k.a == sample.k.a);
+  CHECK(k.t == sample.k.t);
+  CHECK(k.b == sample.k.b);
+  CHECK(k.d == sample.k.d);
+  CHECK(k.c == doctest::Approx(sample.k.c).epsilon(1e-14));
+  CHECK(k.e == doctest::Approx(sample.k.e).epsilon(1e-13));
+  CHECK(sample.phi > 0.5);  // a short, thick element: e = (2 - Phi) EI / (L (1 + Phi)) is far from d
+}
+
 TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformation from rest") {
   const Sample sample;
   const Beam::Coefficients& k = sample.k;
@@ -181,7 +193,8 @@ TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformatio
     const Vec12 du = random_du(rng);
     const Vec12 f = kernel_product(k, du);
     Beam::state_type s;
-    s.k = k;
+    s.k = Beam::pack(k);
+    s.length = 2.4e-3;
     s.force = f.segment<3>(6);
     s.moment_i = f.segment<3>(3);
     s.moment_j = f.segment<3>(9);

@@ -100,14 +100,27 @@ class TimoshenkoBeam {
   struct Coefficients {
     double a = 0.0, t = 0.0, b = 0.0, c = 0.0, d = 0.0, e = 0.0;
   };
+  /// What a bond stores of them: c = b L / 2 and e = c L - d follow from b, d and the length L (the
+  /// element's 12 EI/(L^3 (1+Phi)), 6 EI/(L^2 (1+Phi)), (4+Phi) EI/(L (1+Phi)) and (2-Phi) EI/(L (1+Phi))),
+  /// 16 bytes less per bond.
+  struct StoredCoefficients {
+    double a = 0.0, t = 0.0, b = 0.0, d = 0.0;
+  };
+  [[nodiscard]] static constexpr StoredCoefficients pack(const Coefficients& k) noexcept { return {k.a, k.t, k.b, k.d}; }
+  [[nodiscard]] static constexpr Coefficients unpack(const StoredCoefficients& k, double length) noexcept {
+    const double c = 0.5 * k.b * length;
+    return {k.a, k.t, k.b, c, k.d, c * length - k.d};
+  }
+  /// The frame without Eigen's 16-byte alignment: a bond record then needs no padding (16 bytes less).
+  using Frame = Eigen::Quaternion<double, Eigen::DontAlign>;
 
   /// Everything one bond stores, packed together (the bond update touches all of it).
   struct state_type {
-    Quaternion frame = Quaternion::Identity();  ///< local -> global; x' along the bond from i to j
+    Frame frame = Frame::Identity();  ///< local -> global; x' along the bond from i to j
     Vec3 force = Vec3::Zero();     ///< total load on node j in local components (F_x = axial, tension > 0); node i carries -force
     Vec3 moment_i = Vec3::Zero();  ///< total moment on node i, local components
     Vec3 moment_j = Vec3::Zero();  ///< total moment on node j, local components
-    Coefficients k;
+    StoredCoefficients k;          ///< unpack(k, length) gives all six
     double length = 0.0;           ///< L, the centre distance at creation (m)
     double radius = 0.0;           ///< r_b (m)
     double tensile_strength = infinity;      ///< this bond's S_t (Pa)
@@ -215,7 +228,7 @@ class TimoshenkoBeam {
     s.frame = Quaternion::FromTwoVectors(Vec3::UnitX(), d / length);
     s.length = length;
     s.radius = p_.radius_multiplier * std::min(c.radius_i, c.radius_j);
-    s.k = coefficients(section(s.radius, length));
+    s.k = pack(coefficients(section(s.radius, length)));
     const double normal = strength_deviate(p_.seed, pair_key(c.id_i, c.id_j), max_cv());
     s.tensile_strength = p_.tensile_strength * (1.0 + p_.tensile_cv * normal);
     s.compressive_strength = p_.compressive_strength * (1.0 + p_.compressive_cv * normal);
@@ -236,7 +249,7 @@ class TimoshenkoBeam {
     const Vec3 n = d / length;
     // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
     //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
-    const Quaternion& q = s.frame;  // its x' axis, the first column of its rotation matrix
+    const Frame& q = s.frame;  // its x' axis, the first column of its rotation matrix
     const Vec3 axis(1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()), 2.0 * (q.x() * q.y() + q.w() * q.z()),
                     2.0 * (q.x() * q.z() - q.w() * q.y()));
     const double roll = 0.25 * (kin.angular_velocity_i + kin.angular_velocity_j).dot(n) * dt;
@@ -258,7 +271,7 @@ class TimoshenkoBeam {
     const Vec3 du = t.transpose() * ((kin.velocity_j - kin.velocity_i) * (dt * s.length / length));
     const Vec3 th_i = t.transpose() * (kin.angular_velocity_i * dt);
     const Vec3 th_j = t.transpose() * (kin.angular_velocity_j * dt);
-    const Increment inc = increment(s.k, du.y(), du.z(), th_i, th_j);
+    const Increment inc = increment(unpack(s.k, s.length), du.y(), du.z(), th_i, th_j);
     // 3. axial force from the length.
     const double axial = s.k.a * (length - s.length);
     const Vec3 delta_force(axial - s.force.x(), inc.force_y, inc.force_z);
@@ -344,7 +357,7 @@ class TimoshenkoBeam {
   /// Strain energy of the beam from its end loads (J): axial F_x^2/(2a), torsion M_x^2/(2t), and for each
   /// bending plane 1/2 q^T K_jj^{-1} q with q the loads at j (the flexibility of the element clamped at i).
   [[nodiscard]] double strain_energy(const state_type& s) const noexcept {
-    const Coefficients& k = s.k;
+    const Coefficients k = unpack(s.k, s.length);
     const double det = k.b * k.d - k.c * k.c;
     const double fy = s.force.y(), fz = s.force.z(), my = s.moment_j.y(), mz = s.moment_j.z();
     const double plane_y = (k.d * fy * fy + 2.0 * k.c * fy * mz + k.b * mz * mz) / det;

@@ -48,6 +48,24 @@ class ParticleStore {
   [[nodiscard]] std::size_t size() const noexcept { return id_.size(); }
   [[nodiscard]] bool empty() const noexcept { return id_.empty(); }
 
+  /// Makes room for `count` particles in all, so that adding them one by one does not leave the arrays
+  /// with up to twice the memory they need (growth by doubling).
+  void reserve(std::size_t count) {
+    id_.reserve(count);
+    position_.reserve(count);
+    velocity_.reserve(count);
+    angular_velocity_.reserve(count);
+    orientation_.reserve(count);
+    force_.reserve(count);
+    torque_.reserve(count);
+    rolling_resistance_.reserve(count);
+    radius_.reserve(count);
+    mass_.reserve(count);
+    inertia_.reserve(count);
+    material_.reserve(count);
+    motion_.reserve(count);
+  }
+
   /// Adds a particle of the given material and returns its storage index. Throws InputError for a
   /// non-positive or non-finite radius, non-finite kinematics or an unknown material.
   std::size_t add(const ParticleInit& init, const MaterialTable& materials) {

@@ -121,6 +121,10 @@ class Simulation {
   /// Adds a particle; returns its storage index (its id is particles().id()[index]).
   std::size_t add_particle(const ParticleInit& init) { return particles_.add(init, materials_); }
 
+  /// Makes room for `count` particles in all before adding them one by one (otherwise the particle
+  /// arrays grow by doubling and may hold up to twice the memory they need).
+  void reserve_particles(std::size_t count) { particles_.reserve(count); }
+
   /// Adds a wall; returns its index.
   std::size_t add_wall(const PlaneWall& wall) {
     materials_.check_index("wall " + std::to_string(walls_.size()) + " material", wall.material());

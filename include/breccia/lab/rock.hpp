@@ -122,6 +122,7 @@ inline constexpr MaterialIndex plate_material = 1;
   materials.set_interaction(rock_material, plate_material, rock.particle_plate);
   RockSimulation sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), drag::None{},
                      integrate::SymplecticEuler(global_damping));
+  sim.reserve_particles(spheres.size());
   for (const specimen::Sphere& s : spheres) {
     sim.add_particle(ParticleInit{.position = s.centre, .radius = s.radius, .material = rock_material});
   }
