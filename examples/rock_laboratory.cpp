@@ -66,6 +66,7 @@ struct Options {
   std::filesystem::path output = "out/rock_laboratory";
   std::uint64_t seed = 1;
   std::size_t specimens = 1;  // --specimens: seeds seed, seed + 1, ... per parameter set, their mean used
+  std::size_t discs = 0;      // --brazilian-specimens: how many of them also get a Brazilian test (0: all)
   std::size_t jobs = 1;       // --jobs: tests run at once
   std::optional<double> ratio_per_youngs;  // --ratio-per-youngs
   double porosity = 0.397;
@@ -109,6 +110,10 @@ void usage() {
          "  --specimens N         specimens per parameter set, packed with seeds S, S + 1, ..., S + N - 1, in [1, 16];\n"
          "                        UCS, T and E are their means (and the calibration meets the targets on the means:\n"
          "                        one specimen's peaks scatter by several per cent); default 1\n"
+"  --brazilian-specimens M   how many of those specimens (the first M) also get the Brazilian test, in\n"
+         "                        [1, N]; default N. The UCS scatters far more from seed to seed than T (README)\n"
+         "                        and its test is the cheaper: more UCS specimens than discs buy the same standard\n"
+         "                        error for less\n"
          "  --jobs J              tests run at once on threads (each on one OpenMP thread when J > 1), in [1, 64];\n"
          "                        default the smaller of 2 N and the hardware's threads\n"
          "  --ratio-per-youngs X  d ln(UCS/T) / d ln E_b for the calibration's first Jacobian, in [-2, 2]; default 0\n"
@@ -212,6 +217,8 @@ Options parse(int argc, char** argv) {
       o.seed = static_cast<std::uint64_t>(number(option, value, 0, 1e18));
     } else if (option == "--specimens") {
       o.specimens = static_cast<std::size_t>(number(option, value, 1, 16));
+    } else if (option == "--brazilian-specimens") {
+      o.discs = static_cast<std::size_t>(number(option, value, 1, 16));
     } else if (option == "--jobs") {
       o.jobs = static_cast<std::size_t>(number(option, value, 1, 64));
       jobs_given = true;
@@ -243,8 +250,14 @@ Options parse(int argc, char** argv) {
       throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
     }
   }
+  if (o.discs == 0) {
+    o.discs = o.specimens;
+  } else if (o.discs > o.specimens) {
+    throw InputError("rock_laboratory: --brazilian-specimens = " + std::to_string(o.discs) +
+                     " is outside the allowed range [1, --specimens = " + std::to_string(o.specimens) + "]");
+  }
   if (!jobs_given) {
-    const std::size_t tests = o.specimens * ((o.run_ucs ? 1 : 0) + (o.run_brazilian ? 1 : 0));
+    const std::size_t tests = (o.run_ucs ? o.specimens : 0) + (o.run_brazilian ? o.discs : 0);
     o.jobs = std::max<std::size_t>(1, std::min<std::size_t>(tests, std::thread::hardware_concurrency()));
   }
   if (o.calibrate && !(o.run_ucs && o.run_brazilian)) {
@@ -403,7 +416,7 @@ int main(int argc, char** argv) try {
     ucs_pp.porosity = o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity;
     Specimen sp{.seed = pp.seed,
                 .cylinder = o.run_ucs ? specimen::pack(cylinder, ucs_pp) : specimen::Packing{},
-                .disc = o.run_brazilian ? specimen::pack(disc, pp) : specimen::Packing{}};
+                .disc = o.run_brazilian && k < o.discs ? specimen::pack(disc, pp) : specimen::Packing{}};
     for (const auto& [name, pk] : {std::pair{"cylinder", &sp.cylinder}, std::pair{"disc", &sp.disc}}) {
       if (pk->spheres.empty()) {
         continue;
@@ -424,6 +437,8 @@ int main(int argc, char** argv) try {
   int run = 0;
   json runs = json::array();
   const std::size_t n = specimens.size();
+  const std::size_t n_discs = o.run_brazilian ? o.discs : 0;
+  const std::size_t n_cylinders = o.run_ucs ? n : 0;
   const auto measure = [&](const bond::TimoshenkoBeamParameters& b) {
     lab::RockParameters r = rock;
     r.bond = b;
@@ -433,15 +448,11 @@ int main(int argc, char** argv) try {
     // The tests of all specimens are independent: the Brazilian ones (the longer) first, on o.jobs
     // threads, each simulation on one OpenMP thread when more than one runs at once.
     std::vector<std::pair<std::size_t, bool>> tasks;  // (specimen, is UCS)
-    for (std::size_t k = 0; k < n; ++k) {
-      if (o.run_brazilian) {
-        tasks.emplace_back(k, false);
-      }
+    for (std::size_t k = 0; k < n_discs; ++k) {
+      tasks.emplace_back(k, false);
     }
-    for (std::size_t k = 0; k < n; ++k) {
-      if (o.run_ucs) {
-        tasks.emplace_back(k, true);
-      }
+    for (std::size_t k = 0; k < n_cylinders; ++k) {
+      tasks.emplace_back(k, true);
     }
     const auto dir = [&](bool ucs, std::size_t k) {
       return out / ((ucs ? "ucs" : "brazilian") + tag + (n > 1 ? "_seed" + std::to_string(specimens[k].seed) : ""));
@@ -497,16 +508,22 @@ int main(int argc, char** argv) try {
         std::rethrow_exception(failure);
       }
     }
-    std::vector<lab::Measurement> each(n);
+    // The means of each test over its own specimens (UCS, E and the UCS fractions over the cylinders,
+    // T and the Brazilian fractions over the discs).
+    std::vector<lab::Measurement> cylinders(std::max<std::size_t>(n_cylinders, 1)), discs(std::max<std::size_t>(n_discs, 1));
     json specimen_runs = json::array();
     for (std::size_t k = 0; k < n; ++k) {
-      each[k] = lab::Measurement{.ucs = u[k].peak_stress,
-                                 .tensile = t[k].peak_stress,
-                                 .youngs = u[k].youngs_modulus,
-                                 .ucs_compression_fraction = u[k].compression_fraction_at_peak(),
-                                 .brazilian_compression_fraction = t[k].compression_fraction_at_peak(),
-                                 .ucs_shear_fraction = u[k].shear_fraction_at_peak(),
-                                 .brazilian_shear_fraction = t[k].shear_fraction_at_peak()};
+      if (k < n_cylinders) {
+        cylinders[k] = lab::Measurement{.ucs = u[k].peak_stress,
+                                        .youngs = u[k].youngs_modulus,
+                                        .ucs_compression_fraction = u[k].compression_fraction_at_peak(),
+                                        .ucs_shear_fraction = u[k].shear_fraction_at_peak()};
+      }
+      if (k < n_discs) {
+        discs[k] = lab::Measurement{.tensile = t[k].peak_stress,
+                                    .brazilian_compression_fraction = t[k].compression_fraction_at_peak(),
+                                    .brazilian_shear_fraction = t[k].shear_fraction_at_peak()};
+      }
       if (n > 1) {
         std::printf("    seed %llu: UCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
                     static_cast<unsigned long long>(specimens[k].seed), u[k].peak_stress / 1e6, t[k].peak_stress / 1e6,
@@ -514,13 +531,19 @@ int main(int argc, char** argv) try {
       }
       specimen_runs.push_back({{"seed", specimens[k].seed}, {"ucs", ju[k]}, {"brazilian", jt[k]}});
     }
-    const lab::Measurement mean = lab::mean_measurement(each);
-    const lab::Measurement se = lab::standard_error(each);
+    const lab::Measurement mean_u = lab::mean_measurement(cylinders), se_u = lab::standard_error(cylinders);
+    const lab::Measurement mean_t = lab::mean_measurement(discs), se_t = lab::standard_error(discs);
+    lab::Measurement mean = mean_u;
+    mean.tensile = mean_t.tensile;
+    mean.brazilian_compression_fraction = mean_t.brazilian_compression_fraction;
+    mean.brazilian_shear_fraction = mean_t.brazilian_shear_fraction;
+    lab::Measurement se = se_u;
+    se.tensile = se_t.tensile;
     double seconds_ucs = 0.0, seconds_brazilian = 0.0, nu = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       seconds_ucs += u[k].seconds;
       seconds_brazilian += t[k].seconds;
-      nu += u[k].poisson_ratio / static_cast<double>(n);
+      nu += u[k].poisson_ratio / static_cast<double>(std::max<std::size_t>(n_cylinders, 1));
     }
     std::printf("  bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> %sUCS %.2f "
                 "MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
@@ -529,10 +552,10 @@ int main(int argc, char** argv) try {
                 mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
                 n > 1 ? ", summed over the specimens" : "");
     if (n > 1) {
-      std::printf("    standard error of the mean over %zu specimens: UCS %.2f MPa (%.1f %%), T %.2f MPa (%.1f %%), E %.2f "
-                  "GPa (%.1f %%)\n",
-                  n, se.ucs / 1e6, 100 * se.ucs / mean.ucs, se.tensile / 1e6, 100 * se.tensile / mean.tensile,
-                  se.youngs / 1e9, 100 * se.youngs / mean.youngs);
+      std::printf("    standard error of the mean over %zu cylinders and %zu discs: UCS %.2f MPa (%.1f %%), T %.2f MPa "
+                  "(%.1f %%), E %.2f GPa (%.1f %%)\n",
+                  n_cylinders, n_discs, se.ucs / 1e6, 100 * se.ucs / mean.ucs, se.tensile / 1e6,
+                  100 * se.tensile / mean.tensile, se.youngs / 1e9, 100 * se.youngs / mean.youngs);
     }
     runs.push_back({{"bond", bond_json(b)},
                     {"ucs_MPa", mean.ucs / 1e6},
@@ -612,6 +635,7 @@ int main(int argc, char** argv) try {
                   {"runs", runs},
                   {"seed", o.seed},
                   {"specimens", o.specimens},
+                  {"brazilian_specimens", o.discs},
                   {"closing_speed_m_per_s", o.speed},
                   {"density_scale", o.density_scale},
                   {"wall_time_s", seconds}};
