@@ -54,11 +54,12 @@ void BM_BondKernelNoFailureCheck(benchmark::State& state) { bond_kernel<false>(s
 
 // One full step of the bonded slab: neighbour upkeep, contacts between unbonded touching pairs, the
 // bond loop (kinematics gather, law, force scatter) and the integrator.
-void BM_BondedSlabStep(benchmark::State& state) {
+template <bool SpatialOrder>
+void bonded_slab_step(benchmark::State& state) {
   const auto count = static_cast<std::size_t>(state.range(0));
-  (void)bench::slab_spheres(count);  // packed outside the measurement of memory
+  (void)bench::slab_spheres(count, SpatialOrder);  // packed outside the measurement of memory
   const std::size_t before = bench::heap_bytes();
-  BondedSim sim = bonded_slab(count);
+  BondedSim sim = bench::bonded_slab<BondedSim, SpatialOrder>(count);
   const double bytes = static_cast<double>(bench::heap_bytes() - before);
   for (auto _ : state) {
     sim.step();
@@ -69,6 +70,11 @@ void BM_BondedSlabStep(benchmark::State& state) {
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
 }
+// The particles in Morton order, as specimen::pack lists them.
+void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state); }
+// The same slab in the order the test packer placed its spheres (random in space): what the spatial
+// order gains.
+void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
 
 // One full step of the same slab unbonded under gravity: radii grown by 0.5 % so that touching
 // neighbours press on each other, six walls (the faces of the slab's box), Hertz-Mindlin with
@@ -119,6 +125,7 @@ void BM_Integrator(benchmark::State& state) {
 BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 

@@ -47,26 +47,41 @@ inline constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform i
                                .compressive_strength = 320e6, .shear_strength = 67.5e6});
 }
 
-/// The slab's spheres (each size is packed once per run).
-[[nodiscard]] inline const std::vector<testing::Sphere>& slab_spheres(std::size_t count) {
-  static std::map<std::size_t, std::vector<testing::Sphere>> made;
-  if (made.count(count) == 0) {
+/// The slab's spheres (each size is packed once per run), in Morton order as specimen::pack lists its
+/// spheres (core/spatial_order.hpp), or in the order the test packer placed them (random in space).
+[[nodiscard]] inline const std::vector<testing::Sphere>& slab_spheres(std::size_t count, bool spatial_order = true) {
+  static std::map<std::pair<std::size_t, bool>, std::vector<testing::Sphere>> made;
+  const auto key = std::pair{count, spatial_order};
+  if (made.count(key) == 0) {
     const double side = slab_side(count);
-    made[count] = testing::dense_spheres(count, 0.5e-3, 2e-3, Vec3::Zero(), Vec3(side, side, thickness),
-                                         solid_fraction, 42, 1e-2);
+    std::vector<testing::Sphere> spheres = testing::dense_spheres(count, 0.5e-3, 2e-3, Vec3::Zero(),
+                                                                  Vec3(side, side, thickness), solid_fraction, 42, 1e-2);
+    if (spatial_order) {
+      std::vector<Vec3> centres;
+      for (const auto& s : spheres) {
+        centres.push_back(s.centre);
+      }
+      std::vector<testing::Sphere> sorted;
+      for (const std::size_t k : morton_order(centres)) {
+        sorted.push_back(spheres[k]);
+      }
+      spheres = std::move(sorted);
+    }
+    made[key] = std::move(spheres);
   }
-  return made.at(count);
+  return made.at(key);
 }
 
 /// The slab bonded in a simulation of type Sim built from its policies (contact and bond defaulted to
 /// Hertz-Mindlin and Table 2's bond), with small random velocities, 10 steps run.
-template <class Sim, class... More>
+template <class Sim, bool SpatialOrder = true, class... More>
 [[nodiscard]] Sim bonded_slab(std::size_t count, More&&... more) {
   Sim sim(rock_table(), {}, table2_bond(), std::forward<More>(more)...);
+  const auto& spheres = slab_spheres(count, SpatialOrder);
   std::mt19937_64 rng(1);
   std::normal_distribution<double> gauss(0.0, 1e-3);
-  sim.reserve_particles(slab_spheres(count).size());
-  for (const auto& s : slab_spheres(count)) {
+  sim.reserve_particles(spheres.size());
+  for (const auto& s : spheres) {
     sim.add_particle({.position = s.centre, .radius = s.radius, .velocity = Vec3(gauss(rng), gauss(rng), gauss(rng)),
                       .angular_velocity = Vec3(gauss(rng), gauss(rng), gauss(rng))});
   }

@@ -551,11 +551,13 @@ int main(int argc, char** argv) try {
                 b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
                 mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
                 n > 1 ? ", summed over the specimens" : "");
-    if (n > 1) {
-      std::printf("    standard error of the mean over %zu cylinders and %zu discs: UCS %.2f MPa (%.1f %%), T %.2f MPa "
-                  "(%.1f %%), E %.2f GPa (%.1f %%)\n",
-                  n_cylinders, n_discs, se.ucs / 1e6, 100 * se.ucs / mean.ucs, se.tensile / 1e6,
-                  100 * se.tensile / mean.tensile, se.youngs / 1e9, 100 * se.youngs / mean.youngs);
+    if (n_cylinders > 1) {
+      std::printf("    standard error of the mean over %zu cylinders: UCS %.2f MPa (%.1f %%), E %.2f GPa (%.1f %%)\n",
+                  n_cylinders, se.ucs / 1e6, 100 * se.ucs / mean.ucs, se.youngs / 1e9, 100 * se.youngs / mean.youngs);
+    }
+    if (n_discs > 1) {
+      std::printf("    standard error of the mean over %zu discs: T %.2f MPa (%.1f %%)\n", n_discs, se.tensile / 1e6,
+                  100 * se.tensile / mean.tensile);
     }
     runs.push_back({{"bond", bond_json(b)},
                     {"ucs_MPa", mean.ucs / 1e6},

@@ -91,3 +91,61 @@ TEST_CASE_TEMPLATE("evaluating forces for output does not change a run", Method,
   CHECK(state_by_id(reference.particles()) == state_by_id(observed.particles()));
   CHECK(reference.contact_count() > 0);
 }
+
+TEST_CASE("Morton keys interleave the bits of x, y and z") {
+  CHECK(morton_key(0, 0, 0) == 0);
+  CHECK(morton_key(1, 0, 0) == 1);
+  CHECK(morton_key(0, 1, 0) == 2);
+  CHECK(morton_key(0, 0, 1) == 4);
+  CHECK(morton_key(3, 3, 3) == 63);
+  CHECK(morton_key(2, 0, 0) == 8);  // bit 1 of x to bit 3
+  CHECK(morton_key(0x1FFFFF, 0x1FFFFF, 0x1FFFFF) == 0x7FFFFFFFFFFFFFFFULL);  // all 63 bits
+  // Independently: bit b of each coordinate, one by one.
+  const std::uint32_t x = 0x15A3C, y = 0x0F0F1, z = 0x1ABCD;
+  std::uint64_t expected = 0;
+  for (unsigned b = 0; b < 21; ++b) {
+    expected |= static_cast<std::uint64_t>((x >> b) & 1U) << (3 * b);
+    expected |= static_cast<std::uint64_t>((y >> b) & 1U) << (3 * b + 1);
+    expected |= static_cast<std::uint64_t>((z >> b) & 1U) << (3 * b + 2);
+  }
+  CHECK(morton_key(x, y, z) == expected);
+}
+
+TEST_CASE("Morton order: a permutation that visits a grid in Z-order and puts neighbours near each other") {
+  // The 2 x 2 x 2 corners of a cube, given in reverse: Z-order is x fastest, then y, then z.
+  std::vector<Vec3> corners;
+  for (int k = 7; k >= 0; --k) {
+    corners.emplace_back(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+  }
+  const std::vector<std::size_t> order = morton_order(corners);
+  for (std::size_t k = 0; k < 8; ++k) {
+    CHECK(order[k] == 7 - k);
+  }
+  // Random points: the order is a permutation, and consecutive points in it lie far closer than in the
+  // given (random) order.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Vec3> points(4000);
+  for (Vec3& p : points) {
+    p = Vec3(unit(rng), unit(rng), 0.05 * unit(rng));
+  }
+  const std::vector<std::size_t> sorted = morton_order(points);
+  std::vector<std::size_t> check = sorted;
+  std::sort(check.begin(), check.end());
+  for (std::size_t k = 0; k < check.size(); ++k) {
+    REQUIRE(check[k] == k);
+  }
+  double random_walk = 0.0, curve_walk = 0.0;
+  for (std::size_t k = 1; k < points.size(); ++k) {
+    random_walk += (points[k] - points[k - 1]).norm();
+    curve_walk += (points[sorted[k]] - points[sorted[k - 1]]).norm();
+  }
+  MESSAGE("mean step between consecutive points: given order " << random_walk / 3999 << ", Morton order "
+                                                               << curve_walk / 3999);
+  // Random order: about 0.52 (the mean distance of two random points of the unit square). Z-order on
+  // 4,000 points: a few times the spacing 1/sqrt(4000) = 0.016.
+  CHECK(random_walk / 3999 > 0.45);
+  CHECK(curve_walk / 3999 < 0.05);
+  CHECK(morton_order(std::vector<Vec3>{}).empty());
+  CHECK(morton_order(std::vector<Vec3>{Vec3(1, 2, 3)}) == std::vector<std::size_t>{0});
+}

@@ -12,6 +12,7 @@
 #include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/simulation.hpp"
+#include "breccia/core/spatial_order.hpp"
 #include "breccia/core/timestep.hpp"
 #include "breccia/core/types.hpp"
 #include "breccia/core/wall.hpp"

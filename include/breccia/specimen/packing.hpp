@@ -16,11 +16,14 @@
 ///    works while the target solid fraction is below the container's jamming fraction.
 /// 4. Floaters (spheres with no neighbour within the bonding reach lambda_c (R_i + R_j), which would get
 ///    no bond) are removed by default, and the porosity is reported after removal.
+/// 5. The spheres are listed in Morton order (core/spatial_order.hpp), so that a simulation that adds
+///    them in this order has neighbours near each other in memory.
 ///
 /// Everything is serial and driven by one seeded generator: the same parameters and seed give the
 /// same packing, bit for bit.
 
 #include "breccia/core/error.hpp"
+#include "breccia/core/spatial_order.hpp"
 #include "breccia/core/types.hpp"
 #include "breccia/specimen/shapes.hpp"
 
@@ -258,6 +261,22 @@ inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_
 /// Packs the container to the target porosity (see the file comment). Throws InputError for bad
 /// parameters, or when the spheres cannot reach the target (a container jammed below the target density, or
 /// a container narrower than the largest sphere).
+/// Lists the spheres in Morton order of their centres (core/spatial_order.hpp).
+inline void sort_spatially(std::vector<Sphere>& spheres) {
+  std::vector<Vec3> centres;
+  centres.reserve(spheres.size());
+  for (const Sphere& s : spheres) {
+    centres.push_back(s.centre);
+  }
+  const std::vector<std::size_t> order = morton_order(centres);
+  std::vector<Sphere> sorted;
+  sorted.reserve(spheres.size());
+  for (const std::size_t k : order) {
+    sorted.push_back(spheres[k]);
+  }
+  spheres = std::move(sorted);
+}
+
 template <class Shape>
 [[nodiscard]] Packing pack(const Shape& shape, const PackingParameters& p) {
   detail::validate(p);
@@ -454,6 +473,8 @@ template <class Shape>
   if (p.floaters == Floaters::remove) {
     out.report.floaters_removed = remove_floaters(out.spheres, p.contact_radius_multiplier);
   }
+  // 5. spatial order
+  sort_spatially(out.spheres);
   measure(out.spheres, shape, p.contact_radius_multiplier, out.report);
   out.report.iterations = iterations;
   out.report.stages = stages;
