@@ -87,6 +87,9 @@ namespace detail {
 /// It converged in 2 runs (2,660 s): UCS 46.32 MPa (+2.4 %), T 5.27 MPa (+2.9 %), E 15.63 GPa (-0.06 %).
 /// Repeated with these values (`--bonds calibrated`): UCS 47.89 MPa (+5.9 %), T 5.52 MPa (+7.8 %), E 15.61
 /// GPa: a single specimen's peaks scatter by more than 3 % under last-digit changes.
+/// NOT calibrated on the mean over specimens: seed 1 is a strong one. Over seeds 1-9 (UCS, E) and 1-4
+/// (T) the means are UCS 41.58 +- 1.04 MPa (-8.1 %), T 5.46 +- 0.19 MPa (+6.5 %), E 16.07 +- 0.12 GPa
+/// (+2.7 %), so UCS / T is 7.62 (README, "From specimen to specimen").
 [[nodiscard]] inline RockParameters calibrated_table2() {
   return detail::with_bonds(study_table2(), 1.4, 1.5, 6.546158231194305e9, 12.836451191252234e6, 60.849508997058315e6);
 }
@@ -94,7 +97,8 @@ namespace detail {
 /// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa) with the same geometry, lambda_c = 1.4
 /// and lambda = 1.5, S_s = S_t and Table 4's S_c / S_t = 4.35. Measured as above (`--rock table4`, no
 /// mass scaling): UCS 150.13 MPa (-1.2 %), T 20.38 MPa (+9.9 %), E 39.77 GPa (-0.6 %); UCS / T is 7.37
-/// against the target's 8.20, so the next step moves lambda, and at 56 min a run it was not taken yet.
+/// against the target's 8.20, so the next step has to move lambda_c. Like the set above it rests on one
+/// specimen (seed 1), and one small specimen's UCS scatters by 7.5 %: not calibrated.
 [[nodiscard]] inline RockParameters calibrated_table4() {
   return detail::with_bonds(study_table4(), 1.4, 1.5, 16.63e9, 45.3e6, 197e6);
 }
