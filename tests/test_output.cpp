@@ -10,7 +10,10 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
+
+#include <unistd.h>
 
 using namespace breccia;
 
@@ -54,7 +57,19 @@ std::vector<T> as(const std::vector<unsigned char>& bytes) {
   return out;
 }
 
-const std::filesystem::path scratch = std::filesystem::temp_directory_path() / "breccia_test_output";
+// One directory per process: ctest runs each test case as its own process, several at once, and the
+// cases clear their directory before they write.
+const std::filesystem::path scratch =
+    std::filesystem::temp_directory_path() / ("breccia_test_output_" + std::to_string(::getpid()));
+struct RemoveScratch {
+  RemoveScratch() = default;
+  RemoveScratch(const RemoveScratch&) = delete;
+  RemoveScratch& operator=(const RemoveScratch&) = delete;
+  ~RemoveScratch() {
+    std::error_code ignored;
+    std::filesystem::remove_all(scratch, ignored);
+  }
+} remove_scratch;
 
 }  // namespace
 

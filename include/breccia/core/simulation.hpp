@@ -683,6 +683,7 @@ class Simulation {
       b.i = index_of[b.id_i];
       b.j = index_of[b.id_j];
     }
+    bond_sums_.bonds = ~std::size_t{0};  // the particles' slots moved: rebuilt at the next bond loop
     for (std::size_t k = 0; k < loads_.size(); ++k) {
       load_index_[k] = index_of[loads_[k].id];
     }
@@ -997,6 +998,9 @@ class Simulation {
     auto torque = particles_.torque();
     // In chunks: each intact bond's loads computed in parallel into its slot, then breaks recorded and
     // reactions summed by one thread in key order (parallel.hpp).
+    if (bond_sums_.bonds != bonds_.size()) {
+      build_bond_sums();
+    }
     for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
       const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
       bond_out_.resize(count);
@@ -1023,26 +1027,103 @@ class Simulation {
         typename Bond::state_type scratch;
         bond_out_[q] = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
       }
-      for (std::size_t q = 0; q < count; ++q) {
-        BondRecord& b = bonds_[begin + q];
-        if (!b.intact) {
-          continue;
-        }
-        const BondForces& f = bond_out_[q];
-        if (f.broken) {
-          if constexpr (Advance) {
+      // Breaks first, by one thread in key order (they are rare, and they change the contact list).
+      if constexpr (Advance) {
+        for (std::size_t q = 0; q < count; ++q) {
+          BondRecord& b = bonds_[begin + q];
+          if (b.intact && bond_out_[q].broken) {
             b.intact = false;
-            breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), f.failure_mode});
+            breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), bond_out_[q].failure_mode});
             release_pair(pair_key(b.id_i, b.id_j));
           }
-          continue;
         }
-        force[b.i] -= f.force;
-        force[b.j] += f.force;
-        torque[b.i] += f.torque_i;
-        torque[b.j] += f.torque_j;
+      }
+      // Then the reactions, in parallel over the chunk's particles: each particle adds its bonds' loads in
+      // key order, the order a single pass over the bonds would add them, so the sums are the same to the
+      // last bit for any number of threads (and as that pass gave them).
+      const std::size_t first = bond_sums_.chunks[begin / parallel_chunk].begin;
+      const std::size_t last = bond_sums_.chunks[begin / parallel_chunk].end;
+      BRECCIA_OMP(parallel for schedule(static) if (last - first > parallel_threshold()))
+      for (std::size_t t = first; t < last; ++t) {
+        const std::uint32_t a = bond_sums_.particle[t];
+        for (std::uint32_t e = bond_sums_.start[t]; e < bond_sums_.start[t + 1]; ++e) {
+          const std::uint16_t entry = bond_sums_.entry[e];
+          const std::size_t q = entry >> 1U;
+          if (!bonds_[begin + q].intact || bond_out_[q].broken) {
+            continue;
+          }
+          const BondForces& f = bond_out_[q];
+          if ((entry & 1U) == 0U) {
+            force[a] -= f.force;
+            torque[a] += f.torque_i;
+          } else {
+            force[a] += f.force;
+            torque[a] += f.torque_j;
+          }
+        }
       }
     }
+  }
+
+  /// Per chunk of the bond loop, the particles its bonds reach, and for each of them its bonds in key
+  /// order (entry = position in the chunk x 2 + end: 0 for i, 1 for j). Rebuilt with the indices.
+  struct BondSums {
+    struct Chunk {
+      std::size_t begin = 0, end = 0;  // range in particle / start
+    };
+    std::vector<Chunk> chunks;
+    std::vector<std::uint32_t> particle;
+    std::vector<std::uint32_t> start;  // particle.size() + 1 offsets into entry
+    std::vector<std::uint16_t> entry;
+    std::size_t bonds = ~std::size_t{0};  // the bond count it was built for
+  };
+  static_assert(parallel_chunk <= 32768, "a bond's position in its chunk and its end must fit 16 bits");
+
+  void build_bond_sums() {
+    BondSums& sums = bond_sums_;
+    sums.chunks.clear();
+    sums.particle.clear();
+    sums.start.assign(1, 0);
+    sums.entry.assign(2 * bonds_.size(), 0);
+    std::vector<std::uint32_t> slot(particles_.size(), ~std::uint32_t{0});
+    std::vector<std::uint32_t> fill;
+    std::uint32_t written = 0;
+    for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
+      const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
+      const std::size_t first = sums.particle.size();
+      // Counting sort by particle, stable in the bonds' key order.
+      std::vector<std::uint32_t> per;
+      for (std::size_t q = 0; q < count; ++q) {
+        for (const std::uint32_t a : {bonds_[begin + q].i, bonds_[begin + q].j}) {
+          if (slot[a] == ~std::uint32_t{0}) {
+            slot[a] = static_cast<std::uint32_t>(sums.particle.size() - first);
+            sums.particle.push_back(a);
+            per.push_back(0);
+          }
+          ++per[slot[a]];
+        }
+      }
+      fill.assign(per.size(), 0);
+      std::uint32_t offset = written;
+      for (std::size_t t = 0; t < per.size(); ++t) {
+        fill[t] = offset;
+        offset += per[t];
+        sums.start.push_back(offset);
+      }
+      for (std::size_t q = 0; q < count; ++q) {
+        const BondRecord& b = bonds_[begin + q];
+        sums.entry[fill[slot[b.i]]++] = static_cast<std::uint16_t>(2 * q);
+        sums.entry[fill[slot[b.j]]++] = static_cast<std::uint16_t>(2 * q + 1);
+      }
+      written = offset;
+      for (std::size_t t = first; t < sums.particle.size(); ++t) {
+        slot[sums.particle[t]] = ~std::uint32_t{0};
+      }
+      sums.chunks.push_back({first, sums.particle.size()});
+    }
+    sums.particle.shrink_to_fit();
+    sums.start.shrink_to_fit();
+    sums.bonds = bonds_.size();
   }
 
   /// A broken bond hands its pair to the contact law with a fresh history.
@@ -1073,6 +1154,7 @@ class Simulation {
   std::vector<BondRecord> bonds_;
   std::vector<BondBreak> breaks_;
   std::vector<BondForces> bond_out_;        // scratch of one chunk of the bond loop
+  BondSums bond_sums_;                      // who adds which bond's loads (bond_forces)
   std::vector<ContactForces> pair_out_;     // scratch of one chunk of the pair loop
   std::vector<std::uint8_t> pair_flag_;     // 0 nothing, 1 loads in pair_out_, 2 overlap too large
   std::vector<PointLoad> loads_;
