@@ -76,6 +76,20 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
 
+// The ordered slab on range(1) OpenMP threads, both counts measured in one process (separate processes
+// differ by where their memory lands: README).
+void BM_BondedSlabStepThreads(benchmark::State& state) {
+  const int before = thread_count();
+  set_thread_count(static_cast<int>(state.range(1)));
+  BondedSim sim = bench::bonded_slab<BondedSim>(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    sim.step();
+  }
+  set_thread_count(before);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["threads"] = static_cast<double>(state.range(1));
+}
+
 // One full step of the same slab unbonded under gravity: radii grown by 0.5 % so that touching
 // neighbours press on each other, six walls (the faces of the slab's box), Hertz-Mindlin with
 // rolling friction 0.5 (the study's particles), settled for 500 steps before the timing.
@@ -126,6 +140,8 @@ BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
