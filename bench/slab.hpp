@@ -23,8 +23,9 @@ inline constexpr double thickness = 0.01;
 inline constexpr double solid_fraction = 0.52;
 inline constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform in [0.5, 2] mm
 
-/// Bytes the heap holds now (glibc's mallinfo2): differences measure what a specimen costs. In use: small blocks (uordblks) and blocks of their own mapping (hblkhd: glibc maps large
-/// arrays, above its mmap threshold, outside the heap, and uordblks alone would miss them).
+/// Bytes the heap holds now (glibc's mallinfo2): differences measure what a specimen costs. Small
+/// blocks (uordblks) and blocks of their own mapping (hblkhd: glibc maps large arrays, above its mmap
+/// threshold, outside the heap, and uordblks alone would miss them).
 [[nodiscard]] inline std::size_t heap_bytes() {
   const struct mallinfo2 m = mallinfo2();
   return m.uordblks + m.hblkhd;
@@ -57,15 +58,7 @@ inline constexpr double mean_volume = 11.1e-9;  // 4/3 pi E[R^3] for R uniform i
     std::vector<testing::Sphere> spheres = testing::dense_spheres(count, 0.5e-3, 2e-3, Vec3::Zero(),
                                                                   Vec3(side, side, thickness), solid_fraction, 42, 1e-2);
     if (spatial_order) {
-      std::vector<Vec3> centres;
-      for (const auto& s : spheres) {
-        centres.push_back(s.centre);
-      }
-      std::vector<testing::Sphere> sorted;
-      for (const std::size_t k : morton_order(centres)) {
-        sorted.push_back(spheres[k]);
-      }
-      spheres = std::move(sorted);
+      sort_by_morton(spheres, [](const testing::Sphere& s) { return s.centre; });
     }
     made[key] = std::move(spheres);
   }

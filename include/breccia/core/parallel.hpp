@@ -5,8 +5,10 @@
 /// finds it; option BRECCIA_OPENMP). Without it the pragmas vanish and everything runs on one thread.
 ///
 /// Determinism: a parallel loop only computes per-item results (one pair's or one bond's loads, one
-/// particle's update) into its own slot; the sums onto particles are then made by one thread in the
-/// fixed key order. A run's result is therefore the same to the last bit for any number of threads.
+/// particle's update) into its own slot; the sums onto particles are then made in the fixed key order:
+/// by one thread for pairs, and for bonds by each particle over its own bonds (one thread per particle,
+/// the same additions in the same order). A run's result is therefore the same to the last bit for any
+/// number of threads.
 
 #include <cstddef>
 

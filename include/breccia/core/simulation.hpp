@@ -996,8 +996,9 @@ class Simulation {
     const auto w = particles_.angular_velocity();
     auto force = particles_.force();
     auto torque = particles_.torque();
-    // In chunks: each intact bond's loads computed in parallel into its slot, then breaks recorded and
-    // reactions summed by one thread in key order (parallel.hpp).
+    // In chunks: each intact bond's loads computed in parallel into its slot, then breaks recorded by one
+    // thread in key order, then the reactions summed in parallel per particle, each in key order
+    // (parallel.hpp).
     if (bond_sums_.bonds != bonds_.size()) {
       build_bond_sums();
     }
@@ -1086,13 +1087,13 @@ class Simulation {
     sums.start.assign(1, 0);
     sums.entry.assign(2 * bonds_.size(), 0);
     std::vector<std::uint32_t> slot(particles_.size(), ~std::uint32_t{0});
-    std::vector<std::uint32_t> fill;
+    std::vector<std::uint32_t> per, fill;  // per touched particle: its entries, where the next one goes
     std::uint32_t written = 0;
     for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
       const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
       const std::size_t first = sums.particle.size();
       // Counting sort by particle, stable in the bonds' key order.
-      std::vector<std::uint32_t> per;
+      per.clear();
       for (std::size_t q = 0; q < count; ++q) {
         for (const std::uint32_t a : {bonds_[begin + q].i, bonds_[begin + q].j}) {
           if (slot[a] == ~std::uint32_t{0}) {

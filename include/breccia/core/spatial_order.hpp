@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <numeric>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace breccia {
@@ -57,6 +58,22 @@ namespace breccia {
   }
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
   return order;
+}
+
+/// Reorders items (spheres, say) into the Morton order of position(item) -> Vec3.
+template <class Item, class Position>
+void sort_by_morton(std::vector<Item>& items, Position&& position) {
+  std::vector<Vec3> points;
+  points.reserve(items.size());
+  for (const Item& item : items) {
+    points.push_back(position(item));
+  }
+  std::vector<Item> sorted;
+  sorted.reserve(items.size());
+  for (const std::size_t k : morton_order(points)) {
+    sorted.push_back(items[k]);
+  }
+  items = std::move(sorted);
 }
 
 }  // namespace breccia

@@ -258,25 +258,14 @@ inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_
   return before - kept;
 }
 
+/// Lists the spheres in Morton order of their centres (core/spatial_order.hpp).
+inline void sort_spatially(std::vector<Sphere>& spheres) {
+  sort_by_morton(spheres, [](const Sphere& s) { return s.centre; });
+}
+
 /// Packs the container to the target porosity (see the file comment). Throws InputError for bad
 /// parameters, or when the spheres cannot reach the target (a container jammed below the target density, or
 /// a container narrower than the largest sphere).
-/// Lists the spheres in Morton order of their centres (core/spatial_order.hpp).
-inline void sort_spatially(std::vector<Sphere>& spheres) {
-  std::vector<Vec3> centres;
-  centres.reserve(spheres.size());
-  for (const Sphere& s : spheres) {
-    centres.push_back(s.centre);
-  }
-  const std::vector<std::size_t> order = morton_order(centres);
-  std::vector<Sphere> sorted;
-  sorted.reserve(spheres.size());
-  for (const std::size_t k : order) {
-    sorted.push_back(spheres[k]);
-  }
-  spheres = std::move(sorted);
-}
-
 template <class Shape>
 [[nodiscard]] Packing pack(const Shape& shape, const PackingParameters& p) {
   detail::validate(p);
