@@ -10,6 +10,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <random>
@@ -52,6 +53,41 @@ void bond_kernel(benchmark::State& state) {
 void BM_BondKernel(benchmark::State& state) { bond_kernel<true>(state); }
 void BM_BondKernelNoFailureCheck(benchmark::State& state) { bond_kernel<false>(state); }
 
+// The same in batches of TimoshenkoBeam::batch bonds (one per SIMD lane), as the simulation's bond loop
+// evaluates them.
+void BM_BondKernelBatch(benchmark::State& state) {
+  using Law = bond::TimoshenkoBeam;
+  BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
+  const ParticleStore& p = sim.particles();
+  std::vector<BondKinematics> kinematics;
+  std::vector<Law::state_type> states;
+  for (const auto& b : sim.bonds()) {
+    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.velocity()[b.i], p.velocity()[b.j],
+                          p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
+    states.push_back(b.state);
+  }
+  const std::size_t whole = states.size() / Law::batch * Law::batch;
+  const Law& law = sim.bond_law();
+  const double dt = sim.timestep();
+  std::array<BondForces, Law::batch> out;
+  std::array<Law::state_type*, Law::batch> pointers{};
+  for (auto _ : state) {
+    Vec3 sum = Vec3::Zero();
+    for (std::size_t b = 0; b < whole; b += Law::batch) {
+      for (std::size_t l = 0; l < Law::batch; ++l) {
+        pointers[l] = &states[b + l];
+      }
+      law.evaluate_batch(&kinematics[b], pointers.data(), dt, out.data());
+      for (std::size_t l = 0; l < Law::batch; ++l) {
+        sum += out[l].torque_i;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(whole));
+  state.counters["lanes"] = static_cast<double>(Law::batch);
+}
+
 // One full step of the bonded slab: neighbour upkeep, contacts between unbonded touching pairs, the
 // bond loop (kinematics gather, law, force scatter) and the integrator.
 template <bool SpatialOrder>
@@ -61,10 +97,13 @@ void bonded_slab_step(benchmark::State& state) {
   const std::size_t before = bench::heap_bytes();
   BondedSim sim = bench::bonded_slab<BondedSim, SpatialOrder>(count);
   const double bytes = static_cast<double>(bench::heap_bytes() - before);
+  sim.step();  // the first step builds the neighbour lists
+  const std::uint64_t builds = sim.neighbor_build_count();
   for (auto _ : state) {
     sim.step();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["neighbor_builds"] = static_cast<double>(sim.neighbor_build_count() - builds);
   state.counters["bonds"] = static_cast<double>(sim.intact_bond_count());
   state.counters["bonds_per_particle"] = static_cast<double>(sim.intact_bond_count()) / static_cast<double>(sim.particles().size());
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
@@ -138,6 +177,7 @@ void BM_Integrator(benchmark::State& state) {
 
 BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BondKernelBatch)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})

@@ -7,8 +7,11 @@
 
 #include <Eigen/Dense>
 
+#include <array>
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 using namespace breccia;
 using namespace breccia::testing;
@@ -266,4 +269,158 @@ TEST_CASE("bad bond parameters are refused with the parameter's name, value and 
   bad([](auto& p) { p.tensile_strength = 0; }, "bond tensile_strength = 0 is outside the allowed range (0, inf]");
   bad([](auto& p) { p.shear_cv = 1.0; }, "bond shear_cv = 1 is outside the allowed range [0, 1)");
   bad([](auto& p) { p.damping_ratio = -0.1; }, "bond damping_ratio = -0.1");
+}
+
+namespace {
+
+// Random bonds of the Table 2 law (strengths 67.5 / 320 / 67.5 MPa, 10 % damping on two thirds of them)
+// with random motions in one step of 1e-7 s, some loaded far enough to break.
+struct RandomBonds {
+  Beam law;
+  std::vector<BondKinematics> kinematics;
+  std::vector<Beam::state_type> states;
+  RandomBonds(std::size_t count, std::uint64_t seed) : law(damped_rock_bond()) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const auto random = [&](double scale) -> Vec3 { const double a = g(rng), b = g(rng), c = g(rng); return Vec3(a, b, c) * scale; };
+    for (std::size_t k = 0; k < count; ++k) {
+      const Vec3 xj = Vec3(2.2e-3, 0.0, 0.0) + random(3e-4);
+      const BondCandidate c{Vec3::Zero(), xj, 1e-3, 1.2e-3, 1e-5, 1.7e-5, 0, 0, 0, static_cast<ParticleId>(k + 1)};
+      Beam::state_type s = law.create(c);
+      if (k % 3 == 0) {
+        s.damping_time = 0.0;
+      }
+      s.force = random(k % 5 == 0 ? 1e3 : 10.0);  // one in five beyond its strengths
+      s.moment_i = random(1e-2);
+      s.moment_j = random(1e-2);
+      states.push_back(s);
+      kinematics.push_back({c.position_i, xj + random(2e-6), random(1.0), random(1.0), random(1e3), random(1e3)});
+    }
+  }
+  static bond::TimoshenkoBeamParameters damped_rock_bond() {
+    auto p = rock_bond();
+    p.tensile_strength = 67.5e6;
+    p.compressive_strength = 320e6;
+    p.shear_strength = 67.5e6;
+    p.damping_ratio = 0.1;
+    return p;
+  }
+};
+
+// Equal to the last bit where the compiler keeps every multiply and add apart (the default x86-64
+// target); with fused multiply-adds the two paths may round differently.
+void check_same(double batch, double scalar) {
+#ifdef __FMA__
+  CHECK(batch == doctest::Approx(scalar).epsilon(1e-9));
+#else
+  CHECK(batch == scalar);
+#endif
+}
+void check_same(const Vec3& batch, const Vec3& scalar) {
+  for (int c = 0; c < 3; ++c) {
+    check_same(batch[c], scalar[c]);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane") {
+  RandomBonds bonds(64 * Beam::batch, 7);
+  std::vector<Beam::state_type> scalar = bonds.states;
+  std::vector<Beam::state_type> batched = bonds.states;
+  std::size_t broken = 0;
+  for (std::size_t b = 0; b < bonds.states.size(); b += Beam::batch) {
+    std::array<Beam::state_type*, Beam::batch> pointers{};
+    for (std::size_t l = 0; l < Beam::batch; ++l) {
+      pointers[l] = &batched[b + l];
+    }
+    std::array<BondForces, Beam::batch> out;
+    bonds.law.evaluate_batch(&bonds.kinematics[b], pointers.data(), 1e-7, out.data());
+    for (std::size_t l = 0; l < Beam::batch; ++l) {
+      const BondForces one = bonds.law.evaluate(bonds.kinematics[b + l], scalar[b + l], 1e-7);
+      CHECK(out[l].broken == one.broken);
+      CHECK(out[l].failure_mode == one.failure_mode);
+      broken += one.broken ? 1 : 0;
+      check_same(out[l].force, one.force);
+      check_same(out[l].torque_i, one.torque_i);
+      check_same(out[l].torque_j, one.torque_j);
+      check_same(batched[b + l].force, scalar[b + l].force);
+      check_same(batched[b + l].moment_i, scalar[b + l].moment_i);
+      check_same(batched[b + l].moment_j, scalar[b + l].moment_j);
+      for (int c = 0; c < 4; ++c) {
+        check_same(batched[b + l].frame.coeffs()[c], scalar[b + l].frame.coeffs()[c]);
+      }
+    }
+  }
+  MESSAGE(Beam::batch << " lanes; " << broken << " of " << bonds.states.size() << " bonds broke");
+  CHECK(broken > 0);                     // the failure lanes were exercised
+  CHECK(broken < bonds.states.size());  // and the load lanes
+}
+
+TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for all its lanes") {
+  RandomBonds bonds(Beam::batch, 11);
+  // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
+  BondKinematics& k = bonds.kinematics[0];
+  std::swap(k.position_i, k.position_j);
+  std::vector<Beam::state_type> scalar = bonds.states;
+  std::vector<Beam::state_type> batched = bonds.states;
+  std::array<Beam::state_type*, Beam::batch> pointers{};
+  for (std::size_t l = 0; l < Beam::batch; ++l) {
+    pointers[l] = &batched[l];
+  }
+  std::array<BondForces, Beam::batch> out;
+  bonds.law.evaluate_batch(bonds.kinematics.data(), pointers.data(), 1e-7, out.data());
+  for (std::size_t l = 0; l < Beam::batch; ++l) {
+    const BondForces one = bonds.law.evaluate(bonds.kinematics[l], scalar[l], 1e-7);
+    CHECK(out[l].broken == one.broken);
+    CHECK(out[l].force == one.force);  // the same scalar code: equal in any build
+    CHECK(batched[l].frame.coeffs() == scalar[l].frame.coeffs());
+  }
+  // The reversed frame's x' axis lies along the new axis, from i to j.
+  const Vec3 axis = scalar[0].frame.toRotationMatrix().col(0);
+  const Vec3 n = (k.position_j - k.position_i).normalized();
+  CHECK(axis.dot(n) == doctest::Approx(1.0).epsilon(1e-12));
+}
+
+TEST_CASE("the kernel's division-free failure criteria agree with the bond stresses") {
+  // failure() tests S A r_b against the stresses times A r_b; away from the boundary (1e-12 relative)
+  // it must name the criterion stresses() names, in the order tension, compression, shear.
+  RandomBonds bonds(20000, 5);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::size_t by_mode[4] = {0, 0, 0, 0};
+  for (Beam::state_type s : bonds.states) {
+    s.force *= std::pow(10.0, u(rng));  // loads over four decades either side of the strengths
+    s.force.x() *= std::pow(10.0, u(rng));
+    const double moments = std::pow(10.0, u(rng));
+    s.moment_i *= moments;
+    s.moment_j *= moments;
+    const Beam::Stresses st = Beam::stresses(s);
+    const auto exceeds = [](double stress, double strength) { return stress >= strength * (1.0 + 1e-12); };
+    const auto clear = [](double stress, double strength) { return stress < strength * (1.0 - 1e-12); };
+    bond::BeamFailure expected = bond::BeamFailure::none;
+    bool decided = true;
+    if (exceeds(st.tensile, s.tensile_strength)) {
+      expected = bond::BeamFailure::tension;
+    } else if (!clear(st.tensile, s.tensile_strength)) {
+      decided = false;
+    } else if (exceeds(st.compressive, s.compressive_strength)) {
+      expected = bond::BeamFailure::compression;
+    } else if (!clear(st.compressive, s.compressive_strength)) {
+      decided = false;
+    } else if (exceeds(st.shear, s.shear_strength)) {
+      expected = bond::BeamFailure::shear;
+    } else if (!clear(st.shear, s.shear_strength)) {
+      decided = false;
+    }
+    if (decided) {
+      CHECK(Beam::failure(s) == expected);
+      ++by_mode[static_cast<int>(expected)];
+    }
+  }
+  MESSAGE("none " << by_mode[0] << ", tension " << by_mode[1] << ", compression " << by_mode[2] << ", shear "
+                  << by_mode[3]);
+  for (const std::size_t n : by_mode) {
+    CHECK(n > 100);  // every criterion was met, and missed, many times
+  }
 }

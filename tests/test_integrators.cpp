@@ -3,6 +3,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace breccia;
@@ -140,4 +141,24 @@ TEST_CASE("fixed particles stay put and prescribed ones keep their velocity, whi
   CHECK(sim.particles().position()[1].x() == doctest::Approx(-2.5 * r + 0.2 * sim.time()).epsilon(1e-12));
   CHECK(sim.particles().position()[1].z() == 0.0);  // gravity does not act on a prescribed particle
   CHECK(largest_push > 0.0);                        // but the fixed one felt the prescribed one push it
+}
+
+TEST_CASE("the orientation step exp(omega dt / 2) q equals the angle-axis rotation for turns from 1e-9 to 1 rad") {
+  // The Taylor branch (half-angle below 0.01) and the sine branch against Eigen's AngleAxis, which
+  // evaluates sin and cos of the half-angle: the same unit quaternion to the rounding of a double.
+  const Quaternion q = Quaternion(Eigen::AngleAxisd(0.7, Vec3(1, -2, 0.5).normalized()));
+  const Vec3 axis = Vec3(0.3, 0.4, -0.8).normalized();
+  double worst = 0.0;
+  for (double angle = 1e-9; angle < 1.0; angle *= 1.37) {
+    const double dt = 1e-6;
+    const Vec3 omega = axis * (angle / dt);
+    const Quaternion step = integrate::detail::rotated(q, omega, dt);
+    Quaternion expected = Quaternion(Eigen::AngleAxisd(angle, axis)) * q;
+    expected.normalize();
+    worst = std::max(worst, (step.coeffs() - expected.coeffs()).cwiseAbs().maxCoeff());
+  }
+  MESSAGE("largest difference in a component: " << worst);
+  CHECK(worst < 1e-15);
+  // No spin: unchanged.
+  CHECK(integrate::detail::rotated(q, Vec3::Zero(), 1e-6).coeffs() == q.coeffs());
 }

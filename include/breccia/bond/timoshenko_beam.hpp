@@ -42,6 +42,7 @@
 
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
+#include "breccia/core/lanes.hpp"
 #include "breccia/core/types.hpp"
 
 #include <Eigen/Core>
@@ -53,6 +54,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 namespace breccia::bond {
 
@@ -138,13 +140,10 @@ class TimoshenkoBeam {
   };
   [[nodiscard]] static Increment increment(const Coefficients& k, double du_y, double du_z, const Vec3& th_i,
                                              const Vec3& th_j) noexcept {
-    const double sum_y = th_i.y() + th_j.y();
-    const double sum_z = th_i.z() + th_j.z();
-    const double twist = k.t * (th_i.x() - th_j.x());
-    return {k.b * du_y - k.c * sum_z,
-            k.b * du_z + k.c * sum_y,
-            Vec3(twist, k.c * du_z + k.d * th_i.y() + k.e * th_j.y(), -k.c * du_y + k.d * th_i.z() + k.e * th_j.z()),
-            Vec3(-twist, k.c * du_z + k.e * th_i.y() + k.d * th_j.y(), -k.c * du_y + k.e * th_i.z() + k.d * th_j.z())};
+    const LaneIncrement<double> inc =
+        increment_lanes<double>(k.t, k.b, k.c, k.d, k.e, du_y, du_z, {th_i.x(), th_i.y(), th_i.z()},
+                                {th_j.x(), th_j.y(), th_j.z()});
+    return {inc.force_y, inc.force_z, get(inc.moment_i, 0), get(inc.moment_j, 0)};
   }
 
   /// The 12 x 12 stiffness matrix of DESIGN.md sec. 2 (for tests and eigen-analyses, not for the kernel).
@@ -244,64 +243,38 @@ class TimoshenkoBeam {
   /// CheckFailure = false skips step 4 (for benchmarks and purely elastic studies).
   template <bool CheckFailure = true>
   [[nodiscard]] BondForces evaluate(const BondKinematics& kin, state_type& s, double dt) const noexcept {
-    const Vec3 d = kin.position_j - kin.position_i;
-    const double length = d.norm();
-    const Vec3 n = d / length;
-    // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
-    //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
-    const Frame& q = s.frame;  // its x' axis, the first column of its rotation matrix
-    const Vec3 axis(1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()), 2.0 * (q.x() * q.y() + q.w() * q.z()),
-                    2.0 * (q.x() * q.z() - q.w() * q.y()));
-    const double roll = 0.25 * (kin.angular_velocity_i + kin.angular_velocity_j).dot(n) * dt;
-    const double cosine = axis.dot(n);
-    Quaternion turn;
-    if (cosine > -0.999999) {
-      const Vec3 cross = axis.cross(n);
-      const Quaternion minimal(1.0 + cosine, cross.x(), cross.y(), cross.z());
-      turn = Quaternion(1.0, roll * n.x(), roll * n.y(), roll * n.z()) * minimal;
-    } else {  // the axis flipped within a step (only in a run that is already unstable)
-      turn = Quaternion::FromTwoVectors(axis, n);
-    }
-    s.frame = turn * s.frame;
-    s.frame.normalize();
-    const Eigen::Matrix3d t = s.frame.toRotationMatrix();
-    // 2. increments in the new frame.
-    //    The lateral increments are scaled by L/|x_j - x_i|: the element sees the chord's rotation
-    //    du/|x_j - x_i| (b L = 2c), so that a stretched bond turned rigidly gains no load.
-    const Vec3 du = t.transpose() * ((kin.velocity_j - kin.velocity_i) * (dt * s.length / length));
-    const Vec3 th_i = t.transpose() * (kin.angular_velocity_i * dt);
-    const Vec3 th_j = t.transpose() * (kin.angular_velocity_j * dt);
-    const Increment inc = increment(unpack(s.k, s.length), du.y(), du.z(), th_i, th_j);
-    // 3. axial force from the length.
-    const double axial = s.k.a * (length - s.length);
-    const Vec3 delta_force(axial - s.force.x(), inc.force_y, inc.force_z);
-    s.force += delta_force;
-    s.moment_i += inc.moment_i;
-    s.moment_j += inc.moment_j;
-    BondForces out;
-    // 4. failure.
-    if constexpr (CheckFailure) {
-      const BeamFailure mode = failure(s);
-      if (mode != BeamFailure::none) {
-        out.broken = true;
-        out.failure_mode = static_cast<std::uint8_t>(mode);
-        return out;
+    Lanes<double> l;
+    load(l, kin, s, 0);
+    const LaneResult<double> r = update<CheckFailure>(l, dt);
+    store(l, s, 0);
+    return forces(r, 0);
+  }
+
+  /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, with the same
+  /// result to the last bit, in fewer cycles (the kernel is a chain of dependent square roots and
+  /// divisions; lanes run several chains at once).
+  static constexpr std::size_t batch = lanes::width;
+  template <bool CheckFailure = true>
+  void evaluate_batch(const BondKinematics* kin, state_type* const* s, double dt, BondForces* out) const noexcept {
+    if constexpr (batch == 1) {
+      out[0] = evaluate<CheckFailure>(kin[0], *s[0], dt);
+    } else {
+      Lanes<lanes::DoubleLanes> l;
+      for (std::size_t k = 0; k < batch; ++k) {
+        load(l, kin[k], *s[k], k);
+      }
+      const LaneResult<lanes::DoubleLanes> r = update<CheckFailure>(l, dt);
+      if (lanes::any(r.flipped)) {  // an axis that reversed within the step: the scalar path's rotation
+        for (std::size_t k = 0; k < batch; ++k) {
+          out[k] = evaluate<CheckFailure>(kin[k], *s[k], dt);
+        }
+        return;
+      }
+      for (std::size_t k = 0; k < batch; ++k) {
+        store(l, *s[k], k);
+        out[k] = forces(r, k);
       }
     }
-    // 5. reactions (with the optional damping loads beta K du / dt).
-    Vec3 f = s.force;
-    Vec3 mi = s.moment_i;
-    Vec3 mj = s.moment_j;
-    if (s.damping_time > 0.0) {
-      const double g = s.damping_time / dt;
-      f += g * delta_force;
-      mi += g * inc.moment_i;
-      mj += g * inc.moment_j;
-    }
-    out.force = -(t * f);
-    out.torque_i = -(t * mi);
-    out.torque_j = -(t * mj);
-    return out;
   }
 
   /// Bond stresses of a bond (Pa), DESIGN.md sec. 2.
@@ -323,18 +296,20 @@ class TimoshenkoBeam {
   }
 
   /// The criterion a bond's present loads violate (tension, then compression, then shear), or none.
+  /// The criteria of stresses() multiplied through by A r_b > 0 (A = pi r_b^2), which leaves them free of
+  /// divisions (the bond kernel evaluates them for every bond in every step):
+  ///     tension      r_b F_x + 4 |M_b| >= S_t A r_b,     compression  -r_b F_x + 4 |M_b| >= S_c A r_b,
+  ///     shear        2 |M_x| + (4/3) r_b |F_s| >= S_s A r_b,
+  /// with |M_b| the larger bending moment of the two ends and F_s the shear force.
   [[nodiscard]] static BeamFailure failure(const state_type& s) noexcept {
-    const Stresses st = stresses(s);
-    if (st.tensile >= s.tensile_strength) {
-      return BeamFailure::tension;
-    }
-    if (st.compressive >= s.compressive_strength) {
-      return BeamFailure::compression;
-    }
-    if (st.shear >= s.shear_strength) {
-      return BeamFailure::shear;
-    }
-    return BeamFailure::none;
+    LaneResult<double> r;
+    const auto v = [](const Vec3& x) { return lanes::Vec<double>{x.x(), x.y(), x.z()}; };
+    criteria(v(s.force), v(s.moment_i), v(s.moment_j), s.radius, s.tensile_strength, s.compressive_strength,
+             s.shear_strength, r);
+    return r.tension ? BeamFailure::tension
+           : r.compression ? BeamFailure::compression
+           : r.shear       ? BeamFailure::shear
+                           : BeamFailure::none;
   }
 
   /// max(sigma_t/S_t, sigma_c/S_c, tau/S_s): 1 at failure.
@@ -389,6 +364,198 @@ class TimoshenkoBeam {
   }
 
  private:
+  /// One bond per lane of T: its kinematics and the part of its state the step changes or reads.
+  template <class T>
+  struct Lanes {
+    lanes::Vec<T> xi, xj, vi, vj, wi, wj;
+    T qw, qx, qy, qz;  // frame
+    lanes::Vec<T> force, mi, mj;
+    T ka, kt, kb, kd, length, radius, tensile, compressive, shear, damping;
+  };
+  template <class T>
+  using Mask = decltype(T{} < T{});
+  template <class T>
+  struct LaneResult {
+    lanes::Vec<T> force, torque_i, torque_j;  // reactions (step 5)
+    Mask<T> tension, compression, shear;      // criteria met (step 4)
+    Mask<T> flipped;                          // the axis reversed (lanes only; the scalar path handles it)
+  };
+
+  template <class T>
+  static void put(T& to, std::size_t k, double v) noexcept {
+    if constexpr (std::is_same_v<T, double>) {
+      (void)k;
+      to = v;
+    } else {
+      to[k] = v;
+    }
+  }
+  template <class T>
+  static void put(lanes::Vec<T>& to, std::size_t k, const Vec3& v) noexcept {
+    put(to.x, k, v.x()), put(to.y, k, v.y()), put(to.z, k, v.z());
+  }
+  template <class T>
+  [[nodiscard]] static Vec3 get(const lanes::Vec<T>& v, std::size_t k) noexcept {
+    return {lanes::lane(v.x, k), lanes::lane(v.y, k), lanes::lane(v.z, k)};
+  }
+  template <class T>
+  static void load(Lanes<T>& l, const BondKinematics& kin, const state_type& s, std::size_t k) noexcept {
+    put(l.xi, k, kin.position_i), put(l.xj, k, kin.position_j), put(l.vi, k, kin.velocity_i);
+    put(l.vj, k, kin.velocity_j), put(l.wi, k, kin.angular_velocity_i), put(l.wj, k, kin.angular_velocity_j);
+    put(l.qw, k, s.frame.w()), put(l.qx, k, s.frame.x()), put(l.qy, k, s.frame.y()), put(l.qz, k, s.frame.z());
+    put(l.force, k, s.force), put(l.mi, k, s.moment_i), put(l.mj, k, s.moment_j);
+    put(l.ka, k, s.k.a), put(l.kt, k, s.k.t), put(l.kb, k, s.k.b), put(l.kd, k, s.k.d);
+    put(l.length, k, s.length), put(l.radius, k, s.radius), put(l.tensile, k, s.tensile_strength);
+    put(l.compressive, k, s.compressive_strength), put(l.shear, k, s.shear_strength), put(l.damping, k, s.damping_time);
+  }
+  template <class T>
+  static void store(const Lanes<T>& l, state_type& s, std::size_t k) noexcept {
+    s.frame = Frame(lanes::lane(l.qw, k), lanes::lane(l.qx, k), lanes::lane(l.qy, k), lanes::lane(l.qz, k));
+    s.force = get(l.force, k);
+    s.moment_i = get(l.mi, k);
+    s.moment_j = get(l.mj, k);
+  }
+  template <class T>
+  [[nodiscard]] static BondForces forces(const LaneResult<T>& r, std::size_t k) noexcept {
+    BondForces out;
+    const BeamFailure mode = lanes::lane(r.tension, k)       ? BeamFailure::tension
+                             : lanes::lane(r.compression, k) ? BeamFailure::compression
+                             : lanes::lane(r.shear, k)       ? BeamFailure::shear
+                                                             : BeamFailure::none;
+    if (mode != BeamFailure::none) {
+      out.broken = true;
+      out.failure_mode = static_cast<std::uint8_t>(mode);
+      return out;
+    }
+    out.force = get(r.force, k);
+    out.torque_i = get(r.torque_i, k);
+    out.torque_j = get(r.torque_j, k);
+    return out;
+  }
+
+  template <class T>
+  struct LaneIncrement {
+    T force_y, force_z;
+    lanes::Vec<T> moment_i, moment_j;
+  };
+  /// increment(), lane by lane: the kernel's K du.
+  template <class T>
+  [[nodiscard]] static LaneIncrement<T> increment_lanes(const T& kt, const T& kb, const T& kc, const T& kd, const T& ke,
+                                                        const T& du_y, const T& du_z, const lanes::Vec<T>& th_i,
+                                                        const lanes::Vec<T>& th_j) noexcept {
+    const T sum_y = th_i.y + th_j.y;
+    const T sum_z = th_i.z + th_j.z;
+    const T twist = kt * (th_i.x - th_j.x);
+    return {kb * du_y - kc * sum_z,
+            kb * du_z + kc * sum_y,
+            {twist, kc * du_z + kd * th_i.y + ke * th_j.y, -kc * du_y + kd * th_i.z + ke * th_j.z},
+            {-twist, kc * du_z + ke * th_i.y + kd * th_j.y, -kc * du_y + ke * th_i.z + kd * th_j.z}};
+  }
+
+  /// The failure criteria of failure(), lane by lane.
+  template <class T>
+  static void criteria(const lanes::Vec<T>& force, const lanes::Vec<T>& mi, const lanes::Vec<T>& mj, const T& r,
+                       const T& tensile, const T& compressive, const T& shear, LaneResult<T>& out) noexcept {
+    const T area_radius = T(pi) * r * r * r;  // A r_b
+    const T axial = r * force.x;
+    const T bending = T(4.0) * lanes::sqrt(lanes::max(mi.y * mi.y + mi.z * mi.z, mj.y * mj.y + mj.z * mj.z));
+    const T torsion_shear =
+        T(2.0) * lanes::abs(mj.x) + T(4.0 / 3.0) * r * lanes::sqrt(force.y * force.y + force.z * force.z);
+    out.tension = axial + bending >= tensile * area_radius;
+    out.compression = bending - axial >= compressive * area_radius;
+    out.shear = torsion_shear >= shear * area_radius;
+  }
+
+  /// Steps 1-5 of the header comment on the bonds in l's lanes; l's frame and loads are updated.
+  template <bool CheckFailure, class T>
+  [[nodiscard]] static LaneResult<T> update(Lanes<T>& l, double dt_value) noexcept {
+    using V = lanes::Vec<T>;
+    const T dt(dt_value);
+    const T one(1.0), two(2.0);
+    const V d = l.xj - l.xi;
+    const T length = lanes::sqrt(dot(d, d));
+    const T per_length = one / length;
+    const V n = d * per_length;
+    // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
+    //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
+    const V axis{one - two * (l.qy * l.qy + l.qz * l.qz), two * (l.qx * l.qy + l.qw * l.qz),
+                 two * (l.qx * l.qz - l.qw * l.qy)};  // the old frame's x' axis
+    const T roll = T(0.25) * dot(l.wi + l.wj, n) * dt;
+    const T cosine = dot(axis, n);
+    LaneResult<T> r;
+    r.flipped = !(cosine > T(-0.999999));
+    // turn = (1, roll n) (1 + cosine, axis x n)
+    const V c = cross(axis, n);
+    const T m0 = one + cosine;
+    const V rv = n * roll;
+    T tw = m0 - dot(rv, c);
+    V tv = c + rv * m0 + cross(rv, c);
+    if constexpr (std::is_same_v<T, double>) {
+      if (r.flipped) {  // the axis flipped within a step (only in a run that is already unstable)
+        const Quaternion f = Quaternion::FromTwoVectors(Vec3(axis.x, axis.y, axis.z), Vec3(n.x, n.y, n.z));
+        tw = f.w();
+        tv = V{f.x(), f.y(), f.z()};
+        r.flipped = false;
+      }
+    }
+    // frame = turn * frame, normalised
+    const V qv{l.qx, l.qy, l.qz};
+    T qw = tw * l.qw - dot(tv, qv);
+    V q = qv * tw + tv * l.qw + cross(tv, qv);
+    const T per_norm = one / lanes::sqrt(qw * qw + dot(q, q));
+    qw = qw * per_norm;
+    q = q * per_norm;
+    l.qw = qw, l.qx = q.x, l.qy = q.y, l.qz = q.z;
+    // its rotation matrix, by columns (the local axes in global components)
+    const T tx = two * q.x, ty = two * q.y, tz = two * q.z;
+    const T twx = tx * qw, twy = ty * qw, twz = tz * qw;
+    const T txx = tx * q.x, txy = ty * q.x, txz = tz * q.x, tyy = ty * q.y, tyz = tz * q.y, tzz = tz * q.z;
+    const V e1{one - (tyy + tzz), txy + twz, txz - twy};
+    const V e2{txy - twz, one - (txx + tzz), tyz + twx};
+    const V e3{txz + twy, tyz - twx, one - (txx + tyy)};
+    // 2. increments in the new frame. The lateral ones are scaled by L/|x_j - x_i|: the element sees
+    //    the chord's rotation du/|x_j - x_i| (b L = 2c), so that a stretched bond turned rigidly gains no load.
+    const V dv = (l.vj - l.vi) * (dt * l.length * per_length);
+    const T du_y = dot(e2, dv), du_z = dot(e3, dv);
+    const V wi = l.wi * dt, wj = l.wj * dt;
+    const V th_i{dot(e1, wi), dot(e2, wi), dot(e3, wi)};
+    const V th_j{dot(e1, wj), dot(e2, wj), dot(e3, wj)};
+    const T kc = T(0.5) * l.kb * l.length;  // unpack(): c = b L / 2, e = c L - d
+    const T ke = kc * l.length - l.kd;
+    const LaneIncrement<T> inc = increment_lanes(l.kt, l.kb, kc, l.kd, ke, du_y, du_z, th_i, th_j);
+    // 3. axial force from the length.
+    const T axial = l.ka * (length - l.length);
+    const V delta_force{axial - l.force.x, inc.force_y, inc.force_z};
+    l.force = l.force + delta_force;
+    l.mi = l.mi + inc.moment_i;
+    l.mj = l.mj + inc.moment_j;
+    // 4. failure.
+    if constexpr (CheckFailure) {
+      criteria(l.force, l.mi, l.mj, l.radius, l.tensile, l.compressive, l.shear, r);
+    } else {
+      r.tension = r.compression = r.shear = Mask<T>(false);
+    }
+    // 5. reactions (with the optional damping loads beta K du / dt).
+    const auto damped = l.damping > T(0.0);
+    const T g = l.damping / dt;
+    V f = l.force, mi = l.mi, mj = l.mj;
+    if (lanes::any(damped)) {
+      f = V{lanes::select(damped, f.x + g * delta_force.x, f.x), lanes::select(damped, f.y + g * delta_force.y, f.y),
+            lanes::select(damped, f.z + g * delta_force.z, f.z)};
+      const V& dmi = inc.moment_i;
+      const V& dmj = inc.moment_j;
+      mi = V{lanes::select(damped, mi.x + g * dmi.x, mi.x), lanes::select(damped, mi.y + g * dmi.y, mi.y),
+             lanes::select(damped, mi.z + g * dmi.z, mi.z)};
+      mj = V{lanes::select(damped, mj.x + g * dmj.x, mj.x), lanes::select(damped, mj.y + g * dmj.y, mj.y),
+             lanes::select(damped, mj.z + g * dmj.z, mj.z)};
+    }
+    const auto turned = [&](const V& local) { return e1 * local.x + e2 * local.y + e3 * local.z; };
+    r.force = -turned(f);
+    r.torque_i = -turned(mi);
+    r.torque_j = -turned(mj);
+    return r;
+  }
+
   static void check_strength(std::string_view name, double value) {
     if (!(value > 0.0)) {  // +inf (unbreakable) is allowed
       detail::fail_range(name, value, "(0, inf]");

@@ -35,6 +35,7 @@
 #include "breccia/integrate/symplectic_euler.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -301,6 +302,8 @@ class Simulation {
   [[nodiscard]] std::uint64_t step_count() const noexcept { return step_; }
   /// Touching particle pairs (not walls) in the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return contact_count_; }
+  /// How many times the neighbour lists were built so far (a diagnostic of the skin's choice).
+  [[nodiscard]] std::uint64_t neighbor_build_count() const noexcept { return neighbors_.build_count(); }
 
   /// The time-step limits for the present particles, walls and expected impact speed.
   [[nodiscard]] TimestepLimits timestep_limits() const {
@@ -558,14 +561,20 @@ class Simulation {
     // One pass: stop on a non-finite state and, when the list may be kept, find the largest displacement.
     const auto reference = neighbors_.reference_positions();
     const bool measure = Contact::enabled && !rebuild && reference.size() == n;
+    // In parallel: a maximum and the first non-finite particle's index do not depend on the threads.
     double farthest = 0.0;
+    std::size_t first_bad = n;
+    BRECCIA_OMP(parallel for schedule(static) reduction(max : farthest) reduction(min : first_bad) if (n > parallel_threshold()))
     for (std::size_t a = 0; a < n; ++a) {
       if (!std::isfinite(x[a].sum() + v[a].sum() + w[a].sum())) {
-        throw InstabilityError(describe_nonfinite(a), step_, particles_.id()[a]);
+        first_bad = std::min(first_bad, a);
       }
       if (measure) {
         farthest = std::max(farthest, (x[a] - reference[a]).squaredNorm());
       }
+    }
+    if (first_bad < n) {
+      throw InstabilityError(describe_nonfinite(first_bad), step_, particles_.id()[first_bad]);
     }
     if constexpr (Contact::enabled) {
       if (!rebuild) {
@@ -863,6 +872,7 @@ class Simulation {
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
     const auto mass = particles_.mass();
+    BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
     for (std::size_t a = 0; a < n; ++a) {
       force[a] = mass[a] * gravity_;
       torque[a].setZero();
@@ -1002,35 +1012,78 @@ class Simulation {
     if (bond_sums_.bonds != bonds_.size()) {
       build_bond_sums();
     }
+    using State = typename Bond::state_type;
+    constexpr std::size_t lanes = bond_batch();
     for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
       const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
       bond_out_.resize(count);
-      BRECCIA_OMP(parallel for schedule(static) if (count > parallel_threshold()))
-      for (std::size_t q = 0; q < count; ++q) {
-        BondRecord& b = bonds_[begin + q];
-        if (!b.intact) {
-          continue;
+      // Blocks of bond_block bonds, each evaluated in batches of `lanes` intact bonds (the law's
+      // evaluate_batch, when it has one): the batches depend on the bonds alone, not on the threads.
+      const std::size_t blocks = (count + bond_block - 1) / bond_block;
+      std::size_t broke = 0;
+      BRECCIA_OMP(parallel for schedule(static) reduction(+ : broke) if (count > parallel_threshold()))
+      for (std::size_t block = 0; block < blocks; ++block) {
+        std::array<BondKinematics, lanes> kin;
+        std::array<State*, lanes> state{};
+        std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
+        std::array<std::size_t, lanes> slot{};
+        std::size_t filled = 0;
+        const auto flush = [&] {
+          for (std::size_t l = filled; l < lanes; ++l) {  // a short batch: the other lanes repeat its first
+            kin[l] = kin[0];
+            copy[l] = *state[0];
+            state[l] = &copy[l];
+          }
+          std::array<BondForces, lanes> out;
+          if constexpr (lanes == 1) {
+            out[0] = bond_.evaluate(kin[0], *state[0], dt_);
+          } else {
+            bond_.evaluate_batch(kin.data(), state.data(), dt_, out.data());
+          }
+          for (std::size_t l = 0; l < filled; ++l) {
+            bond_out_[slot[l]] = out[l];
+            broke += out[l].broken ? 1 : 0;
+          }
+          filled = 0;
+        };
+        const std::size_t last = std::min(count, (block + 1) * bond_block);
+        for (std::size_t q = block * bond_block; q < last; ++q) {
+          BondRecord& b = bonds_[begin + q];
+          if (!b.intact) {
+            bond_out_[q] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)
+            continue;
+          }
+          // A bond's loads advance by the motion since they were last brought up to date: v dt when the
+          // particles drifted since, nothing when they did not (a bond created after the last step; with
+          // an integrator that drifts before the forces, any evaluation outside a step).
+          const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
+          BondKinematics& k = kin[filled];
+          k = {x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+          if (still) {
+            k.velocity_i.setZero();
+            k.velocity_j.setZero();
+            k.angular_velocity_i.setZero();
+            k.angular_velocity_j.setZero();
+          }
+          if constexpr (Advance) {
+            b.fresh = false;
+            state[filled] = &b.state;
+          } else {
+            copy[filled] = b.state;
+            state[filled] = &copy[filled];
+          }
+          slot[filled] = q;
+          if (++filled == lanes) {
+            flush();
+          }
         }
-        // A bond's loads advance by the motion since they were last brought up to date: v dt when the
-        // particles drifted since, nothing when they did not (a bond created after the last step; with
-        // an integrator that drifts before the forces, any evaluation outside a step).
-        const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-        BondKinematics k{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
-        if (still) {
-          k.velocity_i.setZero();
-          k.velocity_j.setZero();
-          k.angular_velocity_i.setZero();
-          k.angular_velocity_j.setZero();
+        if (filled > 0) {
+          flush();
         }
-        if constexpr (Advance) {
-          b.fresh = false;
-        }
-        typename Bond::state_type scratch;
-        bond_out_[q] = bond_.evaluate(k, history<Advance>(b.state, scratch), dt_);
       }
       // Breaks first, by one thread in key order (they are rare, and they change the contact list).
       if constexpr (Advance) {
-        for (std::size_t q = 0; q < count; ++q) {
+        for (std::size_t q = 0; broke > 0 && q < count; ++q) {
           BondRecord& b = bonds_[begin + q];
           if (b.intact && bond_out_[q].broken) {
             b.intact = false;
@@ -1050,7 +1103,7 @@ class Simulation {
         for (std::uint32_t e = bond_sums_.start[t]; e < bond_sums_.start[t + 1]; ++e) {
           const std::uint16_t entry = bond_sums_.entry[e];
           const std::size_t q = entry >> 1U;
-          if (!bonds_[begin + q].intact || bond_out_[q].broken) {
+          if (bond_out_[q].broken) {  // broken now or before: no loads
             continue;
           }
           const BondForces& f = bond_out_[q];
@@ -1065,6 +1118,22 @@ class Simulation {
       }
     }
   }
+
+  /// Bonds evaluated at once: the law's `batch` when it has evaluate_batch (TimoshenkoBeam: one per SIMD
+  /// lane), else 1.
+  static constexpr std::size_t bond_batch() {
+    if constexpr (requires(const Bond& law, const BondKinematics* k, typename Bond::state_type* const* st,
+                           BondForces* out) {
+                    { Bond::batch } -> std::convertible_to<std::size_t>;
+                    law.evaluate_batch(k, st, 0.0, out);
+                  }) {
+      return Bond::batch;
+    } else {
+      return 1;
+    }
+  }
+  /// Bonds per parallel work item of the bond loop (its batches never straddle two).
+  static constexpr std::size_t bond_block = 64;
 
   /// Per chunk of the bond loop, the particles its bonds reach, and for each of them its bonds in key
   /// order (entry = position in the chunk x 2 + end: 0 for i, 1 for j). Rebuilt with the indices.

@@ -35,14 +35,28 @@ namespace detail {
   return out;
 }
 
-/// q advanced by a rotation of omega dt about the global axis omega: q <- exp(omega dt / 2) q.
+/// q advanced by a rotation of omega dt about the global axis omega: q <- exp(omega dt / 2) q, the turn
+/// being (cos h, sin(h)/h omega dt/2) with h = |omega| dt / 2. Below h = 0.01 (a turn of 1.1 degrees in a
+/// step, far more than a stable step allows) cos h and sin(h)/h are their Taylor series to h^8 and h^6:
+/// the next terms, h^10/10! and h^8/9!, lie below 3e-22, under the rounding of a double, and the step
+/// needs neither a square root nor a sine.
 [[nodiscard]] inline Quaternion rotated(const Quaternion& q, const Vec3& omega, double dt) noexcept {
-  const double angle = omega.norm() * dt;
-  if (angle == 0.0) {
+  const double h2 = 0.25 * dt * dt * omega.squaredNorm();
+  if (h2 == 0.0) {
     return q;
   }
-  const Quaternion turn(Eigen::AngleAxisd(angle, omega / omega.norm()));
-  Quaternion out = turn * q;
+  double cosine = 0.0;
+  double sinc = 0.0;  // sin(h) / h
+  if (h2 < 1e-4) {
+    cosine = 1.0 - h2 * (1.0 / 2 - h2 * (1.0 / 24 - h2 * (1.0 / 720 - h2 * (1.0 / 40320))));
+    sinc = 1.0 - h2 * (1.0 / 6 - h2 * (1.0 / 120 - h2 * (1.0 / 5040)));
+  } else {
+    const double h = std::sqrt(h2);
+    cosine = std::cos(h);
+    sinc = std::sin(h) / h;
+  }
+  const Vec3 axis = omega * (0.5 * dt * sinc);
+  Quaternion out = Quaternion(cosine, axis.x(), axis.y(), axis.z()) * q;
   out.normalize();
   return out;
 }
