@@ -8,14 +8,14 @@
 ///
 /// DoubleLanes is std::experimental::native_simd<double> (the Parallelism TS 2, shipped with GCC's
 /// libstdc++ since GCC 11): two lanes with SSE2, four with AVX2, eight with AVX-512, as the compiler's
-/// target allows. Where the header is missing, or with BRECCIA_NO_SIMD defined, it is one double, and
-/// the batched kernels fall back to one item at a time.
+/// target allows. Without libstdc++'s header (libc++'s lacks the math functions), or with
+/// BRECCIA_NO_SIMD defined, it is one double, and the batched kernels take one item at a time.
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 
-#if !defined(BRECCIA_NO_SIMD) && __has_include(<experimental/simd>)
+#if !defined(BRECCIA_NO_SIMD) && defined(__GLIBCXX__) && __has_include(<experimental/simd>)
 #include <experimental/simd>
 #define BRECCIA_HAS_SIMD 1
 #else

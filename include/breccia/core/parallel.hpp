@@ -33,8 +33,11 @@ inline std::size_t& threshold() noexcept {
 /// Loops shorter than this run on the calling thread (a parallel region costs microseconds); default 4096.
 [[nodiscard]] inline std::size_t parallel_threshold() noexcept { return detail::threshold(); }
 inline void set_parallel_threshold(std::size_t items) noexcept { detail::threshold() = items; }
-/// Items computed per parallel pass before the serial sums (bounds the scratch memory).
+/// Bonds computed per parallel pass before their sums (bounds the scratch memory).
 inline constexpr std::size_t parallel_chunk = 16384;
+/// Pairs computed per parallel pass before the serial sums: 8192 pairs' results (0.9 MB) stay in a
+/// core's L2 cache until the sums read them (16,384 pairs made the unbonded slab's step 30 % slower).
+inline constexpr std::size_t pair_chunk = 8192;
 
 /// Threads the loops use (1 without OpenMP).
 [[nodiscard]] inline int thread_count() noexcept {

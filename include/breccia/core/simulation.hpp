@@ -914,8 +914,8 @@ class Simulation {
     const auto pairs = neighbors_.pairs();
     // In chunks: the loads of each pair computed in parallel into its slot, then summed onto the
     // particles by one thread in key order (parallel.hpp).
-    for (std::size_t begin = 0; begin < pairs.size(); begin += parallel_chunk) {
-      const std::size_t count = std::min(parallel_chunk, pairs.size() - begin);
+    for (std::size_t begin = 0; begin < pairs.size(); begin += pair_chunk) {
+      const std::size_t count = std::min(pair_chunk, pairs.size() - begin);
       pair_out_.resize(count);
       pair_flag_.resize(count);
       BRECCIA_OMP(parallel for schedule(static) if (count > parallel_threshold()))
