@@ -250,9 +250,10 @@ class TimoshenkoBeam {
     return forces(r, 0);
   }
 
-  /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, with the same
-  /// result to the last bit, in fewer cycles (the kernel is a chain of dependent square roots and
-  /// divisions; lanes run several chains at once).
+  /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, in fewer cycles
+  /// (the kernel is a chain of dependent square roots and divisions; lanes run several chains at once).
+  /// Each lane's result is evaluate()'s to the last bit where the compiler fuses no multiply with an add
+  /// (the default x86-64 target); with fused multiply-adds the two paths may round differently.
   static constexpr std::size_t batch = lanes::width;
   template <bool CheckFailure = true>
   void evaluate_batch(const BondKinematics* kin, state_type* const* s, double dt, BondForces* out) const noexcept {
