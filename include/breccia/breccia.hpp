@@ -5,6 +5,7 @@
 
 #include "breccia/version.hpp"
 
+#include "breccia/core/archive.hpp"
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
 #include "breccia/core/material.hpp"
@@ -37,6 +38,7 @@
 #include "breccia/integrate/velocity_verlet.hpp"
 
 #include "breccia/io/atomic_file.hpp"
+#include "breccia/io/checkpoint.hpp"
 #include "breccia/io/csv.hpp"
 #include "breccia/io/fluid_output.hpp"
 #include "breccia/io/progress.hpp"

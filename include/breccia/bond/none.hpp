@@ -9,7 +9,10 @@ namespace breccia::bond {
 
 struct None {
   static constexpr bool enabled = false;
-  struct state_type {};
+  struct state_type {
+    template <class Archive, class Self>
+    static void fields(Archive& /*a*/, Self& /*s*/) {}
+  };
 
   [[nodiscard]] bool creates(const BondCandidate& /*candidate*/) const noexcept { return false; }
   [[nodiscard]] state_type create(const BondCandidate& /*candidate*/) const noexcept { return {}; }

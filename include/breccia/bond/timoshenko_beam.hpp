@@ -107,6 +107,10 @@ class TimoshenkoBeam {
   /// 16 bytes less per bond.
   struct StoredCoefficients {
     double a = 0.0, t = 0.0, b = 0.0, d = 0.0;
+    template <class Archive, class Self>
+    static void fields(Archive& ar, Self& s) {
+      ar(s.a, s.t, s.b, s.d);
+    }
   };
   [[nodiscard]] static constexpr StoredCoefficients pack(const Coefficients& k) noexcept { return {k.a, k.t, k.b, k.d}; }
   [[nodiscard]] static constexpr Coefficients unpack(const StoredCoefficients& k, double length) noexcept {
@@ -129,6 +133,12 @@ class TimoshenkoBeam {
     double compressive_strength = infinity;  ///< S_c
     double shear_strength = infinity;        ///< S_s
     double damping_time = 0.0;     ///< beta (s): damping loads beta K du/dt
+
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.frame, s.force, s.moment_i, s.moment_j, s.k, s.length, s.radius, s.tensile_strength, s.compressive_strength,
+        s.shear_strength, s.damping_time);
+    }
   };
 
   /// Load increments K du in local components (the expanded kernel). du_y, du_z: translation of j

@@ -51,6 +51,10 @@ class HertzMindlin {
 
   struct state_type {
     Vec3 tangential_displacement = Vec3::Zero();  ///< delta_t, of j's contact point relative to i's (m)
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.tangential_displacement);
+    }
   };
 
   struct pair_parameters {

@@ -10,7 +10,10 @@ namespace breccia::contact {
 
 struct None {
   static constexpr bool enabled = false;
-  struct state_type {};
+  struct state_type {
+    template <class Archive, class Self>
+    static void fields(Archive& /*a*/, Self& /*s*/) {}
+  };
   struct pair_parameters {};
 
   void bind(const MaterialTable& /*materials*/) noexcept {}

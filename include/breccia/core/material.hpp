@@ -24,6 +24,11 @@ struct Interaction {
   double restitution = 0.5;       ///< coefficient of restitution e, in (0, 1]
   double sliding_friction = 0.5;  ///< Coulomb coefficient mu_s, >= 0
   double rolling_friction = 0.0;  ///< rolling friction coefficient mu_r (dimensionless, type A), >= 0
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.restitution, s.sliding_friction, s.rolling_friction);
+  }
 };
 
 /// Bulk and surface properties of one material.
@@ -38,6 +43,11 @@ struct Material {
 
   [[nodiscard]] double shear_modulus() const noexcept { return youngs_modulus / (2.0 * (1.0 + poisson_ratio)); }
   [[nodiscard]] Interaction interaction() const noexcept { return {restitution, sliding_friction, rolling_friction}; }
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.name, s.youngs_modulus, s.poisson_ratio, s.density, s.restitution, s.sliding_friction, s.rolling_friction);
+  }
 };
 
 /// Throws InputError unless every coefficient lies in its physical range. prefix names the owner in the message.

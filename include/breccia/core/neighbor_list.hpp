@@ -31,6 +31,10 @@ namespace breccia {
 struct PairIndex {
   std::uint32_t i = 0;
   std::uint32_t j = 0;
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.i, s.j);
+  }
 };
 
 class VerletList {
@@ -171,6 +175,13 @@ class VerletList {
   [[nodiscard]] std::span<const std::uint64_t> keys() const noexcept { return keys_; }
   [[nodiscard]] std::size_t size() const noexcept { return pairs_.size(); }
   [[nodiscard]] std::uint64_t build_count() const noexcept { return build_count_; }
+
+  /// What a later step depends on (the skin, the positions of the last build, its pairs), for
+  /// checkpoints (core/archive.hpp); the cell arrays are scratch of a build.
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.skin_, s.reference_, s.pairs_, s.keys_, s.build_count_);
+  }
 
  private:
   struct Entry {

@@ -208,6 +208,13 @@ class ParticleStore {
   /// Incremented by changes of particle count, radius, mass or inertia (not by reordering).
   [[nodiscard]] std::uint64_t shape_version() const noexcept { return shape_version_; }
 
+  /// Every array and counter, for checkpoints (core/archive.hpp).
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.id_, s.position_, s.velocity_, s.angular_velocity_, s.orientation_, s.force_, s.torque_, s.rolling_resistance_,
+      s.radius_, s.mass_, s.inertia_, s.material_, s.motion_, s.next_id_, s.structure_version_, s.shape_version_);
+  }
+
  private:
   template <class T>
   static void apply_order(std::vector<T>& values, std::span<const std::size_t> order) {

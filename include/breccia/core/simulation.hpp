@@ -20,6 +20,7 @@
 /// so a run does not depend on how the particles are stored.
 
 #include "breccia/bond/none.hpp"
+#include "breccia/core/archive.hpp"
 #include "breccia/contact/hertz_mindlin.hpp"
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
@@ -43,8 +44,10 @@
 #include <limits>
 #include <optional>
 #include <span>
-#include <type_traits>
 #include <string>
+#include <string_view>
+#include <type_traits>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -72,6 +75,11 @@ struct BondBreak {
   ParticleId id_j;
   Vec3 midpoint;         ///< midpoint of the two centres at failure (m)
   std::uint8_t mode;     ///< the law's failure code (TimoshenkoBeam: bond::BeamFailure)
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.time, s.step, s.id_i, s.id_j, s.midpoint, s.mode);
+  }
 };
 
 /// A constant external force and torque on one particle (N, N m), added in every force evaluation.
@@ -79,6 +87,11 @@ struct PointLoad {
   ParticleId id;
   Vec3 force = Vec3::Zero();
   Vec3 torque = Vec3::Zero();
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.id, s.force, s.torque);
+  }
 };
 
 template <ContactLaw Contact = contact::HertzMindlin, BondLaw Bond = bond::None, DragLaw Drag = drag::None,
@@ -101,6 +114,11 @@ class Simulation {
     bool intact;
     bool fresh;       ///< created since the last time step: its loads belong to the present positions
     typename Bond::state_type state;
+
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.id_i, s.id_j, s.i, s.j, s.intact, s.fresh, s.state);
+    }
   };
 
   explicit Simulation(MaterialTable materials, Contact contact = Contact{}, Bond bond = Bond{}, Drag drag = Drag{},
@@ -416,6 +434,159 @@ class Simulation {
     }
   }
 
+  // ---------------------------------------------------------------- checkpoints
+
+  /// Whether checkpoint() and restore() are available: the laws' histories, and the fluid model's
+  /// state when there is one, list their fields for the archive (core/archive.hpp).
+  static constexpr bool checkpointable =
+      archive::HasFields<const typename Contact::state_type, archive::Writer> &&
+      archive::HasFields<const typename Bond::state_type, archive::Writer> &&
+      (!Fluid::enabled || archive::HasFields<const Fluid, archive::Writer>);
+
+  /// The state of the run as the bytes of a checkpoint file (core/archive.hpp): particles, walls,
+  /// bonds with their histories and strengths, every break so far, point loads, the contact histories
+  /// of pairs and walls, the neighbour lists' last build, the fluid model's state, gravity, time step,
+  /// step count and time. The laws' parameters and the materials belong to the program: restore() reads
+  /// a checkpoint into a simulation made the same way (same type, same materials), and the run then
+  /// goes on to the last bit as if it had not stopped. io/checkpoint.hpp writes and reads files.
+  [[nodiscard]] std::string checkpoint() const
+    requires checkpointable
+  {
+    archive::Writer w;
+    w.begin_section("CONF");
+    w(configuration());
+    w.end_section();
+    w.begin_section("PART");
+    w(particles_);
+    w.end_section();
+    w.begin_section("WALL");
+    w(walls_, wall_contacts_, wall_reference_);
+    w.end_section();
+    w.begin_section("BOND");
+    w(bonds_, breaks_);
+    w.end_section();
+    w.begin_section("LOAD");
+    w(loads_, load_index_);
+    w.end_section();
+    w.begin_section("PAIR");
+    w(neighbors_, skin_set_, pair_state_, excluded_);
+    w.end_section();
+    w.begin_section("FLUI");
+    if constexpr (Fluid::enabled) {
+      w(fluid_);
+    }
+    w.end_section();
+    w.begin_section("CLCK");
+    w(gravity_, dt_, time_, step_, expected_impact_speed_, checked_version_, built_version_, structure_dirty_,
+      forces_current_, forces_shape_, contact_count_);
+    w.end_section();
+    return w.file(type_tag());
+  }
+
+  /// Replaces the whole state by a checkpoint's (the bytes checkpoint() gave; `source` names them in
+  /// messages). Throws CheckpointError, and leaves this simulation as it was, when the bytes are
+  /// truncated or damaged, of another format version, or were written by a simulation of another type
+  /// or with other materials.
+  void restore(std::string_view file, const std::string& source = "(in memory)")
+    requires checkpointable
+  {
+    archive::Reader r(file, source);
+    if (r.type_tag() != type_tag()) {
+      r.fail("was written by another kind of simulation (" + r.type_tag() + "); this one is " + type_tag());
+    }
+    r.begin_section("CONF");
+    std::vector<std::string> materials;
+    r(materials);
+    r.end_section();
+    const std::vector<std::string> own = configuration();
+    if (materials != own) {
+      std::size_t k = 0;
+      while (k < materials.size() && k < own.size() && materials[k] == own[k]) {
+        ++k;
+      }
+      r.fail("was written with other materials: " +
+             (materials.size() != own.size()
+                  ? std::to_string(materials.size()) + " entries in its table against " + std::to_string(own.size()) + " here"
+                  : k < materials_.size() ? "material " + std::to_string(k) + " ('" + materials_[static_cast<MaterialIndex>(k)].name +
+                                                "') differs"
+                                          : "the coefficients of a pair of materials differ"));
+    }
+    // Read into copies: nothing changes unless all of it was read and agrees.
+    ParticleStore particles;
+    std::vector<PlaneWall> walls;
+    std::vector<std::vector<WallContact>> wall_contacts;
+    std::vector<Vec3> wall_reference;
+    std::vector<BondRecord> bonds;
+    std::vector<BondBreak> breaks;
+    std::vector<PointLoad> loads;
+    std::vector<std::uint32_t> load_index;
+    VerletList neighbors;
+    bool skin_set = false;
+    std::vector<typename Contact::state_type> pair_state;
+    std::vector<std::uint8_t> excluded;
+    Fluid fluid = fluid_;
+    Vec3 gravity;
+    double dt = 0.0, time = 0.0, expected_impact_speed = 0.0;
+    std::uint64_t step = 0, checked_version = 0, built_version = 0, forces_shape = 0;
+    bool structure_dirty = false, forces_current = false;
+    std::size_t contact_count = 0;
+    r.begin_section("PART");
+    r(particles);
+    r.end_section();
+    r.begin_section("WALL");
+    r(walls, wall_contacts, wall_reference);
+    r.end_section();
+    r.begin_section("BOND");
+    r(bonds, breaks);
+    r.end_section();
+    r.begin_section("LOAD");
+    r(loads, load_index);
+    r.end_section();
+    r.begin_section("PAIR");
+    r(neighbors, skin_set, pair_state, excluded);
+    r.end_section();
+    r.begin_section("FLUI");
+    if constexpr (Fluid::enabled) {
+      r(fluid);
+    }
+    r.end_section();
+    r.begin_section("CLCK");
+    r(gravity, dt, time, step, expected_impact_speed, checked_version, built_version, structure_dirty, forces_current,
+      forces_shape, contact_count);
+    r.end_section();
+    if (!r.at_end()) {
+      r.fail("has bytes after its last section");
+    }
+    check_restored(r, particles, walls, wall_contacts, wall_reference, bonds, loads, load_index, neighbors, pair_state,
+                   excluded);
+    particles_ = std::move(particles);
+    walls_ = std::move(walls);
+    wall_contacts_ = std::move(wall_contacts);
+    wall_reference_ = std::move(wall_reference);
+    bonds_ = std::move(bonds);
+    breaks_ = std::move(breaks);
+    loads_ = std::move(loads);
+    load_index_ = std::move(load_index);
+    neighbors_ = std::move(neighbors);
+    skin_set_ = skin_set;
+    pair_state_ = std::move(pair_state);
+    excluded_ = std::move(excluded);
+    fluid_ = std::move(fluid);
+    gravity_ = gravity;
+    dt_ = dt;
+    time_ = time;
+    step_ = step;
+    expected_impact_speed_ = expected_impact_speed;
+    checked_version_ = checked_version;
+    built_version_ = built_version;
+    structure_dirty_ = structure_dirty;
+    forces_current_ = forces_current;
+    forces_shape_ = forces_shape;
+    contact_count_ = contact_count;
+    bond_sums_ = BondSums{};  // rebuilt from the bonds at the next bond loop
+    bond_sums_.bonds = ~std::size_t{0};
+  }
+
   // ---------------------------------------------------------------- diagnostics
 
   [[nodiscard]] Energies energies() const {
@@ -453,6 +624,11 @@ class Simulation {
     std::uint32_t index;  ///< storage index of the particle
     ParticleId id;
     typename Contact::state_type state;
+
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.index, s.id, s.state);
+    }
   };
 
   /// Elastic energy of all touching pairs and wall contacts. Uses the neighbour lists and contact
@@ -1194,6 +1370,125 @@ class Simulation {
     sums.particle.shrink_to_fit();
     sums.start.shrink_to_fit();
     sums.bonds = bonds_.size();
+  }
+
+  /// The type a checkpoint was written by (the C++ type's name where RTTI is on).
+  [[nodiscard]] static std::string type_tag() {
+#if defined(__cpp_rtti) || defined(__GXX_RTTI)
+    return std::string("breccia::Simulation ") + typeid(Simulation).name();
+#else
+    return "breccia::Simulation (contact history " + std::to_string(sizeof(typename Contact::state_type)) +
+           " B, bond state " + std::to_string(sizeof(typename Bond::state_type)) + " B, fluid " +
+           (Fluid::enabled ? "on" : "off") + ")";
+#endif
+  }
+
+  /// The materials and the coefficients of every pair, each as the archive's bytes: what a checkpoint
+  /// has to agree with.
+  [[nodiscard]] std::vector<std::string> configuration() const {
+    std::vector<std::string> entries;
+    for (std::size_t a = 0; a < materials_.size(); ++a) {
+      archive::Writer w;
+      w(materials_[static_cast<MaterialIndex>(a)]);
+      entries.push_back(w.bytes());
+    }
+    for (std::size_t a = 0; a < materials_.size(); ++a) {
+      for (std::size_t b = a; b < materials_.size(); ++b) {
+        archive::Writer w;
+        w(materials_.interaction(static_cast<MaterialIndex>(a), static_cast<MaterialIndex>(b)));
+        entries.push_back(w.bytes());
+      }
+    }
+    return entries;
+  }
+
+  /// Every index a later step follows must lie in range, and every per-pair array must match the list.
+  void check_restored(const archive::Reader& r, const ParticleStore& particles, const std::vector<PlaneWall>& walls,
+                      const std::vector<std::vector<WallContact>>& wall_contacts, const std::vector<Vec3>& wall_reference,
+                      const std::vector<BondRecord>& bonds, const std::vector<PointLoad>& loads,
+                      const std::vector<std::uint32_t>& load_index, const VerletList& neighbors,
+                      const std::vector<typename Contact::state_type>& pair_state,
+                      const std::vector<std::uint8_t>& excluded) const {
+    const std::size_t n = particles.size();
+    const auto bad = [&](const std::string& what) { r.fail("is inconsistent: " + what); };
+    const std::size_t sizes[] = {particles.position().size(), particles.velocity().size(), particles.angular_velocity().size(),
+                                 particles.orientation().size(), particles.force().size(), particles.torque().size(),
+                                 particles.rolling_resistance().size(), particles.radius().size(), particles.mass().size(),
+                                 particles.inertia().size(), particles.material().size(), particles.motion().size()};
+    for (const std::size_t size : sizes) {
+      if (size != n) {
+        bad("a particle array holds " + std::to_string(size) + " entries, the ids " + std::to_string(n));
+      }
+    }
+    if (n > std::numeric_limits<std::uint32_t>::max()) {
+      bad("more particles than 32-bit indices address");
+    }
+    for (std::size_t a = 0; a < n; ++a) {
+      if (particles.material()[a] >= materials_.size()) {
+        bad("particle " + std::to_string(particles.id()[a]) + " has material index " +
+            std::to_string(particles.material()[a]) + ", outside [0, " + std::to_string(materials_.size()) + ")");
+      }
+      if (static_cast<unsigned>(particles.motion()[a]) > static_cast<unsigned>(Motion::pinned)) {
+        bad("particle " + std::to_string(particles.id()[a]) + " has an unknown motion code");
+      }
+    }
+    // The ids, sorted (not a table by id: a damaged id must not make a huge allocation).
+    std::vector<ParticleId> ids(particles.id().begin(), particles.id().end());
+    std::sort(ids.begin(), ids.end());
+    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) {
+      bad("two particles have the id " + std::to_string(*std::adjacent_find(ids.begin(), ids.end())));
+    }
+    const auto known = [&](ParticleId id) { return std::binary_search(ids.begin(), ids.end(), id); };
+    for (const PlaneWall& wall : walls) {
+      if (wall.material() >= materials_.size()) {
+        bad("a wall has material index " + std::to_string(wall.material()));
+      }
+      if (static_cast<unsigned>(wall.mode()) > static_cast<unsigned>(WallMode::servo)) {
+        bad("a wall has an unknown mode");
+      }
+    }
+    if (wall_contacts.size() != walls.size() || wall_reference.size() > walls.size()) {
+      bad(std::to_string(walls.size()) + " walls but contact lists for " + std::to_string(wall_contacts.size()));
+    }
+    for (const auto& list : wall_contacts) {
+      for (const WallContact& c : list) {
+        if (c.index >= n || particles.id()[c.index] != c.id) {
+          bad("a wall contact names particle index " + std::to_string(c.index));
+        }
+      }
+    }
+    for (const BondRecord& b : bonds) {
+      if (!known(b.id_i) || !known(b.id_j) || b.i >= n || b.j >= n || b.id_i >= b.id_j) {
+        bad("a bond names particles " + std::to_string(b.id_i) + " and " + std::to_string(b.id_j) +
+            " that are not in its particle list");
+      }
+    }
+    if (load_index.size() != loads.size()) {
+      bad(std::to_string(loads.size()) + " loads but " + std::to_string(load_index.size()) + " load indices");
+    }
+    for (std::size_t k = 0; k < loads.size(); ++k) {
+      if (!known(loads[k].id) || load_index[k] >= n) {
+        bad("a load names particle " + std::to_string(loads[k].id));
+      }
+    }
+    const auto pairs = neighbors.pairs();
+    if (neighbors.keys().size() != pairs.size() || pair_state.size() != pairs.size() ||
+        (Bond::enabled && !excluded.empty() && excluded.size() != pairs.size())) {
+      bad("the neighbour list has " + std::to_string(pairs.size()) + " pairs, " + std::to_string(pair_state.size()) +
+          " contact histories and " + std::to_string(excluded.size()) + " bond flags");
+    }
+    for (const PairIndex& p : pairs) {
+      if (p.i >= n || p.j >= n) {
+        bad("a listed pair names particle index " + std::to_string(std::max(p.i, p.j)));
+      }
+    }
+    if (!neighbors.reference_positions().empty() && neighbors.reference_positions().size() != n) {
+      bad("the neighbour list's positions are of " + std::to_string(neighbors.reference_positions().size()) +
+          " particles, not " + std::to_string(n));
+    }
+    if (!(neighbors.skin() > 0.0)) {
+      bad("the neighbour list's skin is " + detail::format_number(neighbors.skin()) + " m");
+    }
   }
 
   /// A broken bond hands its pair to the contact law with a fresh history.

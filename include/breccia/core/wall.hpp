@@ -34,6 +34,11 @@ struct ServoControl {
   double area = 0.0;           ///< m^2 over which the wall's normal force is averaged, > 0
   double max_speed = 0.0;      ///< m/s, > 0
   double relaxation = 0.1;     ///< alpha in (0, 1]
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.target_stress, s.area, s.max_speed, s.relaxation);
+  }
 };
 
 class PlaneWall {
@@ -128,6 +133,15 @@ class PlaneWall {
     velocity_ = speed * normal_;
   }
   void advance(double dt) noexcept { point_ += velocity_ * dt; }
+
+  /// Every field, for checkpoints (core/archive.hpp).
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.point_, s.initial_point_, s.normal_, s.velocity_, s.material_, s.mode_, s.servo_, s.force_, s.stiffness_,
+      s.contact_count_);
+  }
+  /// A wall to read a checkpoint into.
+  PlaneWall() = default;
 
  private:
   PlaneWall(const Vec3& point, const Vec3& normal, MaterialIndex material, WallMode mode)
