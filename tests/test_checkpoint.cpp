@@ -219,3 +219,73 @@ TEST_CASE("every truncation and every changed byte of a small checkpoint is eith
   CHECK(refused + read == good.size() - start);
   CHECK(refused > 0);
 }
+
+namespace {
+
+using FluidSim = Simulation<contact::HertzMindlin, bond::TimoshenkoBeam, drag::Gidaspow, integrate::SymplecticEuler,
+                            fluid::Grid>;
+
+// The bonded box of the first test in a 5 x 5 x 1 grid of 6 mm cells: water injected into the middle
+// cell at 2e-6 m^3/s, the outer ring of cells drained; a fluid solve every 10 steps.
+FluidSim make_wet() {
+  const lab::RockParameters rock = lab::study_table2();
+  MaterialTable materials;
+  materials.add(rock.particle);
+  fluid::GridParameters g;
+  g.lower = Vec3(0, 0, 0);
+  g.upper = Vec3(0.03, 0.03, 0.01);
+  g.cells = {5, 5, 1};
+  g.coupling_interval = 10;
+  fluid::Grid grid(g);
+  grid.fix_pressure(grid.cells_where([](const Vec3& c) {
+    return std::max(std::abs(c.x() - 0.015), std::abs(c.y() - 0.015)) > 0.01;
+  }),
+                    0.0);
+  grid.set_inlet({grid.cell_of(Vec3(0.015, 0.015, 0.005))}, [](double) { return 2e-6; });
+  FluidSim sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), drag::Gidaspow{},
+               integrate::SymplecticEuler{}, std::move(grid));
+  for (const specimen::Sphere& s : packing().spheres) {
+    sim.add_particle(ParticleInit{.position = s.centre, .radius = s.radius});
+  }
+  sim.create_bonds();
+  sim.set_timestep(0.3 * sim.timestep_limits().critical());
+  return sim;
+}
+
+}  // namespace
+
+TEST_CASE("with a fluid grid: a restart between two fluid solves goes on byte for byte") {
+  constexpr std::uint64_t first = 255, second = 245;  // the checkpoint falls between two solves
+  FluidSim straight = make_wet();
+  straight.run(first + second);
+  const std::string end_straight = straight.checkpoint();
+
+  FluidSim before = make_wet();
+  before.run(first);
+  const std::string middle = before.checkpoint();
+  FluidSim resumed = make_wet();
+  resumed.restore(middle, "wet.ckpt");
+  resumed.run(second);
+  std::printf("checkpoint with a fluid grid: %zu solves, inlet pressure %.4g Pa at the end\n",
+              straight.fluid().solves(), straight.fluid().history().back().inlet_pressure);
+  CHECK(straight.fluid().solves() == 49);  // steps 11, 21, ..., 491 (the first step initialises)
+  CHECK(straight.fluid().history().back().inlet_pressure > 0.0);
+  CHECK(resumed.fluid().history().size() == straight.fluid().history().size());
+  CHECK(resumed.checkpoint() == end_straight);
+  CHECK(std::memcmp(resumed.fluid().pressure().data(), straight.fluid().pressure().data(),
+                    sizeof(double) * straight.fluid().cell_count()) == 0);
+
+  // A grid of other dimensions refuses the checkpoint.
+  fluid::GridParameters g = straight.fluid().parameters();
+  g.cells = {6, 5, 1};
+  MaterialTable materials;
+  materials.add(lab::study_table2().particle);
+  FluidSim other(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(lab::study_table2().bond),
+                 drag::Gidaspow{}, integrate::SymplecticEuler{}, fluid::Grid(g));
+  try {
+    other.restore(middle, "wet.ckpt");
+    FAIL("a checkpoint of another grid was accepted");
+  } catch (const CheckpointError& e) {
+    CHECK(contains(e.what(), "was written with a fluid grid of 5 x 5 x 1 cells; this one has 6 x 5 x 1"));
+  }
+}

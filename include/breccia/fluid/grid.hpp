@@ -38,6 +38,7 @@
 /// pressure (a drained region); an inlet feeds a volumetric rate Q(t) (v_in A_in) into chosen cells,
 /// split by cell volume. Inflow, outflow and stored volume are booked every solve (history()).
 
+#include "breccia/core/archive.hpp"
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
 #include "breccia/core/particles.hpp"
@@ -57,6 +58,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -108,6 +110,11 @@ struct CouplingRecord {
   double drained = 0.0;         ///< cumulative outflow (m^3)
   double stored = 0.0;          ///< cumulative: compression of the liquid plus gain of pore volume (m^3)
   int picard_iterations = 0;
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.time, s.interval, s.inlet_pressure, s.inflow, s.outflow, s.injected, s.drained, s.stored, s.picard_iterations);
+  }
 };
 
 class Grid {
@@ -271,6 +278,32 @@ class Grid {
   /// Solves so far (the first call only initialises).
   [[nodiscard]] std::size_t solves() const noexcept { return history_.size(); }
 
+  /// The grid's state for checkpoints (core/archive.hpp): pressures, fractions, the cells' and the
+  /// particles' coupling data held between solves, fixed and inlet cells, the booked history and the
+  /// coupling clock. The parameters and the inlet's rate function belong to the program, which makes
+  /// the grid the same way before it restores; a checkpoint of a grid with other dimensions is refused.
+  /// The sparse factorisation is analysed afresh after a restore, to the same result.
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    std::array<std::uint64_t, 3> dims{s.n_[0], s.n_[1], s.n_[2]};
+    a(dims);
+    if constexpr (!std::is_const_v<Self>) {
+      if (dims[0] != s.n_[0] || dims[1] != s.n_[1] || dims[2] != s.n_[2]) {
+        a.fail("was written with a fluid grid of " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
+               std::to_string(dims[2]) + " cells; this one has " + std::to_string(s.n_[0]) + " x " +
+               std::to_string(s.n_[1]) + " x " + std::to_string(s.n_[2]));
+      }
+    }
+    a(s.pressure_, s.fluid_fraction_, s.old_fraction_, s.solid_volume_, s.drag_, s.mobility_, s.inlet_share_,
+      s.solid_velocity_, s.velocity_, s.gradient_, s.exchange_, s.carry_, s.fixed_, s.inlet_cells_, s.weights_, s.carried_,
+      s.slip_, s.history_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_, s.last_time_, s.initialised_,
+      s.exchange_due_);
+    if constexpr (!std::is_const_v<Self>) {
+      s.check_restored(a);
+      s.pattern_ready_ = false;  // the free-cell numbering and the factorisation's analysis are redone
+    }
+  }
+
   // ------------------------------------------------------------ the policy
 
   /// Called by the Simulation in every force evaluation; `advance` is true in a time step.
@@ -286,7 +319,7 @@ class Grid {
       initialised_ = true;
       steps_since_ = 0;
       exchange_due_ = true;
-    } else if (particles.structure_version() != deposited_version_) {
+    } else if (particles.structure_version() != deposited_version_ || weights_.size() != particles.size()) {
       // particles added, removed or reordered: per-particle data is rebuilt, the fluid state kept
       deposit(particles);
       slip_.assign(particles.size(), 0.0);
@@ -320,12 +353,54 @@ class Grid {
     std::array<std::uint32_t, 3> first{};   ///< first cell index along each axis
     std::array<std::uint8_t, 3> count{};    ///< cells along each axis (0: particle not coupled)
     std::array<std::array<double, max_span>, 3> w{};
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.first, s.count, s.w);
+    }
   };
   struct Carried {                          ///< what a particle keeps between solves
     double coefficient = 0.0;               ///< V_p beta_p (kg/s)
     Vec3 fluid_velocity = Vec3::Zero();     ///< u_l at the particle
     Vec3 pressure_force = Vec3::Zero();     ///< -V_p grad p
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.coefficient, s.fluid_velocity, s.pressure_force);
+    }
   };
+
+  /// After a restore: every per-cell array of the grid's size, every particle's cells inside the grid.
+  template <class Archive>
+  void check_restored(Archive& a) const {
+    const std::size_t cells = cell_count();
+    const std::size_t sizes[] = {fluid_fraction_.size(), old_fraction_.size(), solid_volume_.size(), drag_.size(),
+                                 inlet_share_.size(), solid_velocity_.size(), velocity_.size(), gradient_.size(),
+                                 exchange_.size(), fixed_.size()};
+    for (const std::size_t size : sizes) {
+      if (size != cells) {
+        a.fail("is inconsistent: a fluid array holds " + std::to_string(size) + " cells of " + std::to_string(cells));
+      }
+    }
+    if ((!mobility_.empty() && mobility_.size() != cells) || (!carry_.empty() && carry_.size() != cells)) {
+      a.fail("is inconsistent: the fluid mobilities are not of the grid's size");
+    }
+    if (carried_.size() != weights_.size()) {
+      a.fail("is inconsistent: fluid coupling data of " + std::to_string(carried_.size()) + " and " +
+             std::to_string(weights_.size()) + " particles");
+    }
+    for (const std::size_t c : inlet_cells_) {
+      if (c >= cells) {
+        a.fail("is inconsistent: inlet cell " + std::to_string(c) + " is outside the grid");
+      }
+    }
+    for (const Weights& w : weights_) {
+      for (std::size_t axis = 0; axis < 3; ++axis) {
+        if (w.count[axis] > max_span || w.first[axis] + std::size_t{w.count[axis]} > n_[static_cast<Eigen::Index>(axis)] ||
+            (w.count[axis] == 0) != (w.count[0] == 0)) {
+          a.fail("is inconsistent: a particle's fluid cells lie outside the grid");
+        }
+      }
+    }
+  }
 
   void check_cells(const char* what, const std::vector<std::size_t>& cells) const {
     for (const std::size_t c : cells) {
