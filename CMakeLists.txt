@@ -17,6 +17,7 @@ option(BRECCIA_BUILD_EXAMPLES "Build the breccia example programs" ${PROJECT_IS_
 option(BRECCIA_BUILD_BENCHMARKS "Build the breccia microbenchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_OPENMP "Run breccia's loops on OpenMP threads when OpenMP is found" ON)
+option(BRECCIA_BUILD_FUZZERS "Build the libFuzzer targets (needs Clang; scripts/run-fuzzers)" OFF)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -41,7 +42,7 @@ if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYP
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-if(BRECCIA_BUILD_TESTS OR BRECCIA_BUILD_EXAMPLES OR BRECCIA_BUILD_BENCHMARKS)
+if(BRECCIA_BUILD_TESTS OR BRECCIA_BUILD_EXAMPLES OR BRECCIA_BUILD_BENCHMARKS OR BRECCIA_BUILD_FUZZERS)
   include(cmake/BrecciaWarnings.cmake)
 endif()
 
@@ -58,4 +59,7 @@ if(BRECCIA_BUILD_EXAMPLES)
 endif()
 if(BRECCIA_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(BRECCIA_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

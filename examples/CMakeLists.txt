@@ -31,6 +31,25 @@ if(BRECCIA_BUILD_TESTS)
   add_test(NAME "example: settling_pile comes to rest (300 spheres)"
     COMMAND settling_pile --particles 300 --output ${CMAKE_CURRENT_BINARY_DIR}/settling_pile_test)
   set_tests_properties("example: settling_pile comes to rest (300 spheres)" PROPERTIES LABELS example)
+  # A run stopped at 0.12 s (a checkpoint after every sample) and resumed to 0.25 s writes the same series as a
+  # run straight to 0.25 s, byte for byte.
+  set(pile_dir ${CMAKE_CURRENT_BINARY_DIR}/settling_pile_resume)
+  add_test(NAME "example: settling_pile straight to 0.25 s"
+    COMMAND settling_pile --particles 300 --max-time 0.25 --checkpoint-every 0 --output ${pile_dir}/straight)
+  add_test(NAME "example: settling_pile to 0.12 s, checkpointing"
+    COMMAND settling_pile --particles 300 --max-time 0.12 --checkpoint-every 1e-9 --output ${pile_dir}/split)
+  add_test(NAME "example: settling_pile resumed from 0.12 s to 0.25 s"
+    COMMAND settling_pile --particles 300 --max-time 0.25 --resume --output ${pile_dir}/split)
+  set_tests_properties("example: settling_pile straight to 0.25 s" "example: settling_pile to 0.12 s, checkpointing"
+    PROPERTIES LABELS example FIXTURES_SETUP pile_split)
+  set_tests_properties("example: settling_pile resumed from 0.12 s to 0.25 s" PROPERTIES LABELS example
+    FIXTURES_REQUIRED pile_split FIXTURES_SETUP pile_resumed PASS_REGULAR_EXPRESSION "resumed from .* at step [1-9]")
+  foreach(file energies.csv pile.pvd pile_particles_000004.vtu pile_sequence.png)
+    add_test(NAME "example: settling_pile resumed equals straight: ${file}"
+      COMMAND ${CMAKE_COMMAND} -E compare_files ${pile_dir}/straight/${file} ${pile_dir}/split/${file})
+    set_tests_properties("example: settling_pile resumed equals straight: ${file}" PROPERTIES LABELS example
+      FIXTURES_REQUIRED pile_resumed)
+  endforeach()
   add_test(NAME "example: pack_slab, 80 mm square" COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02
            --output ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test)
   set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example)
@@ -49,6 +68,12 @@ if(BRECCIA_BUILD_TESTS)
     COMMAND rock_laboratory ${lab_quick} --seed 2 --output ${lab_dir}/alone)
   set_tests_properties("example: rock_laboratory, two specimens on two threads" "example: rock_laboratory, seed 2 alone"
     PROPERTIES LABELS example FIXTURES_SETUP lab_specimens)
+  # Run again with --resume, seed 2's finished tests come from their checkpoints and write the same files.
+  add_test(NAME "example: rock_laboratory, --resume takes finished tests from their checkpoints"
+    COMMAND rock_laboratory ${lab_quick} --seed 2 --resume --output ${lab_dir}/alone)
+  set_tests_properties("example: rock_laboratory, --resume takes finished tests from their checkpoints" PROPERTIES
+    LABELS example FIXTURES_REQUIRED lab_specimens FIXTURES_SETUP lab_resumed
+    PASS_REGULAR_EXPRESSION "resumed .*ucs.*\\(finished\\)" FAIL_REGULAR_EXPRESSION "starts afresh")
   add_test(NAME "example: rock_laboratory, a specimen's UCS curve does not depend on the others or the threads"
     COMMAND ${CMAKE_COMMAND} -E compare_files ${lab_dir}/both/table2/ucs_seed2/curve.csv
             ${lab_dir}/alone/table2/ucs/curve.csv)
@@ -57,5 +82,5 @@ if(BRECCIA_BUILD_TESTS)
             ${lab_dir}/alone/table2/brazilian/curve.csv)
   set_tests_properties("example: rock_laboratory, a specimen's UCS curve does not depend on the others or the threads"
     "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
-    PROPERTIES LABELS example FIXTURES_REQUIRED lab_specimens)
+    PROPERTIES LABELS example FIXTURES_REQUIRED "lab_specimens;lab_resumed")
 endif()

@@ -15,6 +15,13 @@
 // Outputs per test (in DIR/<rock>/<ucs|brazilian>[_run<k>][_seed<s>]): curve.csv, curve.png (stress-strain),
 // failed.png (a central section coloured by damage), a VTK series specimen.pvd (particles, bonds,
 // breaks and plates, a frame each time another 2 % of the bonds have broken), summary.json; and DIR/<rock>/summary.json over both tests (and the calibration history).
+//
+// Each test writes checkpoint.brck in its directory every --checkpoint-every seconds of wall time and
+// when it ends. With --resume, a test whose checkpoint was written for the same specimen, bonds and
+// loading goes on from it (a finished one is not run again), to the same figures as a run that never
+// stopped: a killed calibration, run again with --resume, replays its finished runs from their
+// checkpoints and continues the one it was in. Every output file is written whole under a temporary
+// name and renamed.
 
 #include "common/cli.hpp"
 #include "common/image.hpp"
@@ -22,6 +29,7 @@
 #include "common/render.hpp"
 
 #include <breccia/breccia.hpp>
+#include <breccia/io/checkpoint.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/calibration.hpp>
 #include <breccia/lab/platen_tests.hpp>
@@ -41,6 +49,7 @@
 #include <thread>
 #include <atomic>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace breccia;
@@ -74,6 +83,8 @@ struct Options {
   double density_scale = 1.0;
   double speed = 0.1;
   double timestep_fraction = 0.2;
+  double checkpoint_every = 600.0;  // --checkpoint-every, s of wall time (0: no checkpoints)
+  bool resume = false;              // --resume
   // Bond parameters replacing the rock's (0: keep the table's).
   double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0, lambda_c = 0.0;
 };
@@ -133,7 +144,11 @@ void usage() {
          "                        are bonded; default the table's (1.1)\n"
          "  --contact-on-bonds    let Hertz-Mindlin act on bonded pairs as well (EDEM's bonding adds bond loads to\n"
          "                        its base contact model; the EBPM and breccia's default keep one model per pair)\n"
-         "  --timestep-fraction F time step as a fraction of the critical one, in [0.01, 1]; default 0.2\n";
+         "  --timestep-fraction F time step as a fraction of the critical one, in [0.01, 1]; default 0.2\n"
+         "  --checkpoint-every S  each test writes checkpoint.brck in its directory every S s of wall time and when\n"
+         "                        it ends, in [0, 1e6] (0: never); default 600\n"
+         "  --resume              tests whose checkpoint was written for the same specimen, bonds and loading go on\n"
+         "                        from it (finished ones are not run again); the others start afresh\n";
 }
 
 double number(const std::string& option, const std::string& text, double lo, double hi) {
@@ -159,6 +174,10 @@ Options parse(int argc, char** argv) {
     }
     if (option == "--contact-on-bonds") {
       o.contact_on_bonds = true;
+      continue;
+    }
+    if (option == "--resume") {
+      o.resume = true;
       continue;
     }
     if (k + 1 >= argc) {
@@ -246,6 +265,8 @@ Options parse(int argc, char** argv) {
       o.timestep_fraction = number(option, value, 0.01, 1.0);
     } else if (option == "--speed") {
       o.speed = number(option, value, 1e-4, 1.0);
+    } else if (option == "--checkpoint-every") {
+      o.checkpoint_every = number(option, value, 0.0, 1e6);
     } else {
       throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
     }
@@ -288,6 +309,10 @@ struct Frames {
   double size;
   Frames(const std::filesystem::path& dir, double specimen_size) : series(dir, "specimen"), size(specimen_size) {
     std::filesystem::create_directories(dir);
+  }
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {  // for the test's checkpoints
+    a(s.series, s.written, s.broken_at_last);
   }
   lab::TestObserver observer() {
     return [this](const lab::RockSimulation& sim, const lab::LoadSample& s) {
@@ -371,7 +396,7 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
   } else {
     j["tensile_MPa"] = r.peak_stress / 1e6;
   }
-  std::ofstream(dir / "summary.json") << j.dump(2) << '\n';
+  io::write_atomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
   return j;
 }
 
@@ -457,12 +482,42 @@ int main(int argc, char** argv) try {
     const auto dir = [&](bool ucs, std::size_t k) {
       return out / ((ucs ? "ucs" : "brazilian") + tag + (n > 1 ? "_seed" + std::to_string(specimens[k].seed) : ""));
     };
+    // A test's checkpoints, and what they must have been written for (every input of the test).
+    const auto checkpointing = [&](bool ucs, std::size_t k, const lab::LoadingParameters& lp, Frames& frames) {
+      lab::Checkpointing c;
+      if (o.checkpoint_every > 0.0) {
+        c.path = dir(ucs, k) / "checkpoint.brck";
+        c.every_seconds = o.checkpoint_every;
+      }
+      c.resume = o.resume;
+      c.signature = json{{"test", ucs ? "ucs" : "brazilian"},
+                         {"seed", specimens[k].seed},
+                         {"rock", o.rock},
+                         {"bond",
+                          {r.bond.youngs_modulus, r.bond.poisson_ratio, r.bond.radius_multiplier,
+                           r.bond.contact_radius_multiplier, r.bond.tensile_strength, r.bond.compressive_strength,
+                           r.bond.shear_strength, r.bond.tensile_cv, r.bond.compressive_cv, r.bond.shear_cv,
+                           r.bond.seed, r.bond.damping_ratio}},
+                         {"contact_on_bonds", r.bond.contact_on_bonded_pairs},
+                         {"size", ucs ? o.scale : o.disc_scale},
+                         {"porosity", ucs ? (o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity)
+                                          : o.porosity},
+                         {"loading",
+                          {lp.closing_speed, lp.ramp_time, lp.density_scale, lp.global_damping, lp.timestep_fraction,
+                           lp.stop_fraction, lp.max_strain, lp.sample_every}}}
+                        .dump();
+      c.save_program = [&frames](archive::Writer& w) { w(std::as_const(frames)); };
+      c.load_program = [&frames](archive::Reader& rd) { rd(frames); };
+      c.notice = [](const std::string& m) { std::printf("    %s\n", m.c_str()); };
+      return c;
+    };
     const auto run_task = [&](std::size_t k, bool ucs) {
       std::optional<lab::RockSimulation> kept;
       const Specimen& sp = specimens[k];
       if (ucs) {
         Frames frames(dir(true, k), cylinder.radius());
-        u[k] = lab::uniaxial_compression(sp.cylinder.spheres, cylinder, r, loading, frames.observer(), &kept);
+        const lab::Checkpointing c = checkpointing(true, k, loading, frames);
+        u[k] = lab::uniaxial_compression(sp.cylinder.spheres, cylinder, r, loading, frames.observer(), &kept, &c);
         ju[k] = write_test(dir(true, k), frames.series, "UCS " + o.rock, u[k], *kept, cylinder, sp.cylinder.report,
                            true, sp.seed);
       } else {
@@ -470,7 +525,8 @@ int main(int argc, char** argv) try {
         lab::LoadingParameters split = loading;
         split.stop_fraction = 0.3;  // past the drops of the first crushing at the plates, to the split
         split.max_strain = 0.04;
-        t[k] = lab::brazilian(sp.disc.spheres, disc, r, split, frames.observer(), &kept);
+        const lab::Checkpointing c = checkpointing(false, k, split, frames);
+        t[k] = lab::brazilian(sp.disc.spheres, disc, r, split, frames.observer(), &kept, &c);
         jt[k] = write_test(dir(false, k), frames.series, "Brazilian " + o.rock, t[k], *kept, disc, sp.disc.report,
                            false, sp.seed);
       }
@@ -641,7 +697,7 @@ int main(int argc, char** argv) try {
                   {"closing_speed_m_per_s", o.speed},
                   {"density_scale", o.density_scale},
                   {"wall_time_s", seconds}};
-  std::ofstream(out / "summary.json") << summary.dump(2) << '\n';
+  io::write_atomically(out / "summary.json", [&](std::ostream& out_file) { out_file << summary.dump(2) << '\n'; });
   return !o.calibrate || converged ? 0 : 2;
 } catch (const std::exception& error) {
   std::cerr << error.what() << '\n';

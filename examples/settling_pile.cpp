@@ -7,6 +7,12 @@
 // and the largest overlap.
 //
 //   settling_pile [--particles N] [--output DIR] [--seed S] [--max-time T] [--youngs-modulus E]
+//                 [--checkpoint-every S] [--resume]
+//
+// Every --checkpoint-every seconds of wall time it writes DIR/checkpoint.brck (the simulation and the
+// program's own state: samples, pictures, output series); --resume continues a run from there, to the
+// same result as a run that never stopped (--max-time may be changed on resuming). Every output file is written whole under a temporary name
+// and renamed, so a killed run leaves no half-written file.
 
 #include "common/cli.hpp"
 #include "common/image.hpp"
@@ -22,9 +28,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace breccia;
@@ -38,15 +46,27 @@ struct Options {
   std::uint64_t seed = 1;
   double max_time = 2.0;        // s of simulated time
   double youngs_modulus = 2e7;  // Pa
+  double checkpoint_every = 300.0;  // s of wall time; 0: never
+  bool resume = false;
+
+  /// What a resumed run must share with the run that wrote the checkpoint.
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.particles, s.seed, s.max_time, s.youngs_modulus);
+  }
 };
 
 void usage() {
   std::cout << "usage: settling_pile [--particles N] [--output DIR] [--seed S] [--max-time T] [--youngs-modulus E]\n"
+               "                     [--checkpoint-every S] [--resume]\n"
                "  --particles N       number of spheres, radii uniform in [0.5, 2] mm (default 1500, range [10, 200000])\n"
                "  --output DIR        where the pictures, CSV and VTK files go (default out/settling_pile)\n"
                "  --seed S            random seed of the pour (default 1)\n"
                "  --max-time T        longest simulated time in s (default 2, range (0, 100])\n"
-               "  --youngs-modulus E  particle Young's modulus in Pa (default 2e7, range [1e5, 1e11])\n";
+               "  --youngs-modulus E  particle Young's modulus in Pa (default 2e7, range [1e5, 1e11])\n"
+               "  --checkpoint-every S  write DIR/checkpoint.brck every S s of wall time (default 300, range [0, 1e6];\n"
+               "                      0: never)\n"
+               "  --resume            continue the run from DIR/checkpoint.brck (the other options as when it was written)\n";
 }
 
 double parse_number(const std::string& option, const std::string& text, double lo, double hi, bool lo_open) {
@@ -60,6 +80,10 @@ Options parse(int argc, char** argv) {
     if (option == "--help" || option == "-h") {
       usage();
       std::exit(0);
+    }
+    if (option == "--resume") {
+      options.resume = true;
+      continue;
     }
     if (k + 1 >= argc) {
       throw InputError("settling_pile: option " + option + " needs a value (see --help)");
@@ -75,6 +99,8 @@ Options parse(int argc, char** argv) {
       options.max_time = parse_number(option, value, 0, 100, true);
     } else if (option == "--youngs-modulus") {
       options.youngs_modulus = parse_number(option, value, 1e5, 1e11, false);
+    } else if (option == "--checkpoint-every") {
+      options.checkpoint_every = parse_number(option, value, 0, 1e6, false);
     } else {
       throw InputError("settling_pile: unknown option '" + option + "' (see --help)");
     }
@@ -205,18 +231,16 @@ int main(int argc, char** argv) try {
 
   // ------------------------------------------------------------------ run
   io::PvdSeries series(options.output, "pile");
-  io::TimeSeries csv(options.output / "energies.csv", sim);  // energies and the five walls' forces
   const auto write_frame = [&] {
     series.write_frame(sim.time(), {{"particles", io::particle_grid(sim.particles())},
                                     {"walls", io::wall_grid(sim.walls(), 0.5 * side)}});
   };
-  const double start = sim.energies().gravitational;
+  double start = sim.energies().gravitational;
   double weight = 0;
   for (const double m : sim.particles().mass()) {
     weight += m * g;
   }
   std::vector<double> times, kinetic;
-  io::ProgressLine progress(static_cast<std::uint64_t>(options.max_time / sim.timestep()));
   // Front views (looking along +y) coloured by radius; three of them make the sequence picture.
   const auto picture = [&](double height, int width, const std::string& caption) {
     return ex::render_front(sim.particles(), {.lo = Vec3(0, 0, 0), .hi = Vec3(side, side, height), .width = width,
@@ -227,18 +251,62 @@ int main(int argc, char** argv) try {
   };
   const int panel = 300;
   std::vector<ex::Image> panels;
-  write_frame();
-  panels.push_back(picture(top, panel, "t = 0 s: poured"));
   double next_frame = frame_interval;
   bool falling_picture = false;
   double ratio = 1.0;
   double released = 0.0;
+  // The program's state beside the simulation's, in the order a checkpoint holds it.
+  std::size_t csv_rows = 0;
+  const auto program_state = [&](auto& archive, auto& self) {
+    archive(self.options, self.series, self.csv_rows, self.start, self.times, self.kinetic, self.panels,
+            self.next_frame, self.falling_picture);
+  };
+  struct State {
+    Options& options;
+    io::PvdSeries& series;
+    std::size_t& csv_rows;
+    double& start;
+    std::vector<double>& times;
+    std::vector<double>& kinetic;
+    std::vector<ex::Image>& panels;
+    double& next_frame;
+    bool& falling_picture;
+  };
+  Options saved = options;
+  State state{saved, series, csv_rows, start, times, kinetic, panels, next_frame, falling_picture};
+  const std::filesystem::path checkpoint_path = options.output / "checkpoint.brck";
+  std::optional<io::TimeSeries> csv;  // energies and the five walls' forces
+  if (options.resume) {
+    io::load_checkpoint(sim, checkpoint_path, [&](archive::Reader& r) { program_state(r, state); });
+    // --max-time may differ: a resumed run may go on longer (or shorter) than the first one meant to.
+    if (saved.particles != options.particles || saved.seed != options.seed ||
+        saved.youngs_modulus != options.youngs_modulus) {
+      throw InputError("settling_pile: --resume: " + checkpoint_path.string() + " was written by a run with --particles " +
+                       std::to_string(saved.particles) + " --seed " + std::to_string(saved.seed) + " --youngs-modulus " +
+                       detail::format_number(saved.youngs_modulus) + "; give the same options to resume it");
+    }
+    csv.emplace(options.output / "energies.csv", sim, csv_rows);
+    std::cout << "  resumed from " << checkpoint_path.string() << " at step " << sim.step_count() << ", t = "
+              << sim.time() << " s\n";
+  } else {
+    csv.emplace(options.output / "energies.csv", sim);
+    write_frame();
+    panels.push_back(picture(top, panel, "t = 0 s: poured"));
+  }
+  const auto save = [&] {
+    csv->csv().flush();  // the series on disk holds at least the rows the checkpoint counts
+    csv_rows = csv->csv().rows();
+    io::save_checkpoint(sim, checkpoint_path, [&](archive::Writer& w) { program_state(w, std::as_const(state)); });
+  };
+  io::ProgressLine progress(static_cast<std::uint64_t>(options.max_time / sim.timestep()));
+  progress.set_first_step(sim.step_count());
+  auto last_checkpoint = std::chrono::steady_clock::now();
   while (sim.time() < options.max_time) {
     sim.run(200);
     const Energies e = sim.energies();
     released = start - e.gravitational;
     ratio = released > 0 ? e.kinetic() / released : 1.0;
-    csv.write(sim);
+    csv->write(sim);
     times.push_back(sim.time());
     kinetic.push_back(e.kinetic());
     progress.update(sim.step_count(), sim.time());
@@ -252,6 +320,11 @@ int main(int argc, char** argv) try {
     }
     if (sim.time() > 0.2 && ratio < rest_ratio) {
       break;
+    }
+    if (options.checkpoint_every > 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >= options.checkpoint_every) {
+      save();
+      last_checkpoint = std::chrono::steady_clock::now();
     }
   }
   write_frame();

@@ -102,11 +102,16 @@ TEST_CASE("2N steps straight equal N steps, a checkpoint file, a restart in a ne
   {
     lab::RockSimulation first = make();
     first.run(half);
-    io::save_checkpoint(first, file);
+    const std::vector<double> samples{1.5, -2.0, 1e-300};
+    io::save_checkpoint(first, file, [&](archive::Writer& w) { w(samples, std::string("program state")); });
   }
   CHECK(!std::filesystem::exists(scratch() / "pulled.ckpt.tmp"));  // written under a temporary name, renamed
   lab::RockSimulation resumed = make();  // as a new process would: the same laws and materials, step 0
-  io::load_checkpoint(resumed, file);
+  std::vector<double> samples;
+  std::string note;
+  io::load_checkpoint(resumed, file, [&](archive::Reader& r) { r(samples, note); });
+  CHECK(samples == std::vector<double>{1.5, -2.0, 1e-300});  // the program's own state comes back with it
+  CHECK(note == "program state");
   CHECK(resumed.step_count() == half);
   CHECK(resumed.breaks().size() == broken_at_half);
   resumed.run(half);

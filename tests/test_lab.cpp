@@ -6,6 +6,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
 
 using namespace breccia;
 using namespace breccia::lab;
@@ -137,4 +141,62 @@ TEST_CASE("the small UCS cylinder stands for the study's full-size one: E within
               pk.report.porosity, pk.report.count, r.youngs_modulus / 1e9, full_size_youngs / 1e9,
               100 * (r.youngs_modulus / full_size_youngs - 1.0), r.peak_stress / 1e6);
   CHECK(r.youngs_modulus == doctest::Approx(full_size_youngs).epsilon(0.10));
+}
+
+TEST_CASE("a UCS test stopped after a checkpoint and resumed ends as the uninterrupted test, to the last bit") {
+  const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
+  const specimen::Packing pk = small_specimen(shape, 5, 0.42);
+  const RockParameters rock = study_table2();
+  LoadingParameters loading;
+  loading.density_scale = 25.0;
+  std::optional<RockSimulation> kept_straight, kept_resumed;
+  std::size_t samples = 0;  // the caller's own state: samples observed
+  const TestObserver count = [&](const RockSimulation&, const LoadSample&) { ++samples; };
+  const TestResult straight = uniaxial_compression(pk.spheres, shape, rock, loading, count, &kept_straight);
+  const std::size_t all_samples = samples;
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "breccia_test_lab_checkpoint";
+  std::filesystem::remove_all(dir);
+  std::vector<std::string> notices;
+  Checkpointing c;
+  c.path = dir / "ucs.brck";
+  c.every_seconds = 1e-9;  // after every sample
+  c.signature = "UCS, seed 5, Table 2, density scale 25";
+  c.save_program = [&](archive::Writer& w) { w(samples); };
+  c.load_program = [&](archive::Reader& r) { r(samples); };
+  c.notice = [&](const std::string& m) { notices.push_back(m); };
+  struct Stop {};
+  samples = 0;
+  const TestObserver stop_at_60 = [&](const RockSimulation&, const LoadSample&) {
+    if (++samples == 60) {
+      throw Stop{};  // as if killed: the last checkpoint holds 59 samples
+    }
+  };
+  CHECK_THROWS_AS((void)uniaxial_compression(pk.spheres, shape, rock, loading, stop_at_60, nullptr, &c), Stop);
+  c.resume = true;
+  samples = 0;
+  const TestResult resumed = uniaxial_compression(pk.spheres, shape, rock, loading, count, &kept_resumed, &c);
+  REQUIRE(notices.size() == 1);
+  CHECK(notices[0].find("resumed") != std::string::npos);
+  CHECK(samples == all_samples);  // the caller's state came back with the checkpoint (59 before, the rest after)
+  REQUIRE(resumed.curve.size() == straight.curve.size());
+  for (std::size_t k = 0; k < straight.curve.size(); ++k) {
+    CHECK(resumed.curve[k].stress == straight.curve[k].stress);
+    CHECK(resumed.curve[k].gauge_strain == straight.curve[k].gauge_strain);
+    CHECK(resumed.curve[k].broken == straight.curve[k].broken);
+  }
+  CHECK(resumed.peak_stress == straight.peak_stress);
+  CHECK(resumed.youngs_modulus == straight.youngs_modulus);
+  CHECK(resumed.steps == straight.steps);
+  CHECK(kept_resumed->checkpoint() == kept_straight->checkpoint());  // the whole final state
+
+  // Resumed once more, the finished test is not run again; another test's checkpoint is not used.
+  samples = 0;
+  const TestResult again = uniaxial_compression(pk.spheres, shape, rock, loading, count, nullptr, &c);
+  CHECK(notices.back().find("(finished)") != std::string::npos);
+  CHECK(again.peak_stress == straight.peak_stress);
+  CHECK(samples == all_samples);  // as the checkpoint left it: no sample was taken again
+  c.signature = "another test";
+  (void)uniaxial_compression(pk.spheres, shape, rock, loading, {}, nullptr, &c);
+  CHECK(notices.back().find("was written for another test; this one starts afresh") != std::string::npos);
 }

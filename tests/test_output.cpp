@@ -147,14 +147,46 @@ TEST_CASE("a .pvd series lists exactly the frames written, with their times and 
   CHECK(as<double>(walls.at("Points")).size() == 12);
 }
 
-TEST_CASE("CSV rows are complete lines with one value per column, flushed as written") {
+TEST_CASE("CSV rows are complete lines with one value per column; the file is only ever written whole") {
   std::filesystem::remove_all(scratch);
   const std::filesystem::path path = scratch / "series.csv";
   io::CsvWriter csv(path, {"time_s", "kinetic_J", "wall_force_N"});
+  CHECK(slurp(path) == "time_s,kinetic_J,wall_force_N\n");  // the header at once
+  csv.set_flush_interval(0.0);                                 // every row written through
   csv.write_row({0.0, 1.5, -2.25e-7});
   csv.write_row({1e-3, 0.125, 3.0});
   CHECK(slurp(path) == "time_s,kinetic_J,wall_force_N\n0,1.5,-2.25e-07\n0.001,0.125,3\n");  // readable before close
+  CHECK(!std::filesystem::exists(scratch / "series.csv.tmp"));  // written under a temporary name, renamed
   CHECK_THROWS_AS(csv.write_row({1.0}), std::invalid_argument);
+  csv.set_flush_interval(3600.0);  // now only flush() and the destructor write
+  csv.write_row({2e-3, 0.0625, 4.0});
+  CHECK(slurp(path) == "time_s,kinetic_J,wall_force_N\n0,1.5,-2.25e-07\n0.001,0.125,3\n");
+  CHECK(csv.rows() == 3);
+  csv.flush();
+  CHECK(slurp(path) == "time_s,kinetic_J,wall_force_N\n0,1.5,-2.25e-07\n0.001,0.125,3\n0.002,0.0625,4\n");
+}
+
+TEST_CASE("a CSV series resumed after a checkpoint keeps the rows before it and continues") {
+  std::filesystem::remove_all(scratch);
+  const std::filesystem::path path = scratch / "resumed.csv";
+  {
+    io::CsvWriter csv(path, {"t", "x"});
+    for (int k = 0; k < 5; ++k) {
+      csv.write_row({static_cast<double>(k), 10.0 * k});
+    }
+  }  // the destructor writes all five rows (a run that stopped after its checkpoint at 3 rows)
+  {
+    io::CsvWriter csv(path, {"t", "x"}, 3);
+    CHECK(csv.rows() == 3);
+    csv.write_row({3.5, 35.0});
+  }
+  CHECK(slurp(path) == "t,x\n0,0\n1,10\n2,20\n3.5,35\n");
+  CHECK_THROWS_WITH_AS(io::CsvWriter(path, {"t", "x"}, 9), doctest::Contains("holds 4 rows, the checkpoint was taken after 9"),
+                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(io::CsvWriter(path, {"t", "y"}, 1), doctest::Contains("its header is not the columns"),
+                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(io::CsvWriter(scratch / "missing.csv", {"t"}, 1), doctest::Contains("cannot be read"),
+                       std::runtime_error);
 }
 
 TEST_CASE("the run's time series holds the energies and every wall's force, stress and displacement") {
@@ -170,6 +202,7 @@ TEST_CASE("the run's time series holds the energies and every wall's force, stre
   io::TimeSeries series(scratch / "run.csv", sim);
   sim.run(10);
   series.write(sim);
+  series.csv().flush();  // rows reach the file every 2 s, at flush() and at the end
   std::ifstream in(scratch / "run.csv");
   std::string header, row;
   std::getline(in, header);
@@ -295,6 +328,7 @@ TEST_CASE("the fluid grid as .vti image data in the particles' .pvd series, and 
   CHECK(as<double>(arrays.at("velocity_m_s")).size() == 18);
   CHECK(as<std::uint8_t>(arrays.at("inlet")) == std::vector<std::uint8_t>{1, 0, 0, 0, 0, 0});
   // the first call only initialises; the second solve is booked
+  history.csv().flush();
   const std::string csv = slurp(history.path());
   CHECK(csv.rfind("time_s,interval_s,inlet_pressure_Pa,inflow_m3_s,outflow_m3_s,injected_m3,drained_m3,stored_m3,"
                   "imbalance_m3,picard_iterations\n0.001,0.001,",

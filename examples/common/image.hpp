@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,10 @@ namespace breccia::examples {
 
 struct Colour {
   std::uint8_t r = 0, g = 0, b = 0;
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {  // for checkpoints (breccia/core/archive.hpp)
+    a(s.r, s.g, s.b);
+  }
 };
 
 inline constexpr Colour white{255, 255, 255};
@@ -52,7 +57,20 @@ class Image {
   Image(int width, int height, Colour background = white)
       : width_(width), height_(height), pixels_(static_cast<std::size_t>(width * height), background) {}
 
+  Image() : Image(0, 0) {}
+
   [[nodiscard]] int width() const noexcept { return width_; }
+
+  /// Size and pixels, for checkpoints of the programs that hold pictures (breccia/core/archive.hpp).
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.width_, s.height_, s.pixels_);
+    if (s.width_ < 0 || s.height_ < 0 ||
+        s.pixels_.size() != static_cast<std::size_t>(s.width_) * static_cast<std::size_t>(s.height_)) {
+      throw std::runtime_error("breccia: a picture in a checkpoint has " + std::to_string(s.pixels_.size()) +
+                               " pixels for " + std::to_string(s.width_) + " x " + std::to_string(s.height_));
+    }
+  }
   [[nodiscard]] int height() const noexcept { return height_; }
 
   void set(int x, int y, Colour c) {

@@ -126,7 +126,9 @@ class Writer {
         put(static_cast<std::uint64_t>(value.size()));
       }
       if constexpr (Number<E> && !std::same_as<E, bool>) {
-        bytes_.append(reinterpret_cast<const char*>(value.data()), value.size() * sizeof(E));
+        if (!value.empty()) {
+          bytes_.append(reinterpret_cast<const char*>(value.data()), value.size() * sizeof(E));
+        }
       } else {
         for (const auto& e : value) {
           put(e);
@@ -218,6 +220,12 @@ class Reader {
     }
     in_section_ = false;
   }
+  /// Skips the rest of the section begun last.
+  void skip_section() noexcept {
+    if (in_section_) {
+      at_ = section_end_;
+    }
+  }
   [[nodiscard]] bool at_end() const noexcept { return at_ == data_.size(); }
 
   /// Throws CheckpointError naming the source: "checkpoint <source> <what>".
@@ -300,6 +308,9 @@ class Reader {
   }
 
   void take(void* into, std::size_t n) {
+    if (n == 0) {
+      return;  // an empty vector's data() may be null, which memcpy must not see
+    }
     const std::size_t end = in_section_ ? section_end_ : data_.size();
     if (n > end - at_) {
       fail(section_.empty() ? "is truncated in its header" : "is truncated in section '" + section_ + "'");

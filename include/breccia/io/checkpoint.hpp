@@ -1,14 +1,17 @@
 #ifndef BRECCIA_IO_CHECKPOINT_HPP
 #define BRECCIA_IO_CHECKPOINT_HPP
 
-/// Checkpoint files: Simulation::checkpoint() written under a temporary name and renamed into place
-/// (so a run killed while writing leaves the previous checkpoint whole), and read back into a
-/// simulation made the same way. The format is core/archive.hpp's.
+/// Checkpoint files: a simulation's checkpoint (Simulation::checkpoint()) and, optionally, the state
+/// of the program that runs it (its output series, the samples it has gathered, its counters), in one
+/// file written under a temporary name and renamed into place, so that a run killed while writing
+/// keeps its previous checkpoint whole. Reading it back into a simulation made the same way continues
+/// the run to the last bit. The format is core/archive.hpp's: sections 'SIMU' (the simulation's
+/// checkpoint, itself checked) and 'PROG' (what the program wrote, empty if nothing).
 ///
-///     io::save_checkpoint(sim, "out/run.ckpt");
+///     io::save_checkpoint(sim, "out/run.brck", [&](archive::Writer& w) { w(samples, series); });
 ///     ...                                         // later, in a new process:
 ///     Simulation<...> sim = make_the_same_way();  // same laws, same materials
-///     io::load_checkpoint(sim, "out/run.ckpt");   // goes on as if it had not stopped
+///     io::load_checkpoint(sim, "out/run.brck", [&](archive::Reader& r) { r(samples, series); });
 
 #include "breccia/core/archive.hpp"
 #include "breccia/io/atomic_file.hpp"
@@ -20,11 +23,26 @@
 
 namespace breccia::io {
 
-/// Writes sim's checkpoint to path (through path + ".tmp").
+/// The type tag of the file's outer archive.
+inline constexpr const char* checkpoint_file_tag = "breccia checkpoint file (simulation + program)";
+
+/// Writes sim's checkpoint, and what program(archive::Writer&) adds, to path (through path + ".tmp").
+template <class Sim, class Program>
+void save_checkpoint(const Sim& sim, const std::filesystem::path& path, Program&& program) {
+  archive::Writer w;
+  w.begin_section("SIMU");
+  w(sim.checkpoint());
+  w.end_section();
+  w.begin_section("PROG");
+  program(w);
+  w.end_section();
+  const std::string bytes = w.file(checkpoint_file_tag);
+  write_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+}
+
 template <class Sim>
 void save_checkpoint(const Sim& sim, const std::filesystem::path& path) {
-  const std::string bytes = sim.checkpoint();
-  write_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  save_checkpoint(sim, path, [](archive::Writer&) {});
 }
 
 /// The bytes of a file; throws CheckpointError if it cannot be read.
@@ -40,11 +58,33 @@ void save_checkpoint(const Sim& sim, const std::filesystem::path& path) {
   return bytes;
 }
 
-/// Replaces sim's state by the checkpoint in path. Throws CheckpointError (sim unchanged) when the file
-/// is missing, truncated, damaged, of another format version, or from another kind of simulation.
+/// Replaces sim's state by the checkpoint in path, then lets program(archive::Reader&) read what it
+/// wrote. Throws CheckpointError when the file is missing, truncated, damaged, of another format
+/// version, or from another kind of simulation; sim is then unchanged (unless only the program's part
+/// fails to read: the simulation is restored first).
+template <class Sim, class Program>
+void load_checkpoint(Sim& sim, const std::filesystem::path& path, Program&& program) {
+  const std::string file = read_checkpoint_file(path);
+  archive::Reader r(file, path.string());
+  if (r.type_tag() != checkpoint_file_tag) {
+    r.fail("is not a checkpoint file of io::save_checkpoint (its type is '" + r.type_tag() + "')");
+  }
+  std::string simulation;
+  r.begin_section("SIMU");
+  r(simulation);
+  r.end_section();
+  sim.restore(simulation, path.string());
+  r.begin_section("PROG");
+  program(r);
+  r.end_section();
+  if (!r.at_end()) {
+    r.fail("has bytes after its last section");
+  }
+}
+
 template <class Sim>
 void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
-  sim.restore(read_checkpoint_file(path), path.string());
+  load_checkpoint(sim, path, [](archive::Reader& r) { r.skip_section(); });
 }
 
 }  // namespace breccia::io

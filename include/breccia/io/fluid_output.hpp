@@ -40,6 +40,10 @@ namespace breccia::io {
 class FluidHistory {
  public:
   explicit FluidHistory(const std::filesystem::path& path) : csv_(path, columns()) {}
+  /// Continues the series in path after its first keep_rows rows, one per solve (a run resumed from a
+  /// checkpoint taken after keep_rows solves; see CsvWriter).
+  FluidHistory(const std::filesystem::path& path, std::size_t keep_rows)
+      : csv_(path, columns(), keep_rows), written_(keep_rows) {}
 
   void write(const fluid::Grid& grid) {
     const auto& history = grid.history();
@@ -50,6 +54,8 @@ class FluidHistory {
     }
   }
   [[nodiscard]] const std::filesystem::path& path() const noexcept { return csv_.path(); }
+  /// The CSV writer (to flush it before a checkpoint, and count its rows).
+  [[nodiscard]] CsvWriter& csv() noexcept { return csv_; }
   [[nodiscard]] static std::vector<std::string> columns() {
     return {"time_s",      "interval_s", "inlet_pressure_Pa", "inflow_m3_s", "outflow_m3_s",
             "injected_m3", "drained_m3", "stored_m3",         "imbalance_m3", "picard_iterations"};

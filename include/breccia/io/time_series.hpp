@@ -24,6 +24,12 @@ class TimeSeries {
   TimeSeries(const std::filesystem::path& path, const Simulation& sim)
       : csv_(path, columns(sim.walls().size())), wall_count_(sim.walls().size()) {}
 
+  /// Continues the series in path after its first keep_rows rows (a run resumed from a checkpoint;
+  /// see CsvWriter).
+  template <class Simulation>
+  TimeSeries(const std::filesystem::path& path, const Simulation& sim, std::size_t keep_rows)
+      : csv_(path, columns(sim.walls().size()), keep_rows), wall_count_(sim.walls().size()) {}
+
   /// Appends one row for the present state of sim (its energies are computed here).
   template <class Simulation>
   void write(const Simulation& sim) {
@@ -43,6 +49,8 @@ class TimeSeries {
   }
 
   [[nodiscard]] const std::filesystem::path& path() const noexcept { return csv_.path(); }
+  /// The CSV writer (to flush it before a checkpoint, and count its rows).
+  [[nodiscard]] CsvWriter& csv() noexcept { return csv_; }
 
   [[nodiscard]] static std::vector<std::string> columns(std::size_t walls) {
     std::vector<std::string> names{"time_s",          "step",          "kinetic_translational_J",

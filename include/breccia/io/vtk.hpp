@@ -333,11 +333,23 @@ class PvdSeries {
   [[nodiscard]] std::filesystem::path collection_path() const { return directory_ / (name_ + ".pvd"); }
   [[nodiscard]] std::size_t frame_count() const noexcept { return frames_; }
 
+  /// The frames listed so far, for checkpoints (core/archive.hpp): a program that resumes reads them
+  /// into a series made with the same directory and name, and its next frame continues the numbering
+  /// (overwriting, one file at a time and each whole, any frames a killed run wrote after its checkpoint).
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.entries_, s.frames_);
+  }
+
  private:
   struct Entry {
     double time;
     int part;
     std::string file;
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.time, s.part, s.file);
+    }
   };
   std::filesystem::path directory_;
   std::string name_;

@@ -26,6 +26,7 @@
 ///   the plates' speed, if raised, shortens the run in proportion.
 /// Both make the specimen's inertia matter more; tests/test_lab.cpp measures what they change.
 
+#include "breccia/io/checkpoint.hpp"
 #include "breccia/lab/rock.hpp"
 #include "breccia/specimen/shapes.hpp"
 
@@ -34,11 +35,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <numbers>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace breccia::lab {
@@ -64,6 +67,11 @@ struct LoadSample {
   double lateral_strain = 0.0;  ///< UCS: radial strain of the middle half (extension positive); else 0
   double gauge_strain = 0.0;    ///< UCS: axial strain of the middle half (shortening positive); else 0
   std::size_t broken = 0;       ///< bonds broken so far
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.time, s.closure, s.strain, s.force, s.stress, s.lateral_strain, s.gauge_strain, s.broken);
+  }
 };
 
 struct TestResult {
@@ -82,6 +90,13 @@ struct TestResult {
   double timestep = 0.0;             ///< s
   double seconds = 0.0;              ///< wall time of the loading
   std::string stopped_because;
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.curve, s.peak_stress, s.peak_strain, s.youngs_modulus, s.poisson_ratio, s.particles, s.bonds, s.breaks_at_peak,
+      s.tensile_breaks_at_peak, s.shear_breaks_at_peak, s.compressive_breaks_at_peak, s.steps, s.timestep, s.seconds,
+      s.stopped_because);
+  }
   /// Fraction of shear failures among the breaks up to the peak (0 when there were none).
   [[nodiscard]] double shear_fraction_at_peak() const noexcept {
     return breaks_at_peak == 0 ? 0.0 : static_cast<double>(shear_breaks_at_peak) / static_cast<double>(breaks_at_peak);
@@ -95,6 +110,23 @@ struct TestResult {
 
 /// Called after each sample: observe(simulation, sample).
 using TestObserver = std::function<void(const RockSimulation&, const LoadSample&)>;
+
+/// Checkpoints of a long test (io/checkpoint.hpp): every `every_seconds` of wall time, and once more
+/// when the test ends, the simulation, the curve so far and the caller's own state (its output series,
+/// say) are written to `path`. With `resume`, a test whose checkpoint exists and was written for the
+/// same test (the same `signature`: the caller's description of the specimen, rock and loading) goes
+/// on from it, to the same result as a run that never stopped; a finished one is not run again. A
+/// checkpoint of another signature, or one that cannot be read, is reported to `notice` and the test
+/// starts afresh.
+struct Checkpointing {
+  std::filesystem::path path;                           ///< empty: no checkpoints
+  double every_seconds = 600.0;                         ///< wall time between checkpoints, > 0
+  bool resume = false;
+  std::string signature;                                ///< what the checkpoint must have been written for
+  std::function<void(archive::Writer&)> save_program;  ///< the caller's state (may be empty)
+  std::function<void(archive::Reader&)> load_program;
+  std::function<void(const std::string&)> notice;      ///< messages about skipped checkpoints (may be empty)
+};
 
 namespace detail {
 
@@ -128,7 +160,7 @@ inline void validate(const LoadingParameters& p) {
 /// the specimen ({0, 0}: the moduli come out 0, not measured).
 template <class Gauges>
 TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, const LoadingParameters& p,
-                       Gauges&& gauges, const TestObserver& observe) {
+                       Gauges&& gauges, const TestObserver& observe, const Checkpointing* checkpoints) {
   const auto x = sim.particles().position();
   const auto r = sim.particles().radius();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -157,10 +189,71 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
   result.particles = sim.particles().size();
   result.bonds = sim.bonds().size();
   result.timestep = dt;
-  const auto started = std::chrono::steady_clock::now();
+  auto started = std::chrono::steady_clock::now();
   double peak = 0.0;
   std::size_t peak_breaks = 0;
-  while (true) {
+  bool finished = false;
+  const bool checkpointing = checkpoints != nullptr && !checkpoints->path.empty();
+  // The loop's state, beside the simulation's, in a checkpoint.
+  const auto loop_state = [&](auto& archive, auto& r, auto& pk, auto& pb, auto& done) {
+    archive(r, pk, pb, done);
+  };
+  const auto save = [&] {
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    io::save_checkpoint(sim, checkpoints->path, [&](archive::Writer& w) {
+      w(checkpoints->signature);
+      loop_state(w, std::as_const(result), std::as_const(peak), std::as_const(peak_breaks), std::as_const(finished));
+      if (checkpoints->save_program) {
+        checkpoints->save_program(w);
+      }
+    });
+  };
+  if (checkpointing && checkpoints->resume && std::filesystem::exists(checkpoints->path)) {
+    const auto say = [&](const std::string& m) {
+      if (checkpoints->notice) {
+        checkpoints->notice(m);
+      }
+    };
+    try {
+      // Read into copies first: a checkpoint of another test must leave this one as it was.
+      RockSimulation restored = sim;
+      TestResult r;
+      double pk = 0.0;
+      std::size_t pb = 0;
+      bool done = false;
+      bool same = false;
+      io::load_checkpoint(restored, checkpoints->path, [&](archive::Reader& reader) {
+        std::string signature;
+        reader(signature);
+        same = signature == checkpoints->signature;
+        if (same) {
+          loop_state(reader, r, pk, pb, done);
+          if (checkpoints->load_program) {
+            checkpoints->load_program(reader);
+          }
+        } else {
+          reader.skip_section();
+        }
+      });
+      if (same) {
+        sim = std::move(restored);
+        result = std::move(r);
+        peak = pk;
+        peak_breaks = pb;
+        finished = done;
+        started -= std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(result.seconds));  // wall time accumulates over the sessions
+        say("resumed " + checkpoints->path.string() + (finished ? " (finished)" : "") + " at step " +
+            std::to_string(sim.step_count()));
+      } else {
+        say(checkpoints->path.string() + " was written for another test; this one starts afresh");
+      }
+    } catch (const CheckpointError& e) {
+      say(std::string(e.what()) + "; the test starts afresh");
+    }
+  }
+  auto last_checkpoint = std::chrono::steady_clock::now();
+  while (!finished) {
     const double t = sim.time();
     const double speed = 0.5 * p.closing_speed * std::min(1.0, ramp > 0.0 ? t / ramp : 1.0);
     sim.walls()[bottom].set_velocity(speed * along);
@@ -190,12 +283,17 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
     if (peak > 0.0 && s.stress < p.stop_fraction * peak && s.broken > 0) {
       result.stopped_because = "the load fell below " + breccia::detail::format_number(p.stop_fraction) +
                                " of its peak";
-      break;
-    }
-    if (s.strain >= p.max_strain) {
+      finished = true;
+    } else if (s.strain >= p.max_strain) {
       result.stopped_because = "the strain reached LoadingParameters.max_strain = " +
                                breccia::detail::format_number(p.max_strain);
-      break;
+      finished = true;
+    }
+    if (checkpointing &&
+        (finished || std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
+                         checkpoints->every_seconds)) {
+      save();
+      last_checkpoint = std::chrono::steady_clock::now();
     }
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -234,7 +332,8 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
 /// is made here; pass `keep` to receive it after the test (for pictures and output).
 inline TestResult uniaxial_compression(std::span<const specimen::Sphere> spheres, const specimen::Cylinder& shape,
                                        const RockParameters& rock, const LoadingParameters& loading,
-                                       const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr) {
+                                       const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr,
+                                       const Checkpointing* checkpoints = nullptr) {
   detail::validate(loading);
   RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
   const double area = std::numbers::pi * shape.radius() * shape.radius();
@@ -278,7 +377,7 @@ inline TestResult uniaxial_compression(std::span<const specimen::Sphere> spheres
     }
     return std::array<double, 2>{zz > 0.0 ? -uz / zz : 0.0, rr > 0.0 ? ur / rr : 0.0};
   };
-  TestResult result = detail::platen_test(sim, 2, 1.0 / area, loading, gauges, observe);
+  TestResult result = detail::platen_test(sim, 2, 1.0 / area, loading, gauges, observe, checkpoints);
   if (keep != nullptr) {
     keep->emplace(std::move(sim));
   }
@@ -291,12 +390,14 @@ inline TestResult uniaxial_compression(std::span<const specimen::Sphere> spheres
 /// does not stop at the first drop; rock_laboratory does.
 inline TestResult brazilian(std::span<const specimen::Sphere> spheres, const specimen::Cylinder& shape,
                             const RockParameters& rock, const LoadingParameters& loading,
-                            const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr) {
+                            const TestObserver& observe = {}, std::optional<RockSimulation>* keep = nullptr,
+                            const Checkpointing* checkpoints = nullptr) {
   detail::validate(loading);
   RockSimulation sim = make_rock_simulation(spheres, rock, loading.density_scale, loading.global_damping);
   const double per_newton = 2.0 / (std::numbers::pi * 2.0 * shape.radius() * shape.height());
   TestResult result =
-      detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return std::array<double, 2>{}; }, observe);
+      detail::platen_test(sim, 0, per_newton, loading, [](const RockSimulation&) { return std::array<double, 2>{}; }, observe,
+                          checkpoints);
   if (keep != nullptr) {
     keep->emplace(std::move(sim));
   }
