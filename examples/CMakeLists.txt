@@ -50,6 +50,9 @@ if(BRECCIA_BUILD_TESTS)
     set_tests_properties("example: settling_pile resumed equals straight: ${file}" PROPERTIES LABELS example
       FIXTURES_REQUIRED pile_resumed)
   endforeach()
+  add_test(NAME "example: an unknown option is answered with the nearest one" COMMAND rock_laboratory --tensil 5e6)
+  set_tests_properties("example: an unknown option is answered with the nearest one" PROPERTIES LABELS example
+    PASS_REGULAR_EXPRESSION "unknown option '--tensil'; did you mean '--tensile'\\?")
   add_test(NAME "example: pack_slab, 80 mm square" COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02
            --output ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test)
   set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example)

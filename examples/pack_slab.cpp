@@ -52,7 +52,8 @@ int main(int argc, char** argv) try {
     } else if (option == "--output") {
       output = text;
     } else {
-      throw InputError("pack_slab: unknown option '" + option + "' (see --help)");
+      breccia::examples::unknown_option("pack_slab", option,
+                                        {"--help", "--side", "--porosity", "--seed", "--hole", "--output"});
     }
   }
   if (hole > side / 2) {

@@ -268,7 +268,22 @@ Options parse(int argc, char** argv) {
     } else if (option == "--checkpoint-every") {
       o.checkpoint_every = number(option, value, 0.0, 1e6);
     } else {
-      throw InputError("rock_laboratory: unknown option '" + option + "' (see --help)");
+      ex::unknown_option("rock_laboratory", option, {"--help",           "--calibrate",
+                                                     "--probe",          "--contact-on-bonds",
+                                                     "--resume",         "--rock",
+                                                     "--bonds",          "--size",
+                                                     "--disc-size",      "--tests",
+                                                     "--lever",          "--probe-factor",
+                                                     "--sensitivity",    "--tolerance",
+                                                     "--output",         "--seed",
+                                                     "--specimens",      "--brazilian-specimens",
+                                                     "--jobs",           "--ratio-per-youngs",
+                                                     "--porosity",       "--ucs-porosity",
+                                                     "--density-scale",  "--bond-youngs",
+                                                     "--tensile",        "--shear",
+                                                     "--compressive",    "--bond-radius",
+                                                     "--contact-radius", "--timestep-fraction",
+                                                     "--speed",          "--checkpoint-every"});
     }
   }
   if (o.discs == 0) {

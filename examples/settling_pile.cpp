@@ -102,7 +102,9 @@ Options parse(int argc, char** argv) {
     } else if (option == "--checkpoint-every") {
       options.checkpoint_every = parse_number(option, value, 0, 1e6, false);
     } else {
-      throw InputError("settling_pile: unknown option '" + option + "' (see --help)");
+      ex::unknown_option("settling_pile", option,
+                         {"--help", "--resume", "--particles", "--output", "--seed", "--max-time", "--youngs-modulus",
+                          "--checkpoint-every"});
     }
   }
   return options;

@@ -15,3 +15,6 @@ function(breccia_add_fuzzer name)
 endfunction()
 
 breccia_add_fuzzer(fuzz_checkpoint)
+find_package(nlohmann_json 3 REQUIRED)  # Debian: nlohmann-json3-dev
+breccia_add_fuzzer(fuzz_input nlohmann_json::nlohmann_json)
+target_include_directories(fuzz_input PRIVATE ${PROJECT_SOURCE_DIR}/examples)

@@ -34,6 +34,13 @@ breccia_add_test(test_integrators)
 breccia_add_test(test_policies)
 breccia_add_test(test_output)
 breccia_add_test(test_checkpoint)
+if(BRECCIA_BUILD_EXAMPLES)
+  # The example programs' input files (examples/common, nlohmann-json).
+  find_package(nlohmann_json 3 REQUIRED)  # Debian: nlohmann-json3-dev
+  breccia_add_test(test_input)
+  target_include_directories(test_input PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  target_link_libraries(test_input PRIVATE nlohmann_json::nlohmann_json)
+endif()
 breccia_add_test(test_bond_kernel)
 breccia_add_test(test_bond_motion)
 breccia_add_test(test_bond_chain)

@@ -1,0 +1,146 @@
+#ifndef BRECCIA_EXAMPLES_FRACTURING_CASE_HPP
+#define BRECCIA_EXAMPLES_FRACTURING_CASE_HPP
+
+// A hydraulic-fracturing case (the study's sections 3.2.2, 4.1 and 4.2) as a JSON input file, every
+// physical value with its unit:
+//
+//   {
+//     "name": "verification",
+//     "rock": "table2",
+//     "slab": {"width": "300 mm", "height": "300 mm", "thickness": "10 mm", "porosity": 0.397,
+//              "radius_min": "0.5 mm", "radius_max": "2 mm", "seed": 1},
+//     "holes": [{"x": "0 mm", "y": "0 mm", "diameter": "25 mm"}],
+//     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa"},
+//     "fluid": {"density": "1000 kg/m^3", "viscosity": "1 mPa s", "bulk_modulus": "2.2 GPa", "cell": "6.6 mm"},
+//     "injection": {"velocity": "16 m/s"},
+//     "run": {"confinement_time": "5 ms", "max_time": "40 ms", "stop_at_edge": true}
+//   }
+//
+// "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); the others
+// are required. read_fracturing_case checks every field (type, unit, range), the geometry across
+// fields (radii, holes inside the slab and apart, cells at least as large as the largest radius), and
+// rejects unknown keys with the nearest valid name (examples/common/input.hpp).
+
+#include "common/input.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace breccia::examples {
+
+struct Hole {
+  double x = 0.0, y = 0.0;  ///< centre, m, from the slab's centre
+  double diameter = 0.0;    ///< m
+};
+
+struct FracturingCase {
+  std::string name;
+  std::string rock;  ///< table2, table4, calibrated_table2, calibrated_table4
+  double width = 0.3, height = 0.3, thickness = 0.01;  ///< m (x, y, z)
+  double porosity = 0.397;
+  double radius_min = 0.5e-3, radius_max = 2e-3;  ///< m
+  std::uint64_t seed = 1;
+  std::vector<Hole> holes;
+  double sigma_x = 0.0, sigma_y = 0.0;  ///< confining stresses, Pa (compression positive)
+  double fluid_density = 1000.0;        ///< kg/m^3
+  double fluid_viscosity = 1e-3;        ///< Pa s
+  double fluid_bulk_modulus = 2.2e9;    ///< Pa
+  double cell = 6.6e-3;                 ///< fluid cell size, m
+  double injection_velocity = 0.0;      ///< m/s at the hole wall
+  double confinement_time = 5e-3;       ///< s of confinement before the injection starts
+  double max_time = 40e-3;              ///< s, injection included
+  bool stop_at_edge = true;             ///< stop when a fracture reaches the slab's edge
+};
+
+[[nodiscard]] inline FracturingCase read_fracturing_case(const nlohmann::json& j, const std::string& source) {
+  FracturingCase c;
+  InputObject root(j, source);
+  c.name = root.text("name", 80);
+  c.rock = root.choice("rock", {"table2", "table4", "calibrated_table2", "calibrated_table4"});
+
+  InputObject slab = root.object("slab", false);
+  c.width = slab.quantity("width", length, above(0.0, 2.0), 0.3);
+  c.height = slab.quantity("height", length, above(0.0, 2.0), 0.3);
+  c.thickness = slab.quantity("thickness", length, above(0.0, 0.5), 0.01);
+  c.porosity = slab.number("porosity", between(0.35, 0.5), 0.397);
+  c.radius_min = slab.quantity("radius_min", length, above(0.0, 0.05), 0.5e-3);
+  c.radius_max = slab.quantity("radius_max", length, above(0.0, 0.05), 2e-3);
+  c.seed = static_cast<std::uint64_t>(slab.integer("seed", 0, 1'000'000'000'000LL, 1));
+  slab.finish();
+  if (!(c.radius_max >= c.radius_min)) {
+    slab.fail(slab.path() + ".radius_max", "= " + breccia::detail::format_number(c.radius_max * 1e3) +
+                                               " mm is below radius_min = " +
+                                               breccia::detail::format_number(c.radius_min * 1e3) + " mm");
+  }
+  if (c.thickness < 2.0 * c.radius_max) {
+    slab.fail(slab.path() + ".thickness", "= " + breccia::detail::format_number(c.thickness * 1e3) +
+                                              " mm is thinner than one particle of radius_max = " +
+                                              breccia::detail::format_number(c.radius_max * 1e3) + " mm");
+  }
+
+  std::vector<InputObject> holes = root.array("holes", 1, 8);
+  for (InputObject& h : holes) {
+    Hole hole;
+    hole.x = h.quantity("x", length, between(-1.0, 1.0));
+    hole.y = h.quantity("y", length, between(-1.0, 1.0));
+    hole.diameter = h.quantity("diameter", length, above(0.0, 1.0));
+    h.finish();
+    const double r = 0.5 * hole.diameter;
+    if (std::abs(hole.x) + r >= 0.5 * c.width || std::abs(hole.y) + r >= 0.5 * c.height) {
+      h.fail(h.path(), "(centre " + breccia::detail::format_number(hole.x * 1e3) + ", " +
+                           breccia::detail::format_number(hole.y * 1e3) + " mm, diameter " +
+                           breccia::detail::format_number(hole.diameter * 1e3) + " mm) does not lie inside the " +
+                           breccia::detail::format_number(c.width * 1e3) + " x " +
+                           breccia::detail::format_number(c.height * 1e3) + " mm slab");
+    }
+    for (std::size_t k = 0; k < c.holes.size(); ++k) {
+      const Hole& o = c.holes[k];
+      if (std::hypot(hole.x - o.x, hole.y - o.y) <= r + 0.5 * o.diameter) {
+        h.fail(h.path(), "overlaps hole " + std::to_string(k) + " (their walls must not touch)");
+      }
+    }
+    c.holes.push_back(hole);
+  }
+
+  InputObject confinement = root.object("confinement");
+  c.sigma_x = confinement.quantity("sigma_x", stress, between(0.0, 500e6));
+  c.sigma_y = confinement.quantity("sigma_y", stress, between(0.0, 500e6));
+  confinement.finish();
+
+  InputObject fluid = root.object("fluid", false);
+  c.fluid_density = fluid.quantity("density", density, above(0.0, 1e5), 1000.0);
+  c.fluid_viscosity = fluid.quantity("viscosity", viscosity, above(0.0, 1e3), 1e-3);
+  c.fluid_bulk_modulus = fluid.quantity("bulk_modulus", stress, above(0.0, 1e12), 2.2e9);
+  c.cell = fluid.quantity("cell", length, above(0.0, 0.5), 6.6e-3);
+  fluid.finish();
+  if (c.cell < c.radius_max) {
+    fluid.fail(fluid.path() + ".cell",
+               "= " + breccia::detail::format_number(c.cell * 1e3) +
+                   " mm is smaller than the largest particle radius " +
+                   breccia::detail::format_number(c.radius_max * 1e3) +
+                   " mm (the unresolved coupling needs cells at least as large)");
+  }
+
+  InputObject injection = root.object("injection");
+  c.injection_velocity = injection.quantity("velocity", speed, above(0.0, 1000.0));
+  injection.finish();
+
+  InputObject run = root.object("run", false);
+  c.confinement_time = run.quantity("confinement_time", duration, between(0.0, 10.0), 5e-3);
+  c.max_time = run.quantity("max_time", duration, above(0.0, 100.0), 40e-3);
+  c.stop_at_edge = run.flag("stop_at_edge", true);
+  run.finish();
+  if (c.max_time <= c.confinement_time) {
+    run.fail("run.max_time", "= " + breccia::detail::format_number(c.max_time * 1e3) +
+                                 " ms leaves no time to inject after confinement_time = " +
+                                 breccia::detail::format_number(c.confinement_time * 1e3) + " ms");
+  }
+  root.finish();
+  return c;
+}
+
+}  // namespace breccia::examples
+
+#endif  // BRECCIA_EXAMPLES_FRACTURING_CASE_HPP
