@@ -87,6 +87,7 @@ struct Options {
   bool resume = false;              // --resume
   // Bond parameters replacing the rock's (0: keep the table's).
   double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0, lambda_c = 0.0;
+  double strength_cv = -1.0;  // --strength-cv (< 0: keep the table's)
 };
 
 void usage() {
@@ -142,6 +143,9 @@ void usage() {
          "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n"
          "  --contact-radius L    contact radius multiplier lambda_c in [1, 2]: pairs closer than lambda_c (R_i + R_j)\n"
          "                        are bonded; default the table's (1.1)\n"
+         "  --strength-cv X       coefficient of variation of each bond's strengths, in [0, 0.9]: S = S_mean (1 + X n),\n"
+         "                        n one standard normal deviate per bond (truncated so that S >= 0); default the\n"
+         "                        table's (0: every bond as strong as the mean, as in the study)\n"
          "  --contact-on-bonds    let Hertz-Mindlin act on bonded pairs as well (EDEM's bonding adds bond loads to\n"
          "                        its base contact model; the EBPM and breccia's default keep one model per pair)\n"
          "  --timestep-fraction F time step as a fraction of the critical one, in [0.01, 1]; default 0.2\n"
@@ -259,6 +263,8 @@ Options parse(int argc, char** argv) {
       o.compressive = number(option, value, 1e6, 1e12);
     } else if (option == "--bond-radius") {
       o.lambda = number(option, value, 0.3, 2.0);
+    } else if (option == "--strength-cv") {
+      o.strength_cv = number(option, value, 0.0, 0.9);
     } else if (option == "--contact-radius") {
       o.lambda_c = number(option, value, 1.0, 2.0);
     } else if (option == "--timestep-fraction") {
@@ -268,22 +274,40 @@ Options parse(int argc, char** argv) {
     } else if (option == "--checkpoint-every") {
       o.checkpoint_every = number(option, value, 0.0, 1e6);
     } else {
-      ex::unknown_option("rock_laboratory", option, {"--help",           "--calibrate",
-                                                     "--probe",          "--contact-on-bonds",
-                                                     "--resume",         "--rock",
-                                                     "--bonds",          "--size",
-                                                     "--disc-size",      "--tests",
-                                                     "--lever",          "--probe-factor",
-                                                     "--sensitivity",    "--tolerance",
-                                                     "--output",         "--seed",
-                                                     "--specimens",      "--brazilian-specimens",
-                                                     "--jobs",           "--ratio-per-youngs",
-                                                     "--porosity",       "--ucs-porosity",
-                                                     "--density-scale",  "--bond-youngs",
-                                                     "--tensile",        "--shear",
-                                                     "--compressive",    "--bond-radius",
-                                                     "--contact-radius", "--timestep-fraction",
-                                                     "--speed",          "--checkpoint-every"});
+      ex::unknown_option("rock_laboratory", option,
+                         {"--help",
+                          "--calibrate",
+                          "--probe",
+                          "--contact-on-bonds",
+                          "--resume",
+                          "--rock",
+                          "--bonds",
+                          "--size",
+                          "--disc-size",
+                          "--tests",
+                          "--lever",
+                          "--probe-factor",
+                          "--sensitivity",
+                          "--tolerance",
+                          "--output",
+                          "--seed",
+                          "--specimens",
+                          "--brazilian-specimens",
+                          "--jobs",
+                          "--ratio-per-youngs",
+                          "--porosity",
+                          "--ucs-porosity",
+                          "--density-scale",
+                          "--bond-youngs",
+                          "--tensile",
+                          "--shear",
+                          "--compressive",
+                          "--bond-radius",
+                          "--contact-radius",
+                          "--strength-cv",
+                          "--timestep-fraction",
+                          "--speed",
+                          "--checkpoint-every"});
     }
   }
   if (o.discs == 0) {
@@ -306,7 +330,7 @@ json bond_json(const bond::TimoshenkoBeamParameters& b) {
   return {{"youngs_GPa", b.youngs_modulus / 1e9},          {"poisson", b.poisson_ratio},
           {"tensile_strength_MPa", b.tensile_strength / 1e6}, {"shear_strength_MPa", b.shear_strength / 1e6},
           {"compressive_strength_MPa", b.compressive_strength / 1e6}, {"radius_multiplier", b.radius_multiplier},
-          {"contact_radius_multiplier", b.contact_radius_multiplier}};
+          {"contact_radius_multiplier", b.contact_radius_multiplier}, {"strength_cv", b.tensile_cv}};
 }
 
 void write_frame(io::PvdSeries& series, const lab::RockSimulation& sim, double size) {
@@ -423,6 +447,9 @@ int main(int argc, char** argv) try {
   const auto started = std::chrono::steady_clock::now();
   lab::RockParameters rock = o.rock == "table2" ? (o.calibrated ? lab::calibrated_table2() : lab::study_table2())
                                                : (o.calibrated ? lab::calibrated_table4() : lab::study_table4());
+  if (o.strength_cv >= 0.0) {
+    rock.bond.tensile_cv = rock.bond.shear_cv = rock.bond.compressive_cv = o.strength_cv;
+  }
   for (auto [value, field] : {std::pair{o.bond_youngs, &rock.bond.youngs_modulus}, std::pair{o.tensile, &rock.bond.tensile_strength},
                               std::pair{o.shear, &rock.bond.shear_strength}, std::pair{o.compressive, &rock.bond.compressive_strength},
                               std::pair{o.lambda, &rock.bond.radius_multiplier},

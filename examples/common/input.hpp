@@ -72,7 +72,9 @@ struct Range {
     const auto bound = [&](double b) {
       return std::isinf(b) ? std::string(b < 0 ? "-inf" : "inf") : breccia::detail::format_number(b / scale) + (unit.empty() ? "" : " " + unit);
     };
-    return (lo_open ? "(" : "[") + bound(lo) + ", " + bound(hi) + (hi_open ? ")" : "]");
+    std::string out(lo_open ? "(" : "[");  // appended piece by piece: GCC 12 warns (-Wrestrict) on the + chain
+    out.append(bound(lo)).append(", ").append(bound(hi)).append(hi_open ? ")" : "]");
+    return out;
   }
 };
 /// (lo, hi]: above lo, up to hi.
