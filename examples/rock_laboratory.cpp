@@ -549,7 +549,11 @@ int main(int argc, char** argv) try {
                            lp.stop_fraction, lp.max_strain, lp.sample_every}}}
                         .dump();
       c.save_program = [&frames](archive::Writer& w) { w(std::as_const(frames)); };
-      c.load_program = [&frames](archive::Reader& rd) { rd(frames); };
+      c.load_program = [&frames](archive::Reader& rd) {
+        Frames read = frames;  // whole or not at all
+        rd(read);
+        frames = std::move(read);
+      };
       c.notice = [](const std::string& m) { std::printf("    %s\n", m.c_str()); };
       return c;
     };

@@ -261,7 +261,7 @@ int main(int argc, char** argv) try {
   std::size_t csv_rows = 0;
   const auto program_state = [&](auto& archive, auto& self) {
     archive(self.options, self.series, self.csv_rows, self.start, self.times, self.kinetic, self.panels,
-            self.next_frame, self.falling_picture);
+            self.next_frame, self.falling_picture, self.ratio, self.released);
   };
   struct State {
     Options& options;
@@ -273,9 +273,11 @@ int main(int argc, char** argv) try {
     std::vector<ex::Image>& panels;
     double& next_frame;
     bool& falling_picture;
+    double& ratio;
+    double& released;
   };
   Options saved = options;
-  State state{saved, series, csv_rows, start, times, kinetic, panels, next_frame, falling_picture};
+  State state{saved, series, csv_rows, start, times, kinetic, panels, next_frame, falling_picture, ratio, released};
   const std::filesystem::path checkpoint_path = options.output / "checkpoint.brck";
   std::optional<io::TimeSeries> csv;  // energies and the five walls' forces
   if (options.resume) {

@@ -208,6 +208,7 @@ TEST_CASE("every truncation and every changed byte of a small checkpoint is eith
     CHECK_THROWS_AS(target.restore(good.substr(0, cut), "cut.ckpt"), CheckpointError);
   }
   // Every byte of the payload changed, the checksum made to fit, so that the reader's own checks meet it.
+  std::size_t stepped = 0, unchanged = 0;
   for (std::size_t k = start; k < good.size(); ++k) {
     std::string bad = good;
     bad[k] = static_cast<char>(bad[k] ^ 0xA5);
@@ -217,12 +218,22 @@ TEST_CASE("every truncation and every changed byte of a small checkpoint is eith
       ++read;
     } catch (const CheckpointError&) {
       ++refused;
+      unchanged += target.checkpoint() == good ? 1 : 0;  // a refusal changes nothing
+      continue;
+    }
+    try {  // an accepted state must step without fault; it may be refused as unphysical or unstable
+      target.run(3);
+      ++stepped;
+    } catch (const InputError&) {
+    } catch (const InstabilityError&) {
     }
   }
-  std::printf("checkpoint of %zu bytes: every truncation refused; of %zu changed payload bytes %zu refused, %zu read\n",
-              good.size(), good.size() - start, refused, read);
-  CHECK(refused + read == good.size() - start);
+  std::printf("checkpoint of %zu bytes: every truncation refused; of %zu changed payload bytes %zu refused, %zu read "
+              "(%zu of them stepped on)\n",
+              good.size(), good.size() - start, refused, read, stepped);
   CHECK(refused > 0);
+  CHECK(unchanged == refused);
+  CHECK(stepped > 0);
 }
 
 namespace {

@@ -9,7 +9,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -65,10 +66,12 @@ class Image {
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.width_, s.height_, s.pixels_);
-    if (s.width_ < 0 || s.height_ < 0 ||
-        s.pixels_.size() != static_cast<std::size_t>(s.width_) * static_cast<std::size_t>(s.height_)) {
-      throw std::runtime_error("breccia: a picture in a checkpoint has " + std::to_string(s.pixels_.size()) +
-                               " pixels for " + std::to_string(s.width_) + " x " + std::to_string(s.height_));
+    if constexpr (!std::is_const_v<Self>) {  // reading: a damaged size is the checkpoint's error
+      if (s.width_ < 0 || s.height_ < 0 ||
+          s.pixels_.size() != static_cast<std::size_t>(s.width_) * static_cast<std::size_t>(s.height_)) {
+        a.fail("holds a picture of " + std::to_string(s.pixels_.size()) + " pixels for " + std::to_string(s.width_) +
+               " x " + std::to_string(s.height_));
+      }
     }
   }
   [[nodiscard]] int height() const noexcept { return height_; }

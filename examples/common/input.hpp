@@ -30,6 +30,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -126,6 +127,8 @@ class InputObject {
     double number = 0.0;
     try {
       number = std::stod(text, &used);
+    } catch (const std::out_of_range&) {
+      fail(where, "= \"" + text + "\" is a number beyond the range of double precision");
     } catch (const std::exception&) {
       fail(where, "= \"" + text + "\" does not start with a number (expected \"<number> <unit>\", the unit one of " +
                       d.unit_list() + ")");
@@ -180,6 +183,10 @@ class InputObject {
     }
     if (!v->is_number_integer()) {
       fail(path_of(key), "= " + describe(*v) + " must be a whole number");
+    }
+    if (v->is_number_unsigned() && v->get<unsigned long long>() > static_cast<unsigned long long>(hi)) {
+      fail(path_of(key), "= " + v->dump() + " is outside the allowed range [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "]");
     }
     const long long value = v->get<long long>();
     if (value < lo || value > hi) {

@@ -285,13 +285,19 @@ class Reader {
     return out;
   }
 
-  /// Bytes one element takes at least (a lower bound, for the check before a vector is allocated).
+  /// Bytes one element takes at least in the archive, for the check before a vector is allocated:
+  /// a default element's (its containers empty, so any other takes as many or more).
   template <class E>
-  static constexpr std::size_t minimum_bytes() {
+  static std::size_t minimum_bytes() {
     if constexpr (Number<E>) {
       return std::same_as<E, bool> ? 1 : sizeof(E);
     } else {
-      return 1;
+      static const std::size_t bytes = [] {
+        Writer w;
+        w(E{});
+        return std::max<std::size_t>(1, w.bytes().size());
+      }();
+      return bytes;
     }
   }
 
@@ -301,8 +307,8 @@ class Reader {
     get(n);
     const std::size_t end = in_section_ ? section_end_ : data_.size();
     if (n > (end - at_) / element_bytes) {
-      fail("is damaged: section '" + section_ + "' gives a length of " + std::to_string(n) +
-           ", more than the file holds");
+      fail("is damaged: " + (in_section_ ? "section '" + section_ + "'" : std::string("its header")) +
+           " gives a length of " + std::to_string(n) + ", more than the file holds");
     }
     return static_cast<std::size_t>(n);
   }

@@ -203,6 +203,9 @@ class ParticleStore {
     return index_of;
   }
 
+  /// The id the next particle added will get (ids are 0, 1, 2 ... in the order particles are added).
+  [[nodiscard]] ParticleId next_id() const noexcept { return next_id_; }
+
   /// Incremented by every change of particle count, radius, mass or order.
   [[nodiscard]] std::uint64_t structure_version() const noexcept { return structure_version_; }
   /// Incremented by changes of particle count, radius, mass or inertia (not by reordering).

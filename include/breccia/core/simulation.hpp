@@ -504,9 +504,14 @@ class Simulation {
       while (k < materials.size() && k < own.size() && materials[k] == own[k]) {
         ++k;
       }
+      // n materials give n entries and n (n + 1) / 2 pairs.
+      const auto count = [](std::size_t entries) {
+        return static_cast<std::size_t>(std::lround((std::sqrt(9.0 + 8.0 * static_cast<double>(entries)) - 3.0) / 2.0));
+      };
       r.fail("was written with other materials: " +
              (materials.size() != own.size()
-                  ? std::to_string(materials.size()) + " entries in its table against " + std::to_string(own.size()) + " here"
+                  ? std::to_string(count(materials.size())) + " materials against " + std::to_string(materials_.size()) +
+                        " here"
                   : k < materials_.size() ? "material " + std::to_string(k) + " ('" + materials_[static_cast<MaterialIndex>(k)].name +
                                                 "') differs"
                                           : "the coefficients of a pair of materials differ"));
@@ -558,7 +563,7 @@ class Simulation {
       r.fail("has bytes after its last section");
     }
     check_restored(r, particles, walls, wall_contacts, wall_reference, bonds, loads, load_index, neighbors, pair_state,
-                   excluded);
+                   excluded, structure_dirty);
     particles_ = std::move(particles);
     walls_ = std::move(walls);
     wall_contacts_ = std::move(wall_contacts);
@@ -1408,7 +1413,7 @@ class Simulation {
                       const std::vector<BondRecord>& bonds, const std::vector<PointLoad>& loads,
                       const std::vector<std::uint32_t>& load_index, const VerletList& neighbors,
                       const std::vector<typename Contact::state_type>& pair_state,
-                      const std::vector<std::uint8_t>& excluded) const {
+                      const std::vector<std::uint8_t>& excluded, bool structure_dirty) const {
     const std::size_t n = particles.size();
     const auto bad = [&](const std::string& what) { r.fail("is inconsistent: " + what); };
     const std::size_t sizes[] = {particles.position().size(), particles.velocity().size(), particles.angular_velocity().size(),
@@ -1428,17 +1433,31 @@ class Simulation {
         bad("particle " + std::to_string(particles.id()[a]) + " has material index " +
             std::to_string(particles.material()[a]) + ", outside [0, " + std::to_string(materials_.size()) + ")");
       }
+      if (!(particles.radius()[a] > 0.0 && particles.mass()[a] > 0.0 && particles.inertia()[a] > 0.0) ||
+          !std::isfinite(particles.radius()[a] + particles.mass()[a] + particles.inertia()[a])) {
+        bad("particle " + std::to_string(particles.id()[a]) + " has radius " +
+            detail::format_number(particles.radius()[a]) + " m, mass " + detail::format_number(particles.mass()[a]) +
+            " kg and moment of inertia " + detail::format_number(particles.inertia()[a]) +
+            " kg m^2; each must be finite and > 0");
+      }
       if (static_cast<unsigned>(particles.motion()[a]) > static_cast<unsigned>(Motion::pinned)) {
         bad("particle " + std::to_string(particles.id()[a]) + " has an unknown motion code");
       }
     }
-    // The ids, sorted (not a table by id: a damaged id must not make a huge allocation).
+    // Particles are never removed, so the ids are 0 ... n - 1, each once, and the next is n (checked
+    // without a table by id: a damaged id must not make a huge allocation).
     std::vector<ParticleId> ids(particles.id().begin(), particles.id().end());
     std::sort(ids.begin(), ids.end());
-    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) {
-      bad("two particles have the id " + std::to_string(*std::adjacent_find(ids.begin(), ids.end())));
+    for (std::size_t k = 0; k < n; ++k) {
+      if (ids[k] != k) {
+        bad(k > 0 && ids[k] == ids[k - 1] ? "two particles have the id " + std::to_string(ids[k])
+                                          : "the particle ids are not 0 ... " + std::to_string(n - 1));
+      }
     }
-    const auto known = [&](ParticleId id) { return std::binary_search(ids.begin(), ids.end(), id); };
+    if (particles.next_id() != n) {
+      bad("the next particle id is " + std::to_string(particles.next_id()) + ", not " + std::to_string(n));
+    }
+    const auto known = [&](ParticleId id) { return id < n; };
     for (const PlaneWall& wall : walls) {
       if (wall.material() >= materials_.size()) {
         bad("a wall has material index " + std::to_string(wall.material()));
@@ -1447,8 +1466,12 @@ class Simulation {
         bad("a wall has an unknown mode");
       }
     }
-    if (wall_contacts.size() != walls.size() || wall_reference.size() > walls.size()) {
+    if (wall_contacts.size() != walls.size()) {
       bad(std::to_string(walls.size()) + " walls but contact lists for " + std::to_string(wall_contacts.size()));
+    }
+    if (wall_reference.size() != walls.size() && !structure_dirty) {  // a wall added since the last build sets the flag
+      bad(std::to_string(walls.size()) + " walls but reference points for " + std::to_string(wall_reference.size()) +
+          ", and no rebuild due");
     }
     for (const auto& list : wall_contacts) {
       for (const WallContact& c : list) {
@@ -1458,9 +1481,16 @@ class Simulation {
       }
     }
     for (const BondRecord& b : bonds) {
-      if (!known(b.id_i) || !known(b.id_j) || b.i >= n || b.j >= n || b.id_i >= b.id_j) {
-        bad("a bond names particles " + std::to_string(b.id_i) + " and " + std::to_string(b.id_j) +
-            " that are not in its particle list");
+      const std::string which = "a bond between particles " + std::to_string(b.id_i) + " and " + std::to_string(b.id_j);
+      if (!known(b.id_i) || !known(b.id_j)) {
+        bad(which + " names a particle that is not there");
+      }
+      if (b.id_i >= b.id_j) {
+        bad(which + " does not list the lower id first");
+      }
+      if (b.i >= n || b.j >= n || particles.id()[b.i] != b.id_i || particles.id()[b.j] != b.id_j) {
+        bad(which + " has storage indices " + std::to_string(b.i) + " and " + std::to_string(b.j) +
+            " that do not hold them");
       }
     }
     if (load_index.size() != loads.size()) {
@@ -1473,7 +1503,7 @@ class Simulation {
     }
     const auto pairs = neighbors.pairs();
     if (neighbors.keys().size() != pairs.size() || pair_state.size() != pairs.size() ||
-        (Bond::enabled && !excluded.empty() && excluded.size() != pairs.size())) {
+        (Bond::enabled && excluded.size() != pairs.size())) {
       bad("the neighbour list has " + std::to_string(pairs.size()) + " pairs, " + std::to_string(pair_state.size()) +
           " contact histories and " + std::to_string(excluded.size()) + " bond flags");
     }

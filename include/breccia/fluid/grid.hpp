@@ -372,7 +372,7 @@ class Grid {
   template <class Archive>
   void check_restored(Archive& a) const {
     const std::size_t cells = cell_count();
-    const std::size_t sizes[] = {fluid_fraction_.size(), old_fraction_.size(), solid_volume_.size(), drag_.size(),
+    const std::size_t sizes[] = {pressure_.size(), fluid_fraction_.size(), old_fraction_.size(), solid_volume_.size(), drag_.size(),
                                  inlet_share_.size(), solid_velocity_.size(), velocity_.size(), gradient_.size(),
                                  exchange_.size(), fixed_.size()};
     for (const std::size_t size : sizes) {
@@ -456,8 +456,10 @@ class Grid {
         const auto axis = static_cast<std::size_t>(a);
         const double rel = (x[p][a] - p_.lower[a]) / h_[a];
         const auto last = static_cast<long>(n_[a]) - 1;
-        const long lo = std::clamp(static_cast<long>(std::floor(rel - r / h_[a])), 0L, last);
-        const long hi = std::clamp(static_cast<long>(std::floor(rel + r / h_[a])), 0L, last);
+        // Clamped as doubles: a huge radius must give the span error below, not overflow a long.
+        const double top = static_cast<double>(last);
+        const long lo = static_cast<long>(std::clamp(std::floor(rel - r / h_[a]), 0.0, top));
+        const long hi = static_cast<long>(std::clamp(std::floor(rel + r / h_[a]), 0.0, top));
         if (hi - lo + 1 > max_span) {
           throw InputError("breccia: fluid::Grid: particle " + std::to_string(id[p]) + " of radius " +
                            detail::format_number(r) + " m spans more than " + std::to_string(max_span) +

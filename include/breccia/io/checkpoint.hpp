@@ -58,10 +58,12 @@ void save_checkpoint(const Sim& sim, const std::filesystem::path& path) {
   return bytes;
 }
 
-/// Replaces sim's state by the checkpoint in path, then lets program(archive::Reader&) read what it
+/// Replaces sim's state by the checkpoint in path, and lets program(archive::Reader&) read what it
 /// wrote. Throws CheckpointError when the file is missing, truncated, damaged, of another format
-/// version, or from another kind of simulation; sim is then unchanged (unless only the program's part
-/// fails to read: the simulation is restored first).
+/// version, or from another kind of simulation; sim is then unchanged. (The simulation is restored
+/// into a copy, which replaces sim only when the whole file has been read. The program's callback
+/// runs before the file's last checks: one whose variables must stay as they were on a failure
+/// reads into copies of them.)
 template <class Sim, class Program>
 void load_checkpoint(Sim& sim, const std::filesystem::path& path, Program&& program) {
   const std::string file = read_checkpoint_file(path);
@@ -73,13 +75,15 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path, Program&& prog
   r.begin_section("SIMU");
   r(simulation);
   r.end_section();
-  sim.restore(simulation, path.string());
+  Sim restored = sim;
+  restored.restore(simulation, path.string());
   r.begin_section("PROG");
   program(r);
   r.end_section();
   if (!r.at_end()) {
     r.fail("has bytes after its last section");
   }
+  sim = std::move(restored);
 }
 
 template <class Sim>

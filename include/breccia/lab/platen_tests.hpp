@@ -214,6 +214,7 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
         checkpoints->notice(m);
       }
     };
+    bool program_read = false;
     try {
       // Read into copies first: a checkpoint of another test must leave this one as it was.
       RockSimulation restored = sim;
@@ -229,6 +230,7 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
         if (same) {
           loop_state(reader, r, pk, pb, done);
           if (checkpoints->load_program) {
+            program_read = true;
             checkpoints->load_program(reader);
           }
         } else {
@@ -249,6 +251,9 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
         say(checkpoints->path.string() + " was written for another test; this one starts afresh");
       }
     } catch (const CheckpointError& e) {
+      if (program_read) {
+        throw;  // the caller's own state may be half read: going on from it would be wrong
+      }
       say(std::string(e.what()) + "; the test starts afresh");
     }
   }
