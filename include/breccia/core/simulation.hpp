@@ -456,30 +456,7 @@ class Simulation {
     w.begin_section("CONF");
     w(configuration());
     w.end_section();
-    w.begin_section("PART");
-    w(particles_);
-    w.end_section();
-    w.begin_section("WALL");
-    w(walls_, wall_contacts_, wall_reference_);
-    w.end_section();
-    w.begin_section("BOND");
-    w(bonds_, breaks_);
-    w.end_section();
-    w.begin_section("LOAD");
-    w(loads_, load_index_);
-    w.end_section();
-    w.begin_section("PAIR");
-    w(neighbors_, skin_set_, pair_state_, excluded_);
-    w.end_section();
-    w.begin_section("FLUI");
-    if constexpr (Fluid::enabled) {
-      w(fluid_);
-    }
-    w.end_section();
-    w.begin_section("CLCK");
-    w(gravity_, dt_, time_, step_, expected_impact_speed_, checked_version_, built_version_, structure_dirty_,
-      forces_current_, forces_shape_, contact_count_);
-    w.end_section();
+    state_sections(w, *this);
     return w.file(type_tag());
   }
 
@@ -517,77 +494,36 @@ class Simulation {
                                           : "the coefficients of a pair of materials differ"));
     }
     // Read into copies: nothing changes unless all of it was read and agrees.
-    ParticleStore particles;
-    std::vector<PlaneWall> walls;
-    std::vector<std::vector<WallContact>> wall_contacts;
-    std::vector<Vec3> wall_reference;
-    std::vector<BondRecord> bonds;
-    std::vector<BondBreak> breaks;
-    std::vector<PointLoad> loads;
-    std::vector<std::uint32_t> load_index;
-    VerletList neighbors;
-    bool skin_set = false;
-    std::vector<typename Contact::state_type> pair_state;
-    std::vector<std::uint8_t> excluded;
-    Fluid fluid = fluid_;
-    Vec3 gravity;
-    double dt = 0.0, time = 0.0, expected_impact_speed = 0.0;
-    std::uint64_t step = 0, checked_version = 0, built_version = 0, forces_shape = 0;
-    bool structure_dirty = false, forces_current = false;
-    std::size_t contact_count = 0;
-    r.begin_section("PART");
-    r(particles);
-    r.end_section();
-    r.begin_section("WALL");
-    r(walls, wall_contacts, wall_reference);
-    r.end_section();
-    r.begin_section("BOND");
-    r(bonds, breaks);
-    r.end_section();
-    r.begin_section("LOAD");
-    r(loads, load_index);
-    r.end_section();
-    r.begin_section("PAIR");
-    r(neighbors, skin_set, pair_state, excluded);
-    r.end_section();
-    r.begin_section("FLUI");
-    if constexpr (Fluid::enabled) {
-      r(fluid);
-    }
-    r.end_section();
-    r.begin_section("CLCK");
-    r(gravity, dt, time, step, expected_impact_speed, checked_version, built_version, structure_dirty, forces_current,
-      forces_shape, contact_count);
-    r.end_section();
+    Snapshot in(fluid_);
+    state_sections(r, in);
     if (!r.at_end()) {
       r.fail("has bytes after its last section");
     }
-    check_restored(r, particles, walls, wall_contacts, wall_reference, bonds, loads, load_index, neighbors, pair_state,
-                   excluded, structure_dirty);
-    particles_ = std::move(particles);
-    walls_ = std::move(walls);
-    wall_contacts_ = std::move(wall_contacts);
-    wall_reference_ = std::move(wall_reference);
-    bonds_ = std::move(bonds);
-    breaks_ = std::move(breaks);
-    loads_ = std::move(loads);
-    load_index_ = std::move(load_index);
-    neighbors_ = std::move(neighbors);
-    skin_set_ = skin_set;
-    pair_state_ = std::move(pair_state);
-    excluded_ = std::move(excluded);
-    fluid_ = std::move(fluid);
-    gravity_ = gravity;
-    dt_ = dt;
-    time_ = time;
-    step_ = step;
-    expected_impact_speed_ = expected_impact_speed;
-    checked_version_ = checked_version;
-    built_version_ = built_version;
-    structure_dirty_ = structure_dirty;
-    forces_current_ = forces_current;
-    forces_shape_ = forces_shape;
-    contact_count_ = contact_count;
+    check_restored(r, in);
+    particles_ = std::move(in.particles_);
+    walls_ = std::move(in.walls_);
+    wall_contacts_ = std::move(in.wall_contacts_);
+    wall_reference_ = std::move(in.wall_reference_);
+    bonds_ = std::move(in.bonds_);
+    breaks_ = std::move(in.breaks_);
+    loads_ = std::move(in.loads_);
+    load_index_ = std::move(in.load_index_);
+    neighbors_ = std::move(in.neighbors_);
+    skin_set_ = in.skin_set_;
+    pair_state_ = std::move(in.pair_state_);
+    excluded_ = std::move(in.excluded_);
+    fluid_ = std::move(in.fluid_);
+    gravity_ = in.gravity_;
+    dt_ = in.dt_;
+    time_ = in.time_;
+    step_ = in.step_;
+    expected_impact_speed_ = in.expected_impact_speed_;
+    checked_version_ = in.checked_version_;
+    built_version_ = in.built_version_;
+    structure_dirty_ = in.structure_dirty_;
+    forces_current_ = in.forces_current_;
+    forces_shape_ = in.forces_shape_;
+    contact_count_ = in.contact_count_;
     bond_sums_ = BondSums{};  // rebuilt from the bonds at the next bond loop
     bond_sums_.bonds = ~std::size_t{0};
   }
@@ -1377,6 +1313,59 @@ class Simulation {
     sums.bonds = bonds_.size();
   }
 
+  /// What a checkpoint holds besides the configuration, read into here before it replaces the
+  /// simulation's own (same names as the members, so that state_sections serves both).
+  struct Snapshot {
+    explicit Snapshot(const Fluid& fluid) : fluid_(fluid) {}  // the fluid model's parameters stay the program's
+    ParticleStore particles_;
+    std::vector<PlaneWall> walls_;
+    std::vector<std::vector<WallContact>> wall_contacts_;
+    std::vector<Vec3> wall_reference_;
+    std::vector<BondRecord> bonds_;
+    std::vector<BondBreak> breaks_;
+    std::vector<PointLoad> loads_;
+    std::vector<std::uint32_t> load_index_;
+    VerletList neighbors_;
+    bool skin_set_ = false;
+    std::vector<typename Contact::state_type> pair_state_;
+    std::vector<std::uint8_t> excluded_;
+    Fluid fluid_;
+    Vec3 gravity_ = Vec3::Zero();
+    double dt_ = 0.0;
+    double time_ = 0.0;
+    std::uint64_t step_ = 0;
+    double expected_impact_speed_ = 0.0;
+    std::uint64_t checked_version_ = 0;
+    std::uint64_t built_version_ = 0;
+    bool structure_dirty_ = false;
+    bool forces_current_ = false;
+    std::uint64_t forces_shape_ = 0;
+    std::size_t contact_count_ = 0;
+  };
+
+  /// The sections of a checkpoint after its configuration, in order: written from the simulation
+  /// (Self = const Simulation) or read into a Snapshot.
+  template <class Archive, class Self>
+  static void state_sections(Archive& a, Self& s) {
+    const auto section = [&a](const char* tag, auto&&... parts) {
+      a.begin_section(tag);
+      a(parts...);
+      a.end_section();
+    };
+    section("PART", s.particles_);
+    section("WALL", s.walls_, s.wall_contacts_, s.wall_reference_);
+    section("BOND", s.bonds_, s.breaks_);
+    section("LOAD", s.loads_, s.load_index_);
+    section("PAIR", s.neighbors_, s.skin_set_, s.pair_state_, s.excluded_);
+    if constexpr (Fluid::enabled) {
+      section("FLUI", s.fluid_);
+    } else {
+      section("FLUI");
+    }
+    section("CLCK", s.gravity_, s.dt_, s.time_, s.step_, s.expected_impact_speed_, s.checked_version_, s.built_version_,
+            s.structure_dirty_, s.forces_current_, s.forces_shape_, s.contact_count_);
+  }
+
   /// The type a checkpoint was written by (the C++ type's name where RTTI is on).
   [[nodiscard]] static std::string type_tag() {
 #if defined(__cpp_rtti) || defined(__GXX_RTTI)
@@ -1408,12 +1397,18 @@ class Simulation {
   }
 
   /// Every index a later step follows must lie in range, and every per-pair array must match the list.
-  void check_restored(const archive::Reader& r, const ParticleStore& particles, const std::vector<PlaneWall>& walls,
-                      const std::vector<std::vector<WallContact>>& wall_contacts, const std::vector<Vec3>& wall_reference,
-                      const std::vector<BondRecord>& bonds, const std::vector<PointLoad>& loads,
-                      const std::vector<std::uint32_t>& load_index, const VerletList& neighbors,
-                      const std::vector<typename Contact::state_type>& pair_state,
-                      const std::vector<std::uint8_t>& excluded, bool structure_dirty) const {
+  void check_restored(const archive::Reader& r, const Snapshot& in) const {
+    const ParticleStore& particles = in.particles_;
+    const std::vector<PlaneWall>& walls = in.walls_;
+    const std::vector<std::vector<WallContact>>& wall_contacts = in.wall_contacts_;
+    const std::vector<Vec3>& wall_reference = in.wall_reference_;
+    const std::vector<BondRecord>& bonds = in.bonds_;
+    const std::vector<PointLoad>& loads = in.loads_;
+    const std::vector<std::uint32_t>& load_index = in.load_index_;
+    const VerletList& neighbors = in.neighbors_;
+    const std::vector<typename Contact::state_type>& pair_state = in.pair_state_;
+    const std::vector<std::uint8_t>& excluded = in.excluded_;
+    const bool structure_dirty = in.structure_dirty_;
     const std::size_t n = particles.size();
     const auto bad = [&](const std::string& what) { r.fail("is inconsistent: " + what); };
     const std::size_t sizes[] = {particles.position().size(), particles.velocity().size(), particles.angular_velocity().size(),
