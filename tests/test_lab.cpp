@@ -198,5 +198,5 @@ TEST_CASE("a UCS test stopped after a checkpoint and resumed ends as the uninter
   CHECK(samples == all_samples);  // as the checkpoint left it: no sample was taken again
   c.signature = "another test";
   (void)uniaxial_compression(pk.spheres, shape, rock, loading, {}, nullptr, &c);
-  CHECK(notices.back().find("was written for another test; this one starts afresh") != std::string::npos);
+  CHECK(notices.back().find("was written for another test; the test starts afresh") != std::string::npos);
 }

@@ -216,40 +216,32 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
     };
     bool program_read = false;
     try {
-      // Read into copies first: a checkpoint of another test must leave this one as it was.
-      RockSimulation restored = sim;
+      // load_checkpoint replaces sim only when all of the file was read; a checkpoint of another test
+      // is refused from inside, so that it never does.
       TestResult r;
       double pk = 0.0;
       std::size_t pb = 0;
       bool done = false;
-      bool same = false;
-      io::load_checkpoint(restored, checkpoints->path, [&](archive::Reader& reader) {
+      io::load_checkpoint(sim, checkpoints->path, [&](archive::Reader& reader) {
         std::string signature;
         reader(signature);
-        same = signature == checkpoints->signature;
-        if (same) {
-          loop_state(reader, r, pk, pb, done);
-          if (checkpoints->load_program) {
-            program_read = true;
-            checkpoints->load_program(reader);
-          }
-        } else {
-          reader.skip_section();
+        if (signature != checkpoints->signature) {
+          reader.fail("was written for another test");
+        }
+        loop_state(reader, r, pk, pb, done);
+        if (checkpoints->load_program) {
+          program_read = true;
+          checkpoints->load_program(reader);
         }
       });
-      if (same) {
-        sim = std::move(restored);
-        result = std::move(r);
-        peak = pk;
-        peak_breaks = pb;
-        finished = done;
-        started -= std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-            std::chrono::duration<double>(result.seconds));  // wall time accumulates over the sessions
-        say("resumed " + checkpoints->path.string() + (finished ? " (finished)" : "") + " at step " +
-            std::to_string(sim.step_count()));
-      } else {
-        say(checkpoints->path.string() + " was written for another test; this one starts afresh");
-      }
+      result = std::move(r);
+      peak = pk;
+      peak_breaks = pb;
+      finished = done;
+      started -= std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(result.seconds));  // wall time accumulates over the sessions
+      say("resumed " + checkpoints->path.string() + (finished ? " (finished)" : "") + " at step " +
+          std::to_string(sim.step_count()));
     } catch (const CheckpointError& e) {
       if (program_read) {
         throw;  // the caller's own state may be half read: going on from it would be wrong
