@@ -94,27 +94,6 @@ TEST_CASE("calibration without compression breaks probes the compressive strengt
   check_solution(r, targets, rock);
 }
 
-TEST_CASE("calibration where a weaker compressive strength raises UCS / T") {
-  // The disc breaks more bonds in compression than the cylinder (crushing at flat plates): T leans on
-  // S_c (exponent 0.4) more than UCS does (0.1), so UCS / T grows as (S_c / S_t)^-0.3 and the answer
-  // lies at S_c / S_t = 0.39, more than a factor e^2 below the start's 4.74. A lever held to the
-  // prior's sign (a weaker second strength lowering the ratio) would walk away from it.
-  PowerLawRock rock;
-  rock.a = 0.6;
-  rock.b = 0.9;
-  rock.compression_fraction_t = 0.4;
-  rock.compression_fraction_u = 0.1;
-  const CalibrationTargets targets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
-  CalibrationOptions options;
-  options.tolerance = 0.01;
-  options.ratio = RatioStrength::compressive;
-  const CalibrationResult r = calibrate(rock, start_bond(), targets, options);
-  std::printf("synthetic rock, a weaker S_c raises UCS / T:\n");
-  REQUIRE(r.runs.size() >= 2);
-  CHECK(r.runs[1].bond.compressive_strength / r.runs[1].bond.tensile_strength < 320.0 / 67.5);
-  check_solution(r, targets, rock);
-}
-
 TEST_CASE("calibration with the shear strength as the ratio's lever") {
   PowerLawRock rock;
   rock.shear = true;

@@ -19,8 +19,7 @@
 ///     when the two tests have alike fractions (so they say nothing about the ratio), measured by one
 ///     extra run with rho lowered; or given (CalibrationOptions::lever_sensitivity) when earlier runs
 ///     have measured it.
-/// Each later run corrects the Jacobian by Broyden's rank-one update, the lever's effect on UCS / T kept
-/// on the side the first Jacobian found (and at least 0.05 from zero); a step changes no logarithm by
+/// Each later run corrects the Jacobian by Broyden's rank-one update; a step changes no logarithm by
 /// more than max_log_step. The ratio's dependence on E_b (ratio_per_bond_youngs) may be given as well.
 /// When UCS / T is already within reach of the tolerance (both errors can be
 /// brought inside it by S_t alone, see ratio_band), the step holds the lever and moves only E_b and S_t,
@@ -276,17 +275,14 @@ template <class Measure>
     u = probe;
     y = y_probe;
   }
-  // The sign of the lever's effect on UCS / T, from the first Jacobian: the failure modes, a probe or
-  // the given sensitivity. Where they say too little (|entry| < 0.05) the prior holds: a weaker second
-  // strength lowers UCS more than T, and a thicker bond raises the ratio. The prior is not always
-  // right: where the disc breaks more bonds in compression than the cylinder does (crushing at the
-  // Brazilian test's flat plates, README), a weaker S_c lowers T more and UCS / T rises.
-  const double lever_sign = jacobian(2, 2) <= -0.05 ? -1.0 : 1.0;
   while (!result.converged && result.runs.size() < options.max_runs) {
-    // Keep the entry at least 0.05 from zero on that side, so that Broyden updates from scattered
-    // peaks do not turn the lever round, and a lever the runs have not yet seen respond still moves
-    // (by at most max_log_step per run).
-    jacobian(2, 2) = lever_sign * std::max(lever_sign * jacobian(2, 2), 0.05);
+    // A weaker second strength lowers UCS more than T, and a thicker bond raises it more: keep that
+    // entry positive, so that a lever the runs have not yet seen respond still moves (by at most
+    // max_log_step per run). This holds even where the failure modes at the peaks say otherwise: at
+    // lambda_c 1.571 the disc broke twice the cylinder's share of bonds in compression (10 % against
+    // 4.6 %), yet halving S_c / S_t took UCS / T from 8.29 to 6.20, as the cylinder then failed in
+    // compression (README).
+    jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
     Vec step;
     const double ratio_gap = goal[2] - y[2];  // ln(target UCS/T / measured UCS/T)
     if (std::abs(ratio_gap) <= band) {
