@@ -123,7 +123,7 @@ void usage() {
          "                        UCS, T and E are their means (and the calibration meets the targets on the means:\n"
          "                        one specimen's peaks scatter by several per cent); default 1\n"
          "  --brazilian-specimens M   how many of those specimens (the first M) also get the Brazilian test, in\n"
-         "                        [1, N]; default N. A disc costs about three cylinders, and T scatters more from\n"
+         "                        [1, N]; default N. A disc costs three to five cylinders, and T scatters more from\n"
          "                        seed to seed than the UCS (about 14 % against 6 %, README): the mean T is the\n"
          "                        least certain figure of an evaluation\n"
          "  --jobs J              tests run at once on threads (each on one OpenMP thread when J > 1), in [1, 64];\n"
