@@ -7,6 +7,8 @@ breccia_set_warnings(breccia_test_main)
 
 # breccia_add_test(<name> [SLOW]): one executable per file; each TEST_CASE becomes its own ctest test.
 # SLOW tests carry the label "slow" (the sanitizer preset skips them).
+# A ctest test whose doctest filter selects no test case fails (FAIL_REGULAR_EXPRESSION): a TEST_CASE name
+# with a ';' is split by CMake into two names that match nothing, and such a test passed without running.
 function(breccia_add_test name)
   cmake_parse_arguments(ARG "SLOW" "" "" ${ARGN})
   add_executable(${name} ${name}.cpp $<TARGET_OBJECTS:breccia_test_main>)
@@ -17,7 +19,8 @@ function(breccia_add_test name)
   if(ARG_SLOW)
     set(labels slow)
   endif()
-  doctest_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS "${labels}"
+  doctest_discover_tests(${name} TEST_PREFIX "${name}: "
+    PROPERTIES LABELS "${labels}" FAIL_REGULAR_EXPRESSION "test cases: +0 [|]"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 

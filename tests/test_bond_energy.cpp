@@ -91,7 +91,7 @@ TEST_CASE("an undamped bonded lattice conserves kinetic + bond strain energy ove
   CHECK(sim.contact_count() == 0);
 }
 
-TEST_CASE("the bond time-step limit is safe: at the critical step the lattice stays bounded; a larger step is refused") {
+TEST_CASE("the bond time-step limit is safe: at the critical step the lattice stays bounded, and a larger step is refused") {
   BondedSim stable = lattice(6);
   const double critical = stable.timestep_limits().critical();
   MESSAGE("critical step " << critical << " s, set by " << stable.timestep_limits().governing());

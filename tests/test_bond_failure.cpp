@@ -194,7 +194,7 @@ TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside 
   CHECK(sim.damage_ratio(before_it) == 0.0);
 }
 
-TEST_CASE("a broken bond hands its pair to Hertz-Mindlin with a fresh history; the option lets it act on bonded pairs") {
+TEST_CASE("a broken bond hands its pair to Hertz-Mindlin with a fresh history, and the option lets it act on bonded pairs") {
   for (const bool parallel : {false, true}) {
     auto p = strong_except(1e6, infinity, infinity);
     p.contact_on_bonded_pairs = parallel;

@@ -205,7 +205,7 @@ TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformatio
   }
 }
 
-TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of variation asked for; same seed, same draws") {
+TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of variation asked for, and same seed, same draws") {
   const double cv = 0.2;
   auto parameters = rock_bond();
   parameters.tensile_strength = 67.5e6;

@@ -224,7 +224,7 @@ TEST_CASE("swapping i and j in a bond gives identical trajectories") {
   CHECK(worst_spin < 1e-8);
 }
 
-TEST_CASE("a bond created between moving particles is stress-free until they move; evaluations outside a step add nothing") {
+TEST_CASE("a bond created between moving particles is stress-free until they move, and evaluations outside a step add nothing") {
   const auto check = [](auto sim) {
     sim.add_particle({.position = Vec3(0, 0, 0), .radius = r, .velocity = Vec3(0, -0.05, 0), .angular_velocity = Vec3(0, 0, 30)});
     sim.add_particle({.position = Vec3(2 * r, 0, 0), .radius = r, .velocity = Vec3(0, 0.05, 0.02)});

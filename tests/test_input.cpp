@@ -42,7 +42,7 @@ std::string message(const json& j) {
 
 }  // namespace
 
-TEST_CASE("a valid case is read with every value in SI units; optional blocks take the study's values") {
+TEST_CASE("a valid case is read with every value in SI units, and optional blocks take the study's values") {
   const FracturingCase c = read_fracturing_case(json::parse(verification), "case.json");
   CHECK(c.name == "verification");
   CHECK(c.rock == "table2");

@@ -26,7 +26,7 @@ specimen::Packing small_specimen(const specimen::Cylinder& shape, std::uint64_t 
 
 }  // namespace
 
-TEST_CASE("a small UCS specimen: finite, positive, reproducible figures; bonding reported") {
+TEST_CASE("a small UCS specimen: finite, positive, reproducible figures, and bonding reported") {
   const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
   const specimen::Packing pk = small_specimen(shape, 5, 0.42);
   const RockParameters rock = study_table2();

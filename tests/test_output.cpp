@@ -147,7 +147,7 @@ TEST_CASE("a .pvd series lists exactly the frames written, with their times and 
   CHECK(as<double>(walls.at("Points")).size() == 12);
 }
 
-TEST_CASE("CSV rows are complete lines with one value per column; the file is only ever written whole") {
+TEST_CASE("CSV rows are complete lines with one value per column, and the file is only ever written whole") {
   std::filesystem::remove_all(scratch);
   const std::filesystem::path path = scratch / "series.csv";
   io::CsvWriter csv(path, {"time_s", "kinetic_J", "wall_force_N"});

@@ -109,7 +109,7 @@ TEST_CASE("a cylinder packed: inside its wall, porosity and overlaps") {
   CHECK(c.ks < 1.36 / std::sqrt(static_cast<double>(pk.spheres.size())));
 }
 
-TEST_CASE("the same seed gives the same packing; another seed another") {
+TEST_CASE("the same seed gives the same packing, and another seed another") {
   const Box box(Vec3(0, 0, 0), Vec3(0.03, 0.03, 0.01));
   PackingParameters p;
   p.porosity = 0.46;
@@ -125,7 +125,7 @@ TEST_CASE("the same seed gives the same packing; another seed another") {
   CHECK((c.spheres.size() != a.spheres.size() || c.spheres[0].centre != a.spheres[0].centre));
 }
 
-TEST_CASE("holes carved through the thickness are clear of solid; the rest is untouched") {
+TEST_CASE("holes carved through the thickness are clear of solid, and the rest is untouched") {
   const Box box(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01));
   PackingParameters p;
   p.porosity = 0.45;
