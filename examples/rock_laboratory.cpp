@@ -88,6 +88,7 @@ struct Options {
   // Bond parameters replacing the rock's (0: keep the table's).
   double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0, lambda_c = 0.0;
   double strength_cv = -1.0;  // --strength-cv (< 0: keep the table's)
+  double particle_youngs = 0.0;  // --particle-youngs (0: keep the table's)
 };
 
 void usage() {
@@ -141,6 +142,10 @@ void usage() {
          "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
          "                        in Pa, in [1e6, 1e12], replacing the table's (a calibrated set, say)\n"
          "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n"
+         "  --particle-youngs E   the particles' Young's modulus in Pa, in [1e6, 1e12], replacing the table's (40 GPa);\n"
+         "                        it sets the Hertz-Mindlin contacts of unbonded and broken pairs. With --calibrate it\n"
+         "                        keeps its ratio to the bond modulus: with every modulus scaled together each force\n"
+         "                        at a given strain scales, so E follows E_b (test_lab's similarity test, README)\n"
          "  --contact-radius L    contact radius multiplier lambda_c in [1, 2]: pairs closer than lambda_c (R_i + R_j)\n"
          "                        are bonded; default the table's (1.1)\n"
          "  --strength-cv X       coefficient of variation of each bond's strengths, in [0, 0.9]: S = S_mean (1 + X n),\n"
@@ -265,6 +270,8 @@ Options parse(int argc, char** argv) {
       o.lambda = number(option, value, 0.3, 2.0);
     } else if (option == "--strength-cv") {
       o.strength_cv = number(option, value, 0.0, 0.9);
+    } else if (option == "--particle-youngs") {
+      o.particle_youngs = number(option, value, 1e6, 1e12);
     } else if (option == "--contact-radius") {
       o.lambda_c = number(option, value, 1.0, 2.0);
     } else if (option == "--timestep-fraction") {
@@ -304,6 +311,7 @@ Options parse(int argc, char** argv) {
                           "--compressive",
                           "--bond-radius",
                           "--contact-radius",
+                          "--particle-youngs",
                           "--strength-cv",
                           "--timestep-fraction",
                           "--speed",
@@ -461,6 +469,9 @@ int main(int argc, char** argv) try {
   if (o.contact_on_bonds) {
     rock.bond.contact_on_bonded_pairs = true;
   }
+  if (o.particle_youngs > 0.0) {
+    rock.particle.youngs_modulus = o.particle_youngs;
+  }
   const lab::CalibrationTargets targets = o.rock == "table2"
                                               ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
                                               : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
@@ -509,6 +520,11 @@ int main(int argc, char** argv) try {
   const auto measure = [&](const bond::TimoshenkoBeamParameters& b) {
     lab::RockParameters r = rock;
     r.bond = b;
+    if (o.particle_youngs > 0.0) {
+      // A given particle modulus keeps its ratio to the bond modulus: with both scaled by one factor every
+      // force at a given strain scales by it, so E follows E_b exactly.
+      r.particle.youngs_modulus = rock.particle.youngs_modulus * (b.youngs_modulus / rock.bond.youngs_modulus);
+    }
     const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
     std::vector<lab::TestResult> u(n), t(n);
     std::vector<json> ju(n), jt(n);
@@ -541,6 +557,7 @@ int main(int argc, char** argv) try {
                            r.bond.shear_strength, r.bond.tensile_cv, r.bond.compressive_cv, r.bond.shear_cv,
                            r.bond.seed, r.bond.damping_ratio}},
                          {"contact_on_bonds", r.bond.contact_on_bonded_pairs},
+                         {"particle_youngs", r.particle.youngs_modulus},
                          {"size", ucs ? o.scale : o.disc_scale},
                          {"porosity", ucs ? (o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity)
                                           : o.porosity},
@@ -647,9 +664,9 @@ int main(int argc, char** argv) try {
       seconds_brazilian += t[k].seconds;
       nu += u[k].poisson_ratio / static_cast<double>(std::max<std::size_t>(n_cylinders, 1));
     }
-    std::printf("  bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa -> %sUCS %.2f "
-                "MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
-                b.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier, b.tensile_strength / 1e6,
+    std::printf("  bond E %.4g GPa, particle E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g "
+                "MPa -> %sUCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
+                b.youngs_modulus / 1e9, r.particle.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier, b.tensile_strength / 1e6,
                 b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
                 mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
                 n > 1 ? ", summed over the specimens" : "");
@@ -662,6 +679,7 @@ int main(int argc, char** argv) try {
                   100 * se.tensile / mean.tensile);
     }
     runs.push_back({{"bond", bond_json(b)},
+                    {"particle_youngs_GPa", r.particle.youngs_modulus / 1e9},
                     {"ucs_MPa", mean.ucs / 1e6},
                     {"tensile_MPa", mean.tensile / 1e6},
                     {"youngs_GPa", mean.youngs / 1e9},
@@ -734,6 +752,9 @@ int main(int argc, char** argv) try {
                   {"youngs_GPa", o.run_ucs ? json(m.youngs / 1e9) : json(nullptr)},
                   {"disc_size_factor", o.disc_scale},
                   {"bond", bond_json(final_bond)},
+                  {"particle_youngs_GPa", (o.particle_youngs > 0.0 ? rock.particle.youngs_modulus * (final_bond.youngs_modulus /
+                                                                                                   rock.bond.youngs_modulus)
+                                                                  : rock.particle.youngs_modulus) / 1e9},
                   {"calibrated", o.calibrate},
                   {"converged", converged},
                   {"runs", runs},

@@ -121,6 +121,45 @@ TEST_CASE("mass scaling by 25 against none: what it changes in E, T and the UCS 
   CHECK(std::abs(dt) < 0.12);
 }
 
+TEST_CASE("stiffness similarity: every modulus and strength times 4, plates twice as fast, gives the same test with stresses times 4") {
+  // Every modulus (particles, plates, bonds) and strength times k, the masses kept, and the plates k^(1/2)
+  // times as fast: each force at a given configuration is k times as large, so the motion is the same with
+  // time running k^(1/2) times faster. Every time-step limit (Rayleigh, bond, Hertz contact time at the
+  // plate speed) and the plates' ramp shrink by k^(1/2), so the run takes the same steps through the same
+  // configurations. With k = 4 every scaled operation rounds exactly as the unscaled one, so the stresses
+  // are 4 times as large to the last bit: a constant with a unit hidden anywhere in the laboratory would
+  // break it. (It is why the second rock with particle and bond moduli scaled together is the first rock
+  // with its stresses scaled: README, "Towards 3 % on the means".)
+  const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
+  const specimen::Packing pk = small_specimen(shape, 5, 0.42);
+  const RockParameters rock = study_table2();
+  RockParameters stiff = rock;
+  const double k = 4.0;
+  stiff.particle.youngs_modulus *= k;
+  stiff.plate.youngs_modulus *= k;
+  stiff.bond.youngs_modulus *= k;
+  stiff.bond.tensile_strength *= k;
+  stiff.bond.shear_strength *= k;
+  stiff.bond.compressive_strength *= k;
+  LoadingParameters loading;
+  loading.density_scale = 25.0;  // short, and the same in both
+  LoadingParameters fast = loading;
+  fast.closing_speed *= std::sqrt(k);
+  const TestResult a = uniaxial_compression(pk.spheres, shape, rock, loading);
+  const TestResult b = uniaxial_compression(pk.spheres, shape, stiff, fast);
+  std::printf("similarity: UCS %.6f -> %.6f MPa, E %.6f -> %.6f GPa, dt %.6e -> %.6e s, %zu -> %zu steps\n",
+              a.peak_stress / 1e6, b.peak_stress / 1e6, a.youngs_modulus / 1e9, b.youngs_modulus / 1e9, a.timestep,
+              b.timestep, a.steps, b.steps);
+  CHECK(b.timestep == a.timestep / std::sqrt(k));
+  CHECK(b.steps == a.steps);
+  CHECK(b.breaks_at_peak == a.breaks_at_peak);
+  CHECK(b.breaks_at_peak > 0);  // it failed in both
+  CHECK(b.peak_strain == a.peak_strain);
+  CHECK(b.peak_stress == k * a.peak_stress);
+  CHECK(b.youngs_modulus == k * a.youngs_modulus);
+  CHECK(b.poisson_ratio == a.poisson_ratio);
+}
+
 TEST_CASE("the small UCS cylinder stands for the study's full-size one: E within 10 %") {
   // Full size, Phi 100 x 200 mm at porosity 0.397, Table 2's bonds, mass scaling 25: E 11.29 GPa
   // (`rock_laboratory --rock table2 --size full --density-scale 25`, 84,926 particles, 5,133 s; README).
