@@ -97,7 +97,7 @@ void usage() {
          "  --rock table2|table4  the study's Table 2 rock (targets Table 1: UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa)\n"
          "                        or its second rock, Table 4 bonds (UCS 152 MPa, T 18.54 MPa, E 39.99 GPa); default table2\n"
          "  --bonds study|calibrated   the table's bonds (default), or breccia's set calibrated to the targets\n"
-         "                        (lab::calibrated_table2/4: lambda_c 1.4, lambda 1.5)\n"
+         "                        (lab::calibrated_table2/4: lambda_c 1.571, lambda 1.8; table4's particles 99.42 GPa)\n"
          "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
          "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
          "                        always the study's Phi 50 x 25 mm\n"

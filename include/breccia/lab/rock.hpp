@@ -78,29 +78,30 @@ namespace detail {
 }
 }  // namespace detail
 
-/// Table 2's rock with its bonds calibrated by breccia to the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa,
-/// E 15.64 GPa). The study's own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of
-/// 8.84 (5.4 on the small cylinder, 3.8 at full size); a bonding reach lambda_c = 1.4 and bond radius
-/// multiplier lambda = 1.5 can (README, "Specimens and the virtual laboratory"). E_b and the strengths
-/// (S_s = S_t, S_c / S_t = Table 2's 4.74) come from `rock_laboratory --rock table2 --size small
-/// --calibrate`, without mass scaling: UCS cylinder Phi 30 x 60 mm at porosity 0.41, disc Phi 50 x 25 mm.
-/// It converged in 2 runs (2,660 s): UCS 46.32 MPa (+2.4 %), T 5.27 MPa (+2.9 %), E 15.63 GPa (-0.06 %).
-/// Repeated with these values (`--bonds calibrated`): UCS 47.89 MPa (+5.9 %), T 5.52 MPa (+7.8 %), E 15.61
-/// GPa: a single specimen's peaks scatter by more than 3 % under last-digit changes.
-/// NOT calibrated on the mean over specimens: seed 1 is a strong one. Over seeds 1-9 (UCS, E) and 1-4
-/// (T) the means are UCS 41.58 +- 1.04 MPa (-8.1 %), T 5.46 +- 0.19 MPa (+6.5 %), E 16.07 +- 0.12 GPa
-/// (+2.7 %), so UCS / T is 7.62 (README, "From specimen to specimen").
+/// Table 2's rock with breccia's best bonds for the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa).
+/// The study's own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of 8.84 (5.4 on the
+/// small cylinder, 3.8 at full size); a bonding reach lambda_c = 1.571 with a bond radius multiplier
+/// lambda = 1.8 comes near it (README, "Towards 3 % on the means"). Measured without mass scaling on 8
+/// UCS cylinders (Phi 30 x 60 mm at porosity 0.41, seeds 1-8) and 8 discs (Phi 50 x 25 mm at 0.397, seeds
+/// 1-8): UCS 44.75 +- 0.87 MPa (-1.1 %), T 5.39 +- 0.19 MPa (+5.2 %), E 16.09 +- 0.24 GPa (+2.9 %); UCS / T
+/// is 8.30, just below the 8.32 at which both strengths could be within 3 %: NOT calibrated to 3 %.
+/// S_s = S_t and Table 2's S_c / S_t = 4.74.
 [[nodiscard]] inline RockParameters calibrated_table2() {
-  return detail::with_bonds(study_table2(), 1.4, 1.5, 6.546158231194305e9, 12.836451191252234e6, 60.849508997058315e6);
+  return detail::with_bonds(study_table2(), 1.571, 1.8, 3.13e9, 5.99e6, 28.4e6);
 }
 
-/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa) with the same geometry, lambda_c = 1.4
-/// and lambda = 1.5, S_s = S_t and Table 4's S_c / S_t = 4.35. Measured as above (`--rock table4`, no
-/// mass scaling): UCS 150.13 MPa (-1.2 %), T 20.38 MPa (+9.9 %), E 39.77 GPa (-0.6 %); UCS / T is 7.37
-/// against the target's 8.20, so the next step has to move lambda_c. Like the set above it rests on one
-/// specimen (seed 1), and one small specimen's UCS scatters by 7.5 %: not calibrated.
+/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa): calibrated_table2() with every modulus,
+/// the particles' included, times 39.99 / 16.09 (E's target over the measured E above) and every strength
+/// times 152 / 44.75 (likewise the UCS). Scaling moduli and strengths by one factor scales every stress
+/// exactly (test_lab's similarity test); with two factors the strengths grow against the moduli by 1.367.
+/// Measured as above (8 cylinders, 4 discs): UCS 155.19 +- 3.72 MPa (+2.1 %), T 20.49 +- 1.81 MPa (+10.5 %),
+/// E 39.34 +- 1.11 GPa (-1.6 %). Seed by seed the UCS is the first rock's times 3.397 within 2 % on the mean
+/// and E times 2.485 within 0.3 % (seed 1 apart), but T is 11 % above it, so UCS / T is 7.57 against the
+/// target's 8.20: NOT calibrated to 3 %.
 [[nodiscard]] inline RockParameters calibrated_table4() {
-  return detail::with_bonds(study_table4(), 1.4, 1.5, 16.63e9, 45.3e6, 197e6);
+  RockParameters rock = detail::with_bonds(study_table4(), 1.571, 1.8, 7.7793e9, 20.346e6, 96.465e6);
+  rock.particle.youngs_modulus = 99.42e9;
+  return rock;
 }
 
 /// The simulation every laboratory test and example of the study uses: Hertz-Mindlin contacts,
