@@ -517,14 +517,17 @@ int main(int argc, char** argv) try {
   const std::size_t n = specimens.size();
   const std::size_t n_discs = o.run_brazilian ? o.discs : 0;
   const std::size_t n_cylinders = o.run_ucs ? n : 0;
+  // The particles' modulus for bonds b: a given one (--particle-youngs) keeps its ratio to the bond modulus,
+  // since with every modulus scaled by one factor every force at a given strain scales by it (test_lab's
+  // similarity test) and E follows E_b; the table's stays as it is.
+  const auto particle_youngs = [&](const bond::TimoshenkoBeamParameters& b) {
+    return o.particle_youngs > 0.0 ? rock.particle.youngs_modulus * (b.youngs_modulus / rock.bond.youngs_modulus)
+                                   : rock.particle.youngs_modulus;
+  };
   const auto measure = [&](const bond::TimoshenkoBeamParameters& b) {
     lab::RockParameters r = rock;
     r.bond = b;
-    if (o.particle_youngs > 0.0) {
-      // A given particle modulus keeps its ratio to the bond modulus: with both scaled by one factor every
-      // force at a given strain scales by it, so E follows E_b exactly.
-      r.particle.youngs_modulus = rock.particle.youngs_modulus * (b.youngs_modulus / rock.bond.youngs_modulus);
-    }
+    r.particle.youngs_modulus = particle_youngs(b);
     const std::string tag = o.calibrate ? "_run" + std::to_string(++run) : "";
     std::vector<lab::TestResult> u(n), t(n);
     std::vector<json> ju(n), jt(n);
@@ -666,8 +669,8 @@ int main(int argc, char** argv) try {
     }
     std::printf("  bond E %.4g GPa, particle E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g "
                 "MPa -> %sUCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
-                b.youngs_modulus / 1e9, r.particle.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier, b.tensile_strength / 1e6,
-                b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
+                b.youngs_modulus / 1e9, r.particle.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier,
+                b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
                 mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
                 n > 1 ? ", summed over the specimens" : "");
     if (n_cylinders > 1) {
@@ -738,9 +741,10 @@ int main(int argc, char** argv) try {
     std::printf("(the study's own EDEM figures for Table 2: 45.67 MPa, 5.06 MPa, 15.86 GPa)\n");
   }
   if (o.calibrate) {
-    std::printf("calibration %s after %zu runs: bond E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
+    std::printf("calibration %s after %zu runs: bond E %.4g GPa, particle E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t "
+                "%.4g MPa, S_s %.4g MPa, S_c %.4g MPa\n",
                 converged ? "converged" : "did NOT converge", runs_done, final_bond.youngs_modulus / 1e9,
-                final_bond.radius_multiplier, final_bond.contact_radius_multiplier,
+                particle_youngs(final_bond) / 1e9, final_bond.radius_multiplier, final_bond.contact_radius_multiplier,
                 final_bond.tensile_strength / 1e6, final_bond.shear_strength / 1e6, final_bond.compressive_strength / 1e6);
   }
   std::printf("wall time %.0f s; outputs in %s\n", seconds, out.string().c_str());
@@ -752,9 +756,7 @@ int main(int argc, char** argv) try {
                   {"youngs_GPa", o.run_ucs ? json(m.youngs / 1e9) : json(nullptr)},
                   {"disc_size_factor", o.disc_scale},
                   {"bond", bond_json(final_bond)},
-                  {"particle_youngs_GPa", (o.particle_youngs > 0.0 ? rock.particle.youngs_modulus * (final_bond.youngs_modulus /
-                                                                                                   rock.bond.youngs_modulus)
-                                                                  : rock.particle.youngs_modulus) / 1e9},
+                  {"particle_youngs_GPa", particle_youngs(final_bond) / 1e9},
                   {"calibrated", o.calibrate},
                   {"converged", converged},
                   {"runs", runs},
