@@ -97,7 +97,8 @@ void usage() {
          "  --rock table2|table4  the study's Table 2 rock (targets Table 1: UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa)\n"
          "                        or its second rock, Table 4 bonds (UCS 152 MPa, T 18.54 MPa, E 39.99 GPa); default table2\n"
          "  --bonds study|calibrated   the table's bonds (default), or breccia's set calibrated to the targets\n"
-         "                        (lab::calibrated_table2/4: lambda_c 1.571, lambda 1.8; table4's particles 99.42 GPa)\n"
+         "                        (lab::calibrated_table2/4: lambda_c 1.571, lambda 1.8; table4's particles 99.42\n"
+         "                        GPa)\n"
          "  --size full|small|S   size of the UCS cylinder: full (Phi 100 x 200 mm, the study's), small (0.3 of it,\n"
          "                        Phi 30 x 60 mm), or a factor S in [0.3, 1]; default full. The Brazilian disc is\n"
          "                        always the study's Phi 50 x 25 mm\n"
@@ -142,8 +143,8 @@ void usage() {
          "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
          "                        in Pa, in [1e6, 1e12], replacing the table's (a calibrated set, say)\n"
          "  --bond-radius L       bond radius multiplier lambda in [0.3, 2]; default the table's (1)\n"
-         "  --particle-youngs E   the particles' Young's modulus in Pa, in [1e6, 1e12], replacing the table's (40 GPa);\n"
-         "                        it sets the Hertz-Mindlin contacts of unbonded and broken pairs. With --calibrate it\n"
+         "  --particle-youngs E   the particles' Young's modulus in Pa, in [1e6, 1e12], replacing the table's (40\n"
+         "                        GPa); it sets the Hertz-Mindlin contacts of unbonded and broken pairs. With --calibrate it\n"
          "                        keeps its ratio to the bond modulus: with every modulus scaled together each force\n"
          "                        at a given strain scales, so E follows E_b (test_lab's similarity test, README)\n"
          "  --contact-radius L    contact radius multiplier lambda_c in [1, 2]: pairs closer than lambda_c (R_i + R_j)\n"
@@ -667,10 +668,11 @@ int main(int argc, char** argv) try {
       seconds_brazilian += t[k].seconds;
       nu += u[k].poisson_ratio / static_cast<double>(std::max<std::size_t>(n_cylinders, 1));
     }
-    std::printf("  bond E %.4g GPa, particle E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, S_c %.4g "
-                "MPa -> %sUCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
+    std::printf("  bond E %.4g GPa, particle E %.4g GPa, lambda %.3g, lambda_c %.4g, S_t %.4g MPa, S_s %.4g MPa, "
+                "S_c %.4g MPa -> %sUCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s%s)\n",
                 b.youngs_modulus / 1e9, r.particle.youngs_modulus / 1e9, b.radius_multiplier, b.contact_radius_multiplier,
-                b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "", mean.ucs / 1e6,
+                b.tensile_strength / 1e6, b.shear_strength / 1e6, b.compressive_strength / 1e6, n > 1 ? "mean " : "",
+                mean.ucs / 1e6,
                 mean.tensile / 1e6, mean.youngs / 1e9, nu, seconds_ucs, seconds_brazilian,
                 n > 1 ? ", summed over the specimens" : "");
     if (n_cylinders > 1) {

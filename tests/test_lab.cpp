@@ -128,8 +128,8 @@ TEST_CASE("stiffness similarity: every modulus and strength times 4, plates twic
   // plate speed) and the plates' ramp shrink by k^(1/2), so the run takes the same steps through the same
   // configurations. With k = 4 every scaled operation rounds exactly as the unscaled one, so the stresses
   // are 4 times as large to the last bit: a constant with a unit hidden anywhere in the laboratory would
-  // break it. (It is why the second rock with particle and bond moduli scaled together is the first rock
-  // with its stresses scaled: README, "Towards 3 % on the means".)
+  // break it. (The second rock was started from the first with its particle and bond moduli scaled by one
+  // factor and its strengths by another: README, "The second rock as the first one scaled".)
   const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
   const specimen::Packing pk = small_specimen(shape, 5, 0.42);
   const RockParameters rock = study_table2();

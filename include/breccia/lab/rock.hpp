@@ -90,10 +90,11 @@ namespace detail {
   return detail::with_bonds(study_table2(), 1.571, 1.8, 3.13e9, 5.99e6, 28.4e6);
 }
 
-/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa): calibrated_table2() with every modulus,
-/// the particles' included, times 39.99 / 16.09 (E's target over the measured E above) and every strength
-/// times 152 / 44.75 (likewise the UCS). Scaling moduli and strengths by one factor scales every stress
-/// exactly (test_lab's similarity test); with two factors the strengths grow against the moduli by 1.367.
+/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa): calibrated_table2() with the bond and
+/// particle moduli (not the plates') times 39.99 / 16.09 (E's target over the measured E above) and every strength
+/// times 152 / 44.75 (likewise the UCS). Every modulus (the plates' too) and strength scaled by one factor,
+/// with the plates' speed by its square root, scales every stress exactly (test_lab's similarity test);
+/// with two factors the strengths grow against the moduli by 1.367.
 /// Measured as above (8 cylinders, 4 discs): UCS 155.19 +- 3.72 MPa (+2.1 %), T 20.49 +- 1.81 MPa (+10.5 %),
 /// E 39.34 +- 1.11 GPa (-1.6 %). Seed by seed the UCS is the first rock's times 3.397 within 2 % on the mean
 /// and E times 2.485 within 0.3 % (seed 1 apart), but T is 11 % above it, so UCS / T is 7.57 against the
