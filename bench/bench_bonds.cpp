@@ -151,11 +151,13 @@ void BM_GranularSlabStep(benchmark::State& state) {
   sim.set_timestep(sim.timestep_limits().recommended());
   sim.run(500);
   const double bytes = static_cast<double>(bench::heap_bytes() - before);
+  const std::uint64_t builds = sim.neighbor_build_count();
   for (auto _ : state) {
     sim.step();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
+  state.counters["rebuilds"] = static_cast<double>(sim.neighbor_build_count() - builds);
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
 }
 

@@ -1,8 +1,10 @@
 // Deterministic parallelism: a bonded specimen pulled apart for 1,000 steps, with bonds breaking and
-// broken pairs turning into contacts, ends in the same state to the last bit on one thread and on two.
+// broken pairs turning into contacts, and an unbonded granular box settling under gravity onto its
+// walls, each end in the same state to the last bit on one thread and on two.
 #include "breccia/breccia.hpp"
 #include "breccia/lab/rock.hpp"
 #include "breccia/specimen/packing.hpp"
+#include "support/packing.hpp"
 
 #include <doctest/doctest.h>
 
@@ -26,6 +28,29 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
+template <class Sim>
+Final final_state(const Sim& sim) {
+  Final out;
+  const auto& p = sim.particles();
+  out.x.assign(p.position().begin(), p.position().end());
+  out.v.assign(p.velocity().begin(), p.velocity().end());
+  out.w.assign(p.angular_velocity().begin(), p.angular_velocity().end());
+  out.f.assign(p.force().begin(), p.force().end());
+  out.q.assign(p.orientation().begin(), p.orientation().end());
+  out.breaks.assign(sim.breaks().begin(), sim.breaks().end());
+  out.contacts = sim.contact_count();
+  return out;
+}
+
+void check_same(const Final& one, const Final& two) {
+  CHECK(same_bits(one.x, two.x));
+  CHECK(same_bits(one.v, two.v));
+  CHECK(same_bits(one.w, two.w));
+  CHECK(same_bits(one.f, two.f));
+  CHECK(same_bits(one.q, two.q));
+  CHECK(one.contacts == two.contacts);
+}
+
 Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
   set_thread_count(threads);
   lab::RockSimulation sim = lab::make_rock_simulation(spheres, lab::study_table2());
@@ -38,15 +63,46 @@ Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
   }
   sim.set_timestep(0.3 * sim.timestep_limits().critical());
   sim.run(1000);
-  Final out;
-  const auto& p = sim.particles();
-  out.x.assign(p.position().begin(), p.position().end());
-  out.v.assign(p.velocity().begin(), p.velocity().end());
-  out.w.assign(p.angular_velocity().begin(), p.angular_velocity().end());
-  out.f.assign(p.force().begin(), p.force().end());
-  out.q.assign(p.orientation().begin(), p.orientation().end());
-  out.breaks.assign(sim.breaks().begin(), sim.breaks().end());
-  out.contacts = sim.contact_count();
+  return final_state(sim);
+}
+
+// Unbonded spheres, packed with 0.5 % overlaps so that they push apart at once, settling under gravity
+// in a box of six walls (Hertz-Mindlin with rolling friction): contacts, wall contacts and neighbour
+// rebuilds on every thread count. Also the pairs and wall contacts counted, for the check that the
+// run is a real one.
+struct Settled {
+  Final state;
+  std::size_t pairs = 0, wall_contacts = 0;
+  std::uint64_t builds = 0;
+};
+
+Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int threads) {
+  set_thread_count(threads);
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2650, .restitution = 0.5,
+             .sliding_friction = 0.5, .rolling_friction = 0.5});
+  Simulation<> sim(table);
+  sim.reserve_particles(spheres.size());
+  for (const auto& s : spheres) {
+    sim.add_particle({.position = s.centre, .radius = 1.005 * s.radius});
+  }
+  for (int k = 0; k < 3; ++k) {
+    sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::Unit(k), 0));
+    sim.add_wall(PlaneWall::fixed(hi, -Vec3::Unit(k), 0));
+  }
+  sim.set_gravity(Vec3(0, 0, -9.81));
+  sim.set_timestep(sim.timestep_limits().recommended());
+  Settled out;
+  sim.run(400, [&](const auto& s) {
+    std::size_t touching = 0;
+    for (std::size_t w = 0; w < s.walls().size(); ++w) {
+      touching += s.walls()[w].contact_count();
+    }
+    out.wall_contacts = std::max(out.wall_contacts, touching);
+  });
+  out.state = final_state(sim);
+  out.pairs = sim.neighbor_list().size();
+  out.builds = sim.neighbor_build_count();
   return out;
 }
 
@@ -69,16 +125,33 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
               one.x.size(), one.breaks.size(), one.contacts);
   CHECK(one.breaks.size() > 20);  // the run does break bonds
   CHECK(one.contacts > 0);
-  CHECK(same_bits(one.x, two.x));
-  CHECK(same_bits(one.v, two.v));
-  CHECK(same_bits(one.w, two.w));
-  CHECK(same_bits(one.f, two.f));
-  CHECK(same_bits(one.q, two.q));
-  CHECK(one.contacts == two.contacts);
+  check_same(one, two);
   REQUIRE(one.breaks.size() == two.breaks.size());
   for (std::size_t k = 0; k < one.breaks.size(); ++k) {
     CHECK(one.breaks[k].step == two.breaks[k].step);
     CHECK(one.breaks[k].id_i == two.breaks[k].id_i);
     CHECK(one.breaks[k].id_j == two.breaks[k].id_j);
   }
+}
+
+TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one thread and on two") {
+  const Vec3 hi(0.07, 0.07, 0.012);  // 3,000 spheres of radii 0.5-2 mm at a solid fraction of 0.55
+  const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
+  const std::size_t threshold = parallel_threshold();
+  set_parallel_threshold(0);  // every loop parallel, however short
+  const int before = thread_count();
+  const Settled one = settle(spheres, hi, 1);
+  const Settled two = settle(spheres, hi, 2);
+  set_thread_count(before);
+  set_parallel_threshold(threshold);
+  std::printf("parallel determinism, granular (%s): %zu particles, %zu listed pairs, %zu contacts, up to %zu wall "
+              "contacts, %llu neighbour builds\n",
+              has_openmp() ? "1 and 2 threads" : "no OpenMP", one.state.x.size(), one.pairs, one.state.contacts,
+              one.wall_contacts, static_cast<unsigned long long>(one.builds));
+  CHECK(one.pairs > pair_chunk);  // the pair loop runs in more than one chunk
+  CHECK(one.state.contacts > 1000);
+  CHECK(one.wall_contacts > 200);
+  CHECK(one.builds > 1);  // the list was rebuilt while the spheres moved
+  check_same(one.state, two.state);
+  CHECK(one.builds == two.builds);
 }
