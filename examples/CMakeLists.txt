@@ -86,7 +86,11 @@ if(BRECCIA_BUILD_TESTS)
   add_test(NAME "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
     COMMAND ${CMAKE_COMMAND} -E compare_files ${lab_dir}/both/table2/brazilian_seed2/curve.csv
             ${lab_dir}/alone/table2/brazilian/curve.csv)
+  add_test(NAME "example: rock_laboratory, most of a disc's breaks before its peak lie near the plates"
+    COMMAND ${CMAKE_COMMAND} -DSUMMARY=${lab_dir}/alone/table2/brazilian/summary.json
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_plate_breaks.cmake)
   set_tests_properties("example: rock_laboratory, a specimen's UCS curve does not depend on the others or the threads"
     "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
+    "example: rock_laboratory, most of a disc's breaks before its peak lie near the plates"
     PROPERTIES LABELS example FIXTURES_REQUIRED "lab_specimens;lab_resumed")
 endif()

@@ -443,6 +443,14 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
     j["poisson"] = r.poisson_ratio;
   } else {
     j["tensile_MPa"] = r.peak_stress / 1e6;
+    // Where the disc broke before it split: flat plates crush the rim they press on first (README).
+    const auto breaks = sim.breaks();
+    std::size_t near_plates = 0;
+    for (std::size_t k = 0; k < std::min(r.breaks_at_peak, breaks.size()); ++k) {
+      near_plates += std::abs(breaks[k].midpoint.x() - c.x()) > 0.6 * R ? 1 : 0;
+    }
+    j["breaks_at_peak_near_plates"] = near_plates;
+    j["near_plates_definition"] = "breaks up to the peak more than 0.6 of the radius from the centre along the loading axis";
   }
   io::write_atomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
   return j;
