@@ -444,13 +444,15 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
   } else {
     j["tensile_MPa"] = r.peak_stress / 1e6;
     // Where the disc broke before it split: flat plates crush the rim they press on first (README).
+    constexpr double near = 0.6;  // of the radius, from the centre along the loading axis (x)
     const auto breaks = sim.breaks();
     std::size_t near_plates = 0;
     for (std::size_t k = 0; k < std::min(r.breaks_at_peak, breaks.size()); ++k) {
-      near_plates += std::abs(breaks[k].midpoint.x() - c.x()) > 0.6 * R ? 1 : 0;
+      near_plates += std::abs(breaks[k].midpoint.x() - c.x()) > near * R ? 1 : 0;
     }
     j["breaks_at_peak_near_plates"] = near_plates;
-    j["near_plates_definition"] = "breaks up to the peak more than 0.6 of the radius from the centre along the loading axis";
+    j["near_plates_definition"] = "breaks up to the peak more than " + detail::format_number(near) +
+                                  " of the radius from the centre along the loading axis";
   }
   io::write_atomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
   return j;
