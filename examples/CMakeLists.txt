@@ -56,6 +56,10 @@ if(BRECCIA_BUILD_TESTS)
   add_test(NAME "example: an unknown option is answered with the nearest one" COMMAND rock_laboratory --tensil 5e6)
   set_tests_properties("example: an unknown option is answered with the nearest one" PROPERTIES LABELS example
     PASS_REGULAR_EXPRESSION "unknown option '--tensil'; did you mean '--tensile'\\?")
+  add_test(NAME "example: rock_laboratory names a particle friction outside its range"
+    COMMAND rock_laboratory --sliding-friction 3)
+  set_tests_properties("example: rock_laboratory names a particle friction outside its range" PROPERTIES LABELS example
+    PASS_REGULAR_EXPRESSION "--sliding-friction = '3' is outside the allowed range \\[0, 2\\]")
   add_test(NAME "example: pack_slab, 80 mm square" COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02
            --output ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test)
   set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example)

@@ -89,6 +89,7 @@ struct Options {
   double bond_youngs = 0.0, tensile = 0.0, shear = 0.0, compressive = 0.0, lambda = 0.0, lambda_c = 0.0;
   double strength_cv = -1.0;  // --strength-cv (< 0: keep the table's)
   double particle_youngs = 0.0;  // --particle-youngs (0: keep the table's)
+  double sliding_friction = -1.0, rolling_friction = -1.0;  // --sliding-friction, --rolling-friction (< 0: the table's)
 };
 
 void usage() {
@@ -147,6 +148,9 @@ void usage() {
          "                        GPa); it sets the Hertz-Mindlin contacts of unbonded and broken pairs. With --calibrate it\n"
          "                        keeps its ratio to the bond modulus: with every modulus scaled together each force\n"
          "                        at a given strain scales, so E follows E_b (test_lab's similarity test, README)\n"
+         "  --sliding-friction M, --rolling-friction M   the particle-particle coefficients of sliding friction, in\n"
+         "                        [0, 2], and of rolling friction (type A), in [0, 1], replacing the table's (0.5 and\n"
+         "                        0.5); they act only where a bond has broken or never was (particle-plate ones stay)\n"
          "  --contact-radius L    contact radius multiplier lambda_c in [1, 2]: pairs closer than lambda_c (R_i + R_j)\n"
          "                        are bonded; default the table's (1.1)\n"
          "  --strength-cv X       coefficient of variation of each bond's strengths, in [0, 0.9]: S = S_mean (1 + X n),\n"
@@ -273,6 +277,10 @@ Options parse(int argc, char** argv) {
       o.strength_cv = number(option, value, 0.0, 0.9);
     } else if (option == "--particle-youngs") {
       o.particle_youngs = number(option, value, 1e6, 1e12);
+    } else if (option == "--sliding-friction") {
+      o.sliding_friction = number(option, value, 0.0, 2.0);
+    } else if (option == "--rolling-friction") {
+      o.rolling_friction = number(option, value, 0.0, 1.0);
     } else if (option == "--contact-radius") {
       o.lambda_c = number(option, value, 1.0, 2.0);
     } else if (option == "--timestep-fraction") {
@@ -313,6 +321,8 @@ Options parse(int argc, char** argv) {
                           "--bond-radius",
                           "--contact-radius",
                           "--particle-youngs",
+                          "--sliding-friction",
+                          "--rolling-friction",
                           "--strength-cv",
                           "--timestep-fraction",
                           "--speed",
@@ -483,6 +493,12 @@ int main(int argc, char** argv) try {
   if (o.particle_youngs > 0.0) {
     rock.particle.youngs_modulus = o.particle_youngs;
   }
+  if (o.sliding_friction >= 0.0) {
+    rock.particle.sliding_friction = o.sliding_friction;
+  }
+  if (o.rolling_friction >= 0.0) {
+    rock.particle.rolling_friction = o.rolling_friction;
+  }
   const lab::CalibrationTargets targets = o.rock == "table2"
                                               ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
                                               : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
@@ -572,6 +588,7 @@ int main(int argc, char** argv) try {
                            r.bond.seed, r.bond.damping_ratio}},
                          {"contact_on_bonds", r.bond.contact_on_bonded_pairs},
                          {"particle_youngs", r.particle.youngs_modulus},
+                         {"particle_friction", {r.particle.sliding_friction, r.particle.rolling_friction}},
                          {"size", ucs ? o.scale : o.disc_scale},
                          {"porosity", ucs ? (o.ucs_porosity > 0.0 ? o.ucs_porosity : o.size == "small" ? 0.41 : o.porosity)
                                           : o.porosity},
@@ -769,6 +786,8 @@ int main(int argc, char** argv) try {
                   {"disc_size_factor", o.disc_scale},
                   {"bond", bond_json(final_bond)},
                   {"particle_youngs_GPa", particle_youngs(final_bond) / 1e9},
+                  {"sliding_friction", rock.particle.sliding_friction},
+                  {"rolling_friction", rock.particle.rolling_friction},
                   {"calibrated", o.calibrate},
                   {"converged", converged},
                   {"runs", runs},
