@@ -62,7 +62,24 @@ if(BRECCIA_BUILD_TESTS)
     PASS_REGULAR_EXPRESSION "--sliding-friction = '3' is outside the allowed range \\[0, 2\\]")
   add_test(NAME "example: pack_slab, 80 mm square" COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02
            --output ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test)
-  set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example)
+  set_tests_properties("example: pack_slab, 80 mm square" PROPERTIES LABELS example FIXTURES_SETUP slab_straight)
+  # The same slab packed in two pieces (8 growth stages, then --resume) ends with the same files.
+  set(slab_split ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_split)
+  add_test(NAME "example: pack_slab stopped after 8 growth stages, checkpointed"
+    COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02 --max-stages 8 --output ${slab_split})
+  set_tests_properties("example: pack_slab stopped after 8 growth stages, checkpointed" PROPERTIES LABELS example
+    FIXTURES_SETUP slab_split PASS_REGULAR_EXPRESSION "stopped after 8 growth stages")
+  add_test(NAME "example: pack_slab resumed from its checkpoint"
+    COMMAND pack_slab --side 0.08 --porosity 0.42 --hole 0.02 --resume --output ${slab_split})
+  set_tests_properties("example: pack_slab resumed from its checkpoint" PROPERTIES LABELS example
+    FIXTURES_REQUIRED slab_split FIXTURES_SETUP slab_resumed
+    PASS_REGULAR_EXPRESSION "resumed from .* after 8 growth stages" FAIL_REGULAR_EXPRESSION "starts afresh")
+  foreach(file slab_particles_000000.vtu slab_bonds_000000.vtu)
+    add_test(NAME "example: pack_slab resumed equals straight: ${file}"
+      COMMAND ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/pack_slab_test/${file} ${slab_split}/${file})
+    set_tests_properties("example: pack_slab resumed equals straight: ${file}" PROPERTIES LABELS example
+      FIXTURES_REQUIRED "slab_straight;slab_resumed")
+  endforeach()
   # The laboratory with a UCS cylinder at 0.3 of the study's size (Phi 30 x 60 mm), mass-scaled 25 x.
   add_test(NAME "example: rock_laboratory, Table 2 rock, small specimens"
     COMMAND rock_laboratory --size small --density-scale 25

@@ -1,6 +1,7 @@
 // The specimen generator: porosity reached, radii uniform by number (Kolmogorov-Smirnov), no overlap
 // above 1 % of the smaller radius (checked pair by pair, independently of the packer's own cell grid),
 // everything inside the container, same seed -> same packing, holes clear, bad input named.
+#include "breccia/core/archive.hpp"
 #include "breccia/core/error.hpp"
 #include "breccia/specimen/packing.hpp"
 
@@ -123,6 +124,38 @@ TEST_CASE("the same seed gives the same packing, and another seed another") {
   p.seed = 12;
   const Packing c = pack(box, p);
   CHECK((c.spheres.size() != a.spheres.size() || c.spheres[0].centre != a.spheres[0].centre));
+}
+
+TEST_CASE("a packing resumed from a stage, read back from an archive, ends with the same spheres to the last bit") {
+  const Box box(Vec3(0, 0, 0), Vec3(0.03, 0.03, 0.01));
+  PackingParameters p;
+  p.porosity = 0.44;
+  p.seed = 5;
+  std::vector<PackingStage> stages;
+  const Packing straight = pack(box, p, PackingProgress{.after_stage = [&](const PackingStage& s) { stages.push_back(s); }, .resume = nullptr});
+  REQUIRE(stages.size() == straight.report.stages - 1);  // every stage but the last
+  REQUIRE(stages.size() >= 4);
+  // Through the archive, as a program's checkpoint carries it.
+  archive::Writer w;
+  w(stages[stages.size() / 2]);
+  const std::string bytes = w.file("packing stage");
+  archive::Reader r(bytes, "test");
+  PackingStage read;
+  r(read);
+  CHECK(r.at_end());
+  const Packing resumed = pack(box, p, PackingProgress{.after_stage = {}, .resume = &read});
+  REQUIRE(resumed.spheres.size() == straight.spheres.size());
+  for (std::size_t k = 0; k < straight.spheres.size(); ++k) {
+    REQUIRE(resumed.spheres[k].centre == straight.spheres[k].centre);
+    REQUIRE(resumed.spheres[k].radius == straight.spheres[k].radius);
+  }
+  CHECK(resumed.report.iterations == straight.report.iterations);
+  CHECK(resumed.report.stages == straight.report.stages);
+  CHECK(resumed.report.porosity == straight.report.porosity);
+  // A stage of another seed is refused, by name.
+  p.seed = 6;
+  CHECK_THROWS_WITH_AS((void)pack(box, p, PackingProgress{.after_stage = {}, .resume = &read}),
+                       doctest::Contains("PackingProgress.resume holds a stage of another packing"), InputError);
 }
 
 TEST_CASE("holes carved through the thickness are clear of solid, and the rest is untouched") {

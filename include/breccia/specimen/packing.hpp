@@ -20,7 +20,9 @@
 ///    them in this order has neighbours near each other in memory.
 ///
 /// Everything is serial and driven by one seeded generator: the same parameters and seed give the
-/// same packing, bit for bit.
+/// same packing, bit for bit. Between two growth stages the packer's whole state is a PackingStage
+/// (PackingProgress::after_stage hands it out); a pack() resumed from one (PackingProgress::resume) ends
+/// with the same spheres, bit for bit, as one that never stopped.
 
 #include "breccia/core/error.hpp"
 #include "breccia/core/spatial_order.hpp"
@@ -33,6 +35,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <numeric>
@@ -94,6 +97,37 @@ struct PackingReport {
 struct Packing {
   std::vector<Sphere> spheres;
   PackingReport report;
+};
+
+/// The packer between two growth stages: what it needs to go on to the same spheres, to the last bit.
+/// The radii are the drawn ones (before the growth's scale); the Verlet list is kept as it was built,
+/// in its order, with the centres and the scale it was built at, since the order of the pair sums
+/// decides the last bits.
+struct PackingStage {
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  std::vector<std::array<std::uint32_t, 2>> pairs;
+  std::vector<Vec3> centres_built;
+  double scale_built = 0.0;
+  double fraction = 0.0;  ///< solid fraction of the next stage
+  double scale = 0.0;     ///< radius scale of the next stage
+  std::uint64_t iterations = 0;  ///< FIRE iterations so far
+  std::uint64_t stages = 0;      ///< growth stages done
+  double seconds = 0.0;          ///< wall time so far
+
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.centres, s.radii, s.pairs, s.centres_built, s.scale_built, s.fraction, s.scale, s.iterations, s.stages,
+      s.seconds);
+  }
+};
+
+/// Hooks for long packings: after_stage is called after every growth stage but the last (a program
+/// saves the stage there, archive::Writer can write it); resume, when set, is a stage of a packing of
+/// the same container with the same parameters, from which pack() goes on.
+struct PackingProgress {
+  std::function<void(const PackingStage&)> after_stage;
+  const PackingStage* resume = nullptr;
 };
 
 /// A circular hole through the thickness (along z), centre (x, y) (m) and radius (m).
@@ -267,7 +301,7 @@ inline void sort_spatially(std::vector<Sphere>& spheres) {
 /// parameters, or when the spheres cannot reach the target (a container jammed below the target density, or
 /// a container narrower than the largest sphere).
 template <class Shape>
-[[nodiscard]] Packing pack(const Shape& shape, const PackingParameters& p) {
+[[nodiscard]] Packing pack(const Shape& shape, const PackingParameters& p, const PackingProgress& progress = {}) {
   detail::validate(p);
   if (2.0 * p.max_radius > shape.narrowest()) {
     throw InputError("breccia: pack: the largest sphere (diameter " + breccia::detail::format_number(2.0 * p.max_radius) +
@@ -300,6 +334,23 @@ template <class Shape>
   const double fraction_target = 1.0 - p.porosity;
   double fraction = p.initial_solid_fraction;
   double scale = std::cbrt(fraction / fraction_target);
+  const PackingStage* resume = progress.resume;
+  if (resume != nullptr) {
+    // The radii follow from the seed and the parameters alone: a stage of another packing shows in them.
+    const PackingStage& r = *resume;
+    const bool same = r.radii == radius && r.centres.size() == n && r.centres_built.size() == n &&
+                      std::all_of(r.pairs.begin(), r.pairs.end(), [n](const auto& q) { return q[0] < n && q[1] < n; }) &&
+                      r.scale > 0.0 && r.scale <= 1.0 && r.fraction > 0.0 && r.fraction <= fraction_target;
+    if (!same) {
+      throw InputError("breccia: pack: PackingProgress.resume holds a stage of another packing (" +
+                       std::to_string(r.radii.size()) + " spheres where this container and these parameters draw " +
+                       std::to_string(n) + ", or radii, pairs or scale that differ); resume from a stage of the same "
+                       "container, parameters and seed");
+    }
+    x = r.centres;
+    fraction = r.fraction;
+    scale = r.scale;
+  }
 
   // Verlet list of pairs within s (R_i + R_j) + skin; rebuilt when the centres have moved, or the radii
   // grown, by more than the skin allows.
@@ -357,6 +408,7 @@ template <class Shape>
   constexpr double dt_start = 0.05, dt_max = 0.5, f_inc = 1.1, f_dec = 0.5, alpha_start = 0.1, f_alpha = 0.99;
   constexpr std::size_t n_min = 5;
   std::size_t iterations = 0, stages = 0;
+  double seconds_before = 0.0;  // wall time of the run this one resumes
   const auto relax = [&](double tolerance) {
     double dt = dt_start, alpha = alpha_start;
     std::size_t positive = 0;
@@ -438,7 +490,20 @@ template <class Shape>
     }
   };
 
-  rebuild();
+  if (resume != nullptr) {
+    pairs.clear();
+    pairs.reserve(resume->pairs.size());
+    for (const auto& q : resume->pairs) {
+      pairs.emplace_back(q[0], q[1]);
+    }
+    x_built = resume->centres_built;
+    scale_built = resume->scale_built;
+    iterations = static_cast<std::size_t>(resume->iterations);
+    stages = static_cast<std::size_t>(resume->stages);
+    seconds_before = resume->seconds;
+  } else {
+    rebuild();
+  }
   // 3. growth
   while (true) {
     ++stages;
@@ -449,6 +514,24 @@ template <class Shape>
     }
     fraction = std::min(fraction_target, fraction * (1.0 + p.growth_per_stage));
     scale = fraction >= fraction_target ? 1.0 : std::cbrt(fraction / fraction_target);
+    if (progress.after_stage) {
+      PackingStage stage{.centres = x,
+                         .radii = radius,
+                         .pairs = {},
+                         .centres_built = x_built,
+                         .scale_built = scale_built,
+                         .fraction = fraction,
+                         .scale = scale,
+                         .iterations = iterations,
+                         .stages = stages,
+                         .seconds = seconds_before + std::chrono::duration<double>(
+                                                         std::chrono::steady_clock::now() - started).count()};
+      stage.pairs.reserve(pairs.size());
+      for (const auto& [a, b] : pairs) {
+        stage.pairs.push_back({a, b});
+      }
+      progress.after_stage(stage);
+    }
   }
 
   Packing out;
@@ -467,7 +550,8 @@ template <class Shape>
   measure(out.spheres, shape, p.contact_radius_multiplier, out.report);
   out.report.iterations = iterations;
   out.report.stages = stages;
-  out.report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  out.report.seconds =
+      seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return out;
 }
 
