@@ -78,27 +78,37 @@ namespace detail {
 }
 }  // namespace detail
 
-/// Table 2's rock with breccia's best bonds for the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa).
-/// The study's own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of 8.84 (5.4 on the
-/// small cylinder, 3.8 at full size); a bonding reach lambda_c = 1.571 with a bond radius multiplier
-/// lambda = 1.8 comes near it (README, "Towards 3 % on the means"). Measured without mass scaling on 8
-/// UCS cylinders (Phi 30 x 60 mm at porosity 0.41, seeds 1-8) and 8 discs (Phi 50 x 25 mm at 0.397, seeds
-/// 1-8): UCS 44.75 +- 0.87 MPa (-1.1 %), T 5.39 +- 0.19 MPa (+5.2 %), E 16.09 +- 0.24 GPa (+2.9 %); UCS / T
-/// is 8.30, just below the 8.32 at which both strengths could be within 3 %: NOT calibrated to 3 %.
-/// S_s = S_t and Table 2's S_c / S_t = 4.74.
+/// Table 2's rock calibrated to the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa). The study's
+/// own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of 8.84 (5.4 on the small
+/// cylinder, 3.8 at full size); a bonding reach lambda_c = 1.571 with a bond radius multiplier lambda = 1.8
+/// comes near it (8.30, README "Towards 3 % on the means"), and a particle-particle sliding friction of
+/// 0.37 instead of Table 2's 0.5 brings it there: friction sets T (the crushed rim under each plate is
+/// held by friction alone) and hardly the UCS (README, "The particles' friction sets T"). Calibrated by
+/// `rock_laboratory --calibrate` in two runs on the means of 4 UCS cylinders (Phi 30 x 60 mm at porosity
+/// 0.41, seeds 1-4) and 4 discs (Phi 50 x 25 mm at 0.397, seeds 1-4), without mass scaling: UCS 45.02 +-
+/// 0.84 MPa (-0.5 %), T 5.09 +- 0.36 MPa (-0.6 %), E 15.62 +- 0.36 GPa (-0.1 %). The standard error of
+/// T over 4 discs is 7 %: README gives the discs of further seeds. S_s = S_t and Table 2's S_c / S_t =
+/// 4.74; the values are those of the run, to the last digit (a failing specimen's peak answers even
+/// round-off).
 [[nodiscard]] inline RockParameters calibrated_table2() {
-  return detail::with_bonds(study_table2(), 1.571, 1.8, 3.13e9, 5.99e6, 28.4e6);
+  RockParameters rock =
+      detail::with_bonds(study_table2(), 1.571, 1.8, 3.070395929266739e9, 5.929728261104378e6, 28.111160642369516e6);
+  rock.particle.sliding_friction = 0.37;
+  return rock;
 }
 
-/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa): calibrated_table2() with the bond and
-/// particle moduli (not the plates') times 39.99 / 16.09 (E's target over the measured E above) and every strength
-/// times 152 / 44.75 (likewise the UCS). Every modulus (the plates' too) and strength scaled by one factor,
+/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa), with Table 2's particle friction 0.5:
+/// the lambda 1.8 Table 2 set before its friction was lowered (E_b 3.13 GPa, S_t = S_s 5.99 MPa, S_c 28.4
+/// MPa, which gave UCS 44.75 +- 0.87 MPa, T 5.39 +- 0.19 MPa, E 16.09 +- 0.24 GPa over 8 cylinders and 8
+/// discs, UCS / T 8.30) with the bond and particle moduli (not the plates') times 39.99 / 16.09 and every
+/// strength times 152 / 44.75. Every modulus (the plates' too) and strength scaled by one factor,
 /// with the plates' speed by its square root, scales every stress exactly (test_lab's similarity test);
 /// with two factors the strengths grow against the moduli by 1.367.
-/// Measured as above (8 cylinders, 4 discs): UCS 155.19 +- 3.72 MPa (+2.1 %), T 20.49 +- 1.81 MPa (+10.5 %),
-/// E 39.34 +- 1.11 GPa (-1.6 %). Seed by seed the UCS is the first rock's times 3.397 within 2 % on the mean
+/// Measured like the Table 2 sets (8 cylinders, 4 discs, no mass scaling): UCS 155.19 +- 3.72 MPa (+2.1 %),
+/// T 20.49 +- 1.81 MPa (+10.5 %), E 39.34 +- 1.11 GPa (-1.6 %). Seed by seed the UCS is the first rock's times 3.397 within 2 % on the mean
 /// and E times 2.485 within 0.3 % (seed 1 apart), but T is 11 % above it, so UCS / T is 7.57 against the
-/// target's 8.20: NOT calibrated to 3 %.
+/// target's 8.20: NOT calibrated to 3 %. The friction that calibrated the first rock (0.37) is the next
+/// step (README).
 [[nodiscard]] inline RockParameters calibrated_table4() {
   RockParameters rock = detail::with_bonds(study_table4(), 1.571, 1.8, 7.7793e9, 20.346e6, 96.465e6);
   rock.particle.youngs_modulus = 99.42e9;
