@@ -86,10 +86,9 @@ namespace detail {
 /// held by friction alone) and hardly the UCS (README, "The particles' friction sets T"). Calibrated by
 /// `rock_laboratory --calibrate` in two runs on the means of 4 UCS cylinders (Phi 30 x 60 mm at porosity
 /// 0.41, seeds 1-4) and 4 discs (Phi 50 x 25 mm at 0.397, seeds 1-4), without mass scaling: UCS 45.02 +-
-/// 0.84 MPa (-0.5 %), T 5.09 +- 0.36 MPa (-0.6 %), E 15.62 +- 0.36 GPa (-0.1 %). The standard error of
-/// T over 4 discs is 7 %: README gives the discs of further seeds. S_s = S_t and Table 2's S_c / S_t =
-/// 4.74; the values are those of the run, to the last digit (a failing specimen's peak answers even
-/// round-off).
+/// 0.84 MPa (-0.5 %), T 5.09 +- 0.36 MPa (-0.6 %), E 15.62 +- 0.36 GPa (-0.1 %). With the discs of seeds
+/// 5-8 as well, T is 4.98 +- 0.18 MPa over 8 discs (-2.6 %). S_s = S_t and Table 2's S_c / S_t = 4.74;
+/// the values are those of the run, to the last digit (a failing specimen's peak answers even round-off).
 [[nodiscard]] inline RockParameters calibrated_table2() {
   RockParameters rock =
       detail::with_bonds(study_table2(), 1.571, 1.8, 3.070395929266739e9, 5.929728261104378e6, 28.111160642369516e6);
