@@ -675,9 +675,17 @@ int main(int argc, char** argv) try {
                                     .brazilian_shear_fraction = t[k].shear_fraction_at_peak()};
       }
       if (n > 1) {
-        std::printf("    seed %llu: UCS %.2f MPa, T %.2f MPa, E %.2f GPa, nu %.3f (UCS %.0f s, Brazilian %.0f s)\n",
-                    static_cast<unsigned long long>(specimens[k].seed), u[k].peak_stress / 1e6, t[k].peak_stress / 1e6,
-                    u[k].youngs_modulus / 1e9, u[k].poisson_ratio, u[k].seconds, t[k].seconds);
+        // Only the tests this specimen ran (the first M of N are split, and --tests may leave one out).
+        char ucs_part[128] = "", disc_part[64] = "";
+        if (k < n_cylinders) {
+          std::snprintf(ucs_part, sizeof ucs_part, " UCS %.2f MPa, E %.2f GPa, nu %.3f (%.0f s)", u[k].peak_stress / 1e6,
+                        u[k].youngs_modulus / 1e9, u[k].poisson_ratio, u[k].seconds);
+        }
+        if (k < n_discs) {
+          std::snprintf(disc_part, sizeof disc_part, "%s T %.2f MPa (%.0f s)", k < n_cylinders ? ";" : "",
+                        t[k].peak_stress / 1e6, t[k].seconds);
+        }
+        std::printf("    seed %llu:%s%s\n", static_cast<unsigned long long>(specimens[k].seed), ucs_part, disc_part);
       }
       specimen_runs.push_back({{"seed", specimens[k].seed}, {"ucs", ju[k]}, {"brazilian", jt[k]}});
     }
