@@ -15,7 +15,6 @@
 
 #include <breccia/breccia.hpp>
 #include <breccia/core/archive.hpp>
-#include <breccia/io/atomic_file.hpp>
 #include <breccia/io/checkpoint.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/rock.hpp>
@@ -43,27 +42,25 @@ std::optional<specimen::PackingStage> read_stage(const std::filesystem::path& pa
     return std::nullopt;
   }
   try {
-    const std::string file = io::read_checkpoint_file(path);
-    archive::Reader r(file, path.string());
-    if (r.type_tag() != checkpoint_tag) {
-      r.fail("is not a pack_slab checkpoint (its type is '" + r.type_tag() + "')");
-    }
-    std::string written_for;
-    specimen::PackingStage stage;
-    r.begin_section("SIGN");
-    r(written_for);
-    r.end_section();
-    if (written_for != signature) {
-      std::printf("checkpoint %s was written for another packing (%s, not %s): the packing starts afresh\n",
-                  path.string().c_str(), written_for.c_str(), signature.c_str());
-      return std::nullopt;
-    }
-    r.begin_section("STAG");
-    r(stage);
-    r.end_section();
-    if (!r.at_end()) {
-      r.fail("has bytes after its last section");
-    }
+    std::optional<specimen::PackingStage> stage;
+    io::load_archive_file(path, checkpoint_tag, "a pack_slab checkpoint", [&](archive::Reader& r) {
+      std::string written_for;
+      r.begin_section("SIGN");
+      r(written_for);
+      r.end_section();
+      if (written_for != signature) {
+        std::printf("checkpoint %s was written for another packing (%s, not %s): the packing starts afresh\n",
+                    path.string().c_str(), written_for.c_str(), signature.c_str());
+        r.begin_section("STAG");  // not read: another packing's stage
+        r.skip_section();
+        r.end_section();
+        return;
+      }
+      stage.emplace();
+      r.begin_section("STAG");
+      r(*stage);
+      r.end_section();
+    });
     return stage;
   } catch (const CheckpointError& e) {
     std::printf("%s; the packing starts afresh\n", e.what());
@@ -72,15 +69,14 @@ std::optional<specimen::PackingStage> read_stage(const std::filesystem::path& pa
 }
 
 void write_stage(const std::filesystem::path& path, const std::string& signature, const specimen::PackingStage& stage) {
-  archive::Writer w;
-  w.begin_section("SIGN");
-  w(signature);
-  w.end_section();
-  w.begin_section("STAG");
-  w(stage);
-  w.end_section();
-  const std::string bytes = w.file(checkpoint_tag);
-  io::write_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  io::save_archive_file(path, checkpoint_tag, [&](archive::Writer& w) {
+    w.begin_section("SIGN");
+    w(signature);
+    w.end_section();
+    w.begin_section("STAG");
+    w(stage);
+    w.end_section();
+  });
 }
 
 // Thrown out of the packer after --max-stages stages (their checkpoint written).

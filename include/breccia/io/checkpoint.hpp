@@ -20,24 +20,35 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <string_view>
 
 namespace breccia::io {
 
 /// The type tag of the file's outer archive.
 inline constexpr const char* checkpoint_file_tag = "breccia checkpoint file (simulation + program)";
 
+/// Writes an archive file (core/archive.hpp) with the given type tag and what body(archive::Writer&)
+/// writes, to path through path + ".tmp". The checkpoints below are such files; a program may write its
+/// own (pack_slab's packing stages).
+template <class Body>
+void save_archive_file(const std::filesystem::path& path, std::string_view type_tag, Body&& body) {
+  archive::Writer w;
+  body(w);
+  const std::string bytes = w.file(type_tag);
+  write_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+}
+
 /// Writes sim's checkpoint, and what program(archive::Writer&) adds, to path (through path + ".tmp").
 template <class Sim, class Program>
 void save_checkpoint(const Sim& sim, const std::filesystem::path& path, Program&& program) {
-  archive::Writer w;
-  w.begin_section("SIMU");
-  w(sim.checkpoint());
-  w.end_section();
-  w.begin_section("PROG");
-  program(w);
-  w.end_section();
-  const std::string bytes = w.file(checkpoint_file_tag);
-  write_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  save_archive_file(path, checkpoint_file_tag, [&](archive::Writer& w) {
+    w.begin_section("SIMU");
+    w(sim.checkpoint());
+    w.end_section();
+    w.begin_section("PROG");
+    program(w);
+    w.end_section();
+  });
 }
 
 template <class Sim>
@@ -58,6 +69,23 @@ void save_checkpoint(const Sim& sim, const std::filesystem::path& path) {
   return bytes;
 }
 
+/// Reads an archive file written by save_archive_file with this type tag: body(archive::Reader&) reads
+/// its contents. Throws CheckpointError when the file is missing, truncated, damaged, of another format
+/// version, of another type (named as `kind`), or has bytes left after what body read.
+template <class Body>
+void load_archive_file(const std::filesystem::path& path, std::string_view type_tag, std::string_view kind,
+                       Body&& body) {
+  const std::string file = read_checkpoint_file(path);
+  archive::Reader r(file, path.string());
+  if (r.type_tag() != type_tag) {
+    r.fail("is not " + std::string(kind) + " (its type is '" + r.type_tag() + "')");
+  }
+  body(r);
+  if (!r.at_end()) {
+    r.fail("has bytes after its last section");
+  }
+}
+
 /// Replaces sim's state by the checkpoint in path, and lets program(archive::Reader&) read what it
 /// wrote. Throws CheckpointError when the file is missing, truncated, damaged, of another format
 /// version, or from another kind of simulation; sim is then unchanged. (The simulation is restored
@@ -66,23 +94,17 @@ void save_checkpoint(const Sim& sim, const std::filesystem::path& path) {
 /// reads into copies of them.)
 template <class Sim, class Program>
 void load_checkpoint(Sim& sim, const std::filesystem::path& path, Program&& program) {
-  const std::string file = read_checkpoint_file(path);
-  archive::Reader r(file, path.string());
-  if (r.type_tag() != checkpoint_file_tag) {
-    r.fail("is not a checkpoint file of io::save_checkpoint (its type is '" + r.type_tag() + "')");
-  }
-  std::string simulation;
-  r.begin_section("SIMU");
-  r(simulation);
-  r.end_section();
   Sim restored = sim;
-  restored.restore(simulation, path.string());
-  r.begin_section("PROG");
-  program(r);
-  r.end_section();
-  if (!r.at_end()) {
-    r.fail("has bytes after its last section");
-  }
+  load_archive_file(path, checkpoint_file_tag, "a checkpoint file of io::save_checkpoint", [&](archive::Reader& r) {
+    std::string simulation;
+    r.begin_section("SIMU");
+    r(simulation);
+    r.end_section();
+    restored.restore(simulation, path.string());
+    r.begin_section("PROG");
+    program(r);
+    r.end_section();
+  });
   sim = std::move(restored);
 }
 
