@@ -129,13 +129,11 @@ void BM_BondedSlabStepThreads(benchmark::State& state) {
   state.counters["threads"] = static_cast<double>(state.range(1));
 }
 
-// One full step of the same slab unbonded under gravity: radii grown by 0.5 % so that touching
-// neighbours press on each other, six walls (the faces of the slab's box), Hertz-Mindlin with
-// rolling friction 0.5 (the study's particles), settled for 500 steps before the timing.
-void BM_GranularSlabStep(benchmark::State& state) {
-  const auto count = static_cast<std::size_t>(state.range(0));
+// The same slab unbonded under gravity: radii grown by 0.5 % so that touching neighbours press on each
+// other, six walls (the faces of the slab's box), Hertz-Mindlin with rolling friction 0.5 (the study's
+// particles), settled for 500 steps.
+Simulation<> granular_slab(std::size_t count) {
   const auto& spheres = bench::slab_spheres(count);
-  const std::size_t before = bench::heap_bytes();
   Simulation<> sim(bench::rock_table());
   sim.reserve_particles(spheres.size());
   for (const auto& s : spheres) {
@@ -150,6 +148,15 @@ void BM_GranularSlabStep(benchmark::State& state) {
   sim.set_gravity(Vec3(0, 0, -9.81));
   sim.set_timestep(sim.timestep_limits().recommended());
   sim.run(500);
+  return sim;
+}
+
+// One full step of the unbonded slab.
+void BM_GranularSlabStep(benchmark::State& state) {
+  const auto count = static_cast<std::size_t>(state.range(0));
+  (void)bench::slab_spheres(count);  // packed before the heap is counted
+  const std::size_t before = bench::heap_bytes();
+  Simulation<> sim = granular_slab(count);
   const double bytes = static_cast<double>(bench::heap_bytes() - before);
   const std::uint64_t builds = sim.neighbor_build_count();
   for (auto _ : state) {
@@ -159,6 +166,19 @@ void BM_GranularSlabStep(benchmark::State& state) {
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
   state.counters["rebuilds"] = static_cast<double>(sim.neighbor_build_count() - builds);
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
+}
+
+// The unbonded slab on range(1) OpenMP threads, both counts measured in one process.
+void BM_GranularSlabStepThreads(benchmark::State& state) {
+  const int before = thread_count();
+  Simulation<> sim = granular_slab(static_cast<std::size_t>(state.range(0)));
+  set_thread_count(static_cast<int>(state.range(1)));
+  for (auto _ : state) {
+    sim.step();
+  }
+  set_thread_count(before);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["threads"] = static_cast<double>(state.range(1));
 }
 
 // The integrator alone (symplectic Euler: kick with the rolling limiter, drift) on the slab's particles.
@@ -185,6 +205,8 @@ BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GranularSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -134,7 +134,7 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   }
 }
 
-TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one thread and on two") {
+TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {
   const Vec3 hi(0.07, 0.07, 0.012);  // 3,000 spheres of radii 0.5-2 mm at a solid fraction of 0.55
   const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
   const std::size_t threshold = parallel_threshold();
@@ -142,16 +142,19 @@ TEST_CASE("an unbonded box settling onto its walls ends in the same state to the
   const int before = thread_count();
   const Settled one = settle(spheres, hi, 1);
   const Settled two = settle(spheres, hi, 2);
+  const Settled three = settle(spheres, hi, 3);  // three owners of each chunk's particles in the pair sums
   set_thread_count(before);
   set_parallel_threshold(threshold);
   std::printf("parallel determinism, granular (%s): %zu particles, %zu listed pairs, %zu contacts, up to %zu wall "
               "contacts, %llu neighbour builds\n",
-              has_openmp() ? "1 and 2 threads" : "no OpenMP", one.state.x.size(), one.pairs, one.state.contacts,
+              has_openmp() ? "1, 2 and 3 threads" : "no OpenMP", one.state.x.size(), one.pairs, one.state.contacts,
               one.wall_contacts, static_cast<unsigned long long>(one.builds));
   CHECK(one.pairs > pair_chunk);  // the pair loop runs in more than one chunk
   CHECK(one.state.contacts > 1000);
   CHECK(one.wall_contacts > 200);
   CHECK(one.builds > 1);  // the list was rebuilt while the spheres moved
   check_same(one.state, two.state);
+  check_same(one.state, three.state);
   CHECK(one.builds == two.builds);
+  CHECK(one.builds == three.builds);
 }

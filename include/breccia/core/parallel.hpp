@@ -6,9 +6,9 @@
 ///
 /// Determinism: a parallel loop only computes per-item results (one pair's or one bond's loads, one
 /// particle's update) into its own slot; the sums onto particles are then made in the fixed key order:
-/// by one thread for pairs, and for bonds by each particle over its own bonds (one thread per particle,
-/// the same additions in the same order). A run's result is therefore the same to the last bit for any
-/// number of threads.
+/// for pairs by each thread over the particles of its own range of indices, and for bonds by each
+/// particle over its own bonds (the same additions in the same order as one serial pass). A run's
+/// result is therefore the same to the last bit for any number of threads.
 
 #include <cstddef>
 
@@ -35,7 +35,7 @@ inline std::size_t& threshold() noexcept {
 inline void set_parallel_threshold(std::size_t items) noexcept { detail::threshold() = items; }
 /// Bonds computed per parallel pass before their sums (bounds the scratch memory).
 inline constexpr std::size_t parallel_chunk = 16384;
-/// Pairs computed per parallel pass before the serial sums: 8192 pairs' results (0.9 MB) stay in a
+/// Pairs computed per parallel pass before their sums: 8192 pairs' results (0.9 MB) stay in a
 /// core's L2 cache until the sums read them (16,384 pairs made the unbonded slab's step 30 % slower).
 inline constexpr std::size_t pair_chunk = 8192;
 
@@ -45,6 +45,23 @@ inline constexpr std::size_t pair_chunk = 8192;
   return omp_get_max_threads();
 #else
   return 1;
+#endif
+}
+
+/// Inside a parallel region: how many threads run it, and which of them this one is (1 and 0 outside
+/// one, or without OpenMP).
+[[nodiscard]] inline std::size_t team_size() noexcept {
+#ifdef _OPENMP
+  return static_cast<std::size_t>(omp_get_num_threads());
+#else
+  return 1;
+#endif
+}
+[[nodiscard]] inline std::size_t team_member() noexcept {
+#ifdef _OPENMP
+  return static_cast<std::size_t>(omp_get_thread_num());
+#else
+  return 0;
 #endif
 }
 

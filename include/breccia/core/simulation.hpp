@@ -1030,53 +1030,96 @@ class Simulation {
     auto rolling = particles_.rolling_resistance();
     const auto pairs = neighbors_.pairs();
     // In chunks: the loads of each pair computed in parallel into its slot, then summed onto the
-    // particles by one thread in key order (parallel.hpp).
+    // particles in parallel, each thread summing onto the particles it owns (a range of storage
+    // indices) in key order, the order one serial pass adds them (parallel.hpp).
     for (std::size_t begin = 0; begin < pairs.size(); begin += pair_chunk) {
       const std::size_t count = std::min(pair_chunk, pairs.size() - begin);
       pair_out_.resize(count);
       pair_flag_.resize(count);
-      BRECCIA_OMP(parallel for schedule(static) if (count > parallel_threshold()))
-      for (std::size_t q = 0; q < count; ++q) {
-        const std::size_t p = begin + q;
-        pair_flag_[q] = 0;
-        if (is_excluded(p)) {
-          continue;
-        }
-        const auto [i, j] = pairs[p];
-        const auto touch = touching(i, j);
-        if (!touch) {
-          if constexpr (Advance) {
-            forget(pair_state_[p]);
+      std::size_t touching_pairs = 0;
+      std::size_t first_overlap = count;  // the first pair, in key order, that overlaps too far
+      BRECCIA_OMP(parallel reduction(+ : touching_pairs) reduction(min : first_overlap) if (count > parallel_threshold()))
+      {
+        BRECCIA_OMP(for schedule(static))
+        for (std::size_t q = 0; q < count; ++q) {
+          const std::size_t p = begin + q;
+          pair_flag_[q] = 0;
+          if (is_excluded(p)) {
+            continue;
           }
-          continue;
+          const auto [i, j] = pairs[p];
+          const auto touch = touching(i, j);
+          if (!touch) {
+            if constexpr (Advance) {
+              forget(pair_state_[p]);
+            }
+            continue;
+          }
+          if (touch->overlap > std::min(radius[i], radius[j])) {
+            pair_flag_[q] = 2;
+            pair_out_[q].normal_force = touch->overlap;
+            first_overlap = std::min(first_overlap, q);
+            continue;
+          }
+          const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
+          typename Contact::state_type scratch;
+          pair_out_[q] = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
+          pair_flag_[q] = 1;
+          ++touching_pairs;
+        }  // the loop's barrier: every slot is written before any sum reads it
+        // Thread t owns the particles in [split(t), split(t + 1)): split(t) is the first particle of the
+        // pair at which the chunk's touching pairs pass t/T of their number (and no smaller than the
+        // split before), so that each thread meets about as many touching pairs' first particles. Every
+        // thread finds the same splits from the flags.
+        const std::size_t team = team_size();
+        const std::size_t t = team_member();
+        std::uint32_t own_begin = 0;
+        std::uint32_t own_end = ~std::uint32_t{0};
+        if (team > 1) {
+          std::size_t total = 0;
+          for (std::size_t q = 0; q < count; ++q) {
+            total += pair_flag_[q] == 1 ? 1 : 0;
+          }
+          std::uint32_t running = 0;
+          std::size_t seen = 0;
+          std::size_t member = 1;
+          for (std::size_t q = 0; q < count && member <= t + 1 && member < team; ++q) {
+            seen += pair_flag_[q] == 1 ? team : 0;
+            while (member <= t + 1 && member < team && seen >= member * total) {
+              running = std::max(running, pairs[begin + q].i);
+              if (member == t) {
+                own_begin = running;
+              } else if (member == t + 1) {
+                own_end = running;
+              }
+              ++member;
+            }
+          }
         }
-        if (touch->overlap > std::min(radius[i], radius[j])) {
-          pair_flag_[q] = 2;
-          pair_out_[q].normal_force = touch->overlap;
-          continue;
+        const auto owned = [&](std::uint32_t a) { return a >= own_begin && a < own_end; };
+        for (std::size_t q = 0; q < count; ++q) {
+          if (pair_flag_[q] != 1) {
+            continue;
+          }
+          const auto [i, j] = pairs[begin + q];
+          const ContactForces& f = pair_out_[q];
+          if (owned(i)) {
+            force[i] -= f.force;
+            torque[i] += f.torque_i;
+            rolling[i] += f.rolling_i;
+          }
+          if (owned(j)) {
+            force[j] += f.force;
+            torque[j] += f.torque_j;
+            rolling[j] += f.rolling_j;
+          }
         }
-        const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
-        typename Contact::state_type scratch;
-        pair_out_[q] = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
-        pair_flag_[q] = 1;
       }
-      for (std::size_t q = 0; q < count; ++q) {
-        if (pair_flag_[q] == 0) {
-          continue;
-        }
-        const auto [i, j] = pairs[begin + q];
-        if (pair_flag_[q] == 2) {
-          fail_overlap(i, j, pair_out_[q].normal_force);
-        }
-        const ContactForces& f = pair_out_[q];
-        force[i] -= f.force;
-        force[j] += f.force;
-        torque[i] += f.torque_i;
-        torque[j] += f.torque_j;
-        rolling[i] += f.rolling_i;
-        rolling[j] += f.rolling_j;
-        ++contact_count_;
+      if (first_overlap < count) {
+        const auto [i, j] = pairs[begin + first_overlap];
+        fail_overlap(i, j, pair_out_[first_overlap].normal_force);
       }
+      contact_count_ += touching_pairs;
     }
   }
 
@@ -1088,10 +1131,21 @@ class Simulation {
     auto force = particles_.force();
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
+    // One wall after another. A wall lists each particle once, so its contacts are evaluated in parallel
+    // and each adds onto its own particle, in the order of the walls as one serial pass adds them; the
+    // wall's own sums are then made by one thread in the list's order.
     for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
       PlaneWall& wall = walls_[wi];
-      for (WallContact& c : wall_contacts_[wi]) {
+      std::vector<WallContact>& contacts = wall_contacts_[wi];
+      const std::size_t count = contacts.size();
+      wall_out_.resize(count);
+      pair_flag_.resize(std::max(pair_flag_.size(), count));
+      std::size_t first_overlap = count;
+      BRECCIA_OMP(parallel for schedule(static) reduction(min : first_overlap) if (count > parallel_threshold()))
+      for (std::size_t q = 0; q < count; ++q) {
+        WallContact& c = contacts[q];
         const std::uint32_t a = c.index;
+        pair_flag_[q] = 0;
         const double overlap = radius[a] - wall.distance(x[a]);
         if (overlap <= 0.0) {
           if constexpr (Advance) {
@@ -1100,7 +1154,8 @@ class Simulation {
           continue;
         }
         if (overlap > radius[a]) {
-          fail_wall_overlap(a, wi, overlap);
+          first_overlap = std::min(first_overlap, q);
+          continue;
         }
         const ContactKinematics k = wall_kinematics(a, wall, overlap);
         typename Contact::state_type scratch;
@@ -1109,7 +1164,17 @@ class Simulation {
         force[a] -= f.force;
         torque[a] += f.torque_i;
         rolling[a] += f.rolling_i;
-        wall.add_contact(f.force, f.normal_stiffness);
+        wall_out_[q] = {f.force, f.normal_stiffness};
+        pair_flag_[q] = 1;
+      }
+      if (first_overlap < count) {
+        const std::uint32_t a = contacts[first_overlap].index;
+        fail_wall_overlap(a, wi, radius[a] - wall.distance(x[a]));
+      }
+      for (std::size_t q = 0; q < count; ++q) {
+        if (pair_flag_[q] == 1) {
+          wall.add_contact(wall_out_[q].force, wall_out_[q].normal_stiffness);
+        }
       }
     }
   }
@@ -1547,6 +1612,11 @@ class Simulation {
   BondSums bond_sums_;                      // who adds which bond's loads (bond_forces)
   std::vector<ContactForces> pair_out_;     // scratch of one chunk of the pair loop
   std::vector<std::uint8_t> pair_flag_;     // 0 nothing, 1 loads in pair_out_, 2 overlap too large
+  struct WallLoad {
+    Vec3 force;               // on the wall
+    double normal_stiffness;  // of the contact
+  };
+  std::vector<WallLoad> wall_out_;  // scratch of one wall's contacts
   std::vector<PointLoad> loads_;
   std::vector<std::uint32_t> load_index_;
 

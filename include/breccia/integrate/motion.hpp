@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <span>
 
 namespace breccia::integrate {
 
@@ -63,71 +64,112 @@ namespace detail {
 
 }  // namespace detail
 
+namespace detail {
+
+/// The arrays a kick and a drift read and write, taken from the store once per pass.
+struct MotionArrays {
+  explicit MotionArrays(ParticleStore& particles)
+      : motion(particles.motion()),
+        mass(particles.mass()),
+        inertia(particles.inertia()),
+        force(particles.force()),
+        torque(particles.torque()),
+        rolling(particles.rolling_resistance()),
+        velocity(particles.velocity()),
+        spin(particles.angular_velocity()),
+        position(particles.position()),
+        orientation(particles.orientation()) {}
+  std::span<const Motion> motion;
+  std::span<const double> mass;
+  std::span<const double> inertia;
+  std::span<const Vec3> force;
+  std::span<const Vec3> torque;
+  std::span<const double> rolling;
+  std::span<Vec3> velocity;
+  std::span<Vec3> spin;
+  std::span<Vec3> position;
+  std::span<Quaternion> orientation;
+};
+
+/// The kick of one particle (see kick()).
+inline void kick_one(const MotionArrays& p, std::size_t a, double dt, double global_damping) noexcept {
+  if (p.motion[a] == Motion::fixed || p.motion[a] == Motion::prescribed) {
+    if (p.motion[a] == Motion::fixed) {
+      p.velocity[a].setZero();
+      p.spin[a].setZero();
+    }
+    return;
+  }
+  Vec3 moment = p.torque[a];
+  if (global_damping > 0.0) {
+    moment = damped(moment, p.spin[a], global_damping);
+  }
+  if (p.motion[a] == Motion::pinned) {
+    p.velocity[a].setZero();
+  } else {
+    const Vec3 load = global_damping > 0.0 ? damped(p.force[a], p.velocity[a], global_damping) : p.force[a];
+    p.velocity[a] += load * (dt / p.mass[a]);
+  }
+  const Vec3 before = p.spin[a];
+  p.spin[a] += moment * (dt / p.inertia[a]);
+  if (p.rolling[a] > 0.0) {
+    const double rate = before.norm();
+    if (rate > 0.0) {
+      const Vec3 axis = before / rate;
+      const double along = p.spin[a].dot(axis);
+      if (along > 0.0) {
+        p.spin[a] -= std::min(p.rolling[a] * dt / p.inertia[a], along) * axis;
+      }
+    }
+  }
+}
+
+/// The drift of one particle (see drift()).
+inline void drift_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
+  if (p.motion[a] == Motion::fixed) {
+    return;
+  }
+  if (p.motion[a] != Motion::pinned) {
+    p.position[a] += p.velocity[a] * dt;
+  }
+  p.orientation[a] = rotated(p.orientation[a], p.spin[a], dt);
+}
+
+}  // namespace detail
+
 /// v += (F/m) dt and omega += (T/I) dt for free particles (pinned ones: only omega); fixed particles
 /// are held at rest and prescribed ones keep the velocities the caller gave them. The rolling-resistance torque M (summed
 /// magnitude, opposing the spin omega_old at the start of the kick) then takes at most M dt / I off the
 /// spin component along omega_old, and never more than that component: it can stop a spin, not reverse it.
 inline void kick(ParticleStore& particles, double dt, double global_damping) noexcept {
   const std::size_t n = particles.size();
-  const auto motion = particles.motion();
-  const auto mass = particles.mass();
-  const auto inertia = particles.inertia();
-  const auto force = particles.force();
-  const auto torque = particles.torque();
-  const auto rolling = particles.rolling_resistance();
-  auto velocity = particles.velocity();
-  auto spin = particles.angular_velocity();
+  const detail::MotionArrays p(particles);
   BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
   for (std::size_t a = 0; a < n; ++a) {
-    if (motion[a] == Motion::fixed || motion[a] == Motion::prescribed) {
-      if (motion[a] == Motion::fixed) {
-        velocity[a].setZero();
-        spin[a].setZero();
-      }
-      continue;
-    }
-    Vec3 moment = torque[a];
-    if (global_damping > 0.0) {
-      moment = detail::damped(moment, spin[a], global_damping);
-    }
-    if (motion[a] == Motion::pinned) {
-      velocity[a].setZero();
-    } else {
-      const Vec3 load = global_damping > 0.0 ? detail::damped(force[a], velocity[a], global_damping) : force[a];
-      velocity[a] += load * (dt / mass[a]);
-    }
-    const Vec3 before = spin[a];
-    spin[a] += moment * (dt / inertia[a]);
-    if (rolling[a] > 0.0) {
-      const double rate = before.norm();
-      if (rate > 0.0) {
-        const Vec3 axis = before / rate;
-        const double along = spin[a].dot(axis);
-        if (along > 0.0) {
-          spin[a] -= std::min(rolling[a] * dt / inertia[a], along) * axis;
-        }
-      }
-    }
+    detail::kick_one(p, a, dt, global_damping);
   }
 }
 
 /// x += v dt and q advanced by omega dt for every particle that is not fixed.
 inline void drift(ParticleStore& particles, double dt) noexcept {
   const std::size_t n = particles.size();
-  const auto motion = particles.motion();
-  const auto velocity = particles.velocity();
-  const auto spin = particles.angular_velocity();
-  auto position = particles.position();
-  auto orientation = particles.orientation();
+  const detail::MotionArrays p(particles);
   BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
   for (std::size_t a = 0; a < n; ++a) {
-    if (motion[a] == Motion::fixed) {
-      continue;
-    }
-    if (motion[a] != Motion::pinned) {
-      position[a] += velocity[a] * dt;
-    }
-    orientation[a] = detail::rotated(orientation[a], spin[a], dt);
+    detail::drift_one(p, a, dt);
+  }
+}
+
+/// kick(particles, kick_dt, global_damping) then drift(particles, drift_dt) in one pass over the
+/// particles: each particle's drift needs only its own new velocities, so the result is the same to the
+/// last bit, and the arrays are read once instead of twice (the step waits on memory).
+inline void kick_drift(ParticleStore& particles, double kick_dt, double drift_dt, double global_damping) noexcept {
+  const std::size_t n = particles.size();
+  const detail::MotionArrays p(particles);
+  BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
+  for (std::size_t a = 0; a < n; ++a) {
+    detail::kick_one(p, a, kick_dt, global_damping);
+    detail::drift_one(p, a, drift_dt);
   }
 }
 

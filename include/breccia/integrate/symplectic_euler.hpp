@@ -31,8 +31,7 @@ class SymplecticEuler {
 
   void before_forces(ParticleStore& /*particles*/, double /*dt*/) const noexcept {}
   void after_forces(ParticleStore& particles, double dt) const noexcept {
-    kick(particles, dt, global_damping_);
-    drift(particles, dt);
+    kick_drift(particles, dt, dt, global_damping_);
   }
 
  private:

@@ -29,8 +29,7 @@ class VelocityVerlet {
   }
 
   void before_forces(ParticleStore& particles, double dt) const noexcept {
-    kick(particles, 0.5 * dt, global_damping_);
-    drift(particles, dt);
+    kick_drift(particles, 0.5 * dt, dt, global_damping_);
   }
   void after_forces(ParticleStore& particles, double dt) const noexcept { kick(particles, 0.5 * dt, global_damping_); }
 
