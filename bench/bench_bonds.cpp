@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -115,12 +116,18 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
 
-// The ordered slab on range(1) OpenMP threads, both counts measured in one process (separate processes
-// differ by where their memory lands: README).
+// The ordered slab on range(1) OpenMP threads. Every row steps one and the same simulation, kept
+// between the rows: separate simulations differ by where their memory lands (README), by more than
+// the threads change.
 void BM_BondedSlabStepThreads(benchmark::State& state) {
+  static std::map<std::size_t, std::unique_ptr<BondedSim>> kept;
+  const auto count = static_cast<std::size_t>(state.range(0));
+  if (kept.count(count) == 0) {
+    kept[count] = std::make_unique<BondedSim>(bench::bonded_slab<BondedSim>(count));
+  }
+  BondedSim& sim = *kept.at(count);
   const int before = thread_count();
   set_thread_count(static_cast<int>(state.range(1)));
-  BondedSim sim = bench::bonded_slab<BondedSim>(static_cast<std::size_t>(state.range(0)));
   for (auto _ : state) {
     sim.step();
   }
@@ -168,10 +175,15 @@ void BM_GranularSlabStep(benchmark::State& state) {
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
 }
 
-// The unbonded slab on range(1) OpenMP threads, both counts measured in one process.
+// The unbonded slab on range(1) OpenMP threads, every row stepping one simulation kept between them.
 void BM_GranularSlabStepThreads(benchmark::State& state) {
+  static std::map<std::size_t, std::unique_ptr<Simulation<>>> kept;
+  const auto count = static_cast<std::size_t>(state.range(0));
+  if (kept.count(count) == 0) {
+    kept[count] = std::make_unique<Simulation<>>(granular_slab(count));
+  }
+  Simulation<>& sim = *kept.at(count);
   const int before = thread_count();
-  Simulation<> sim = granular_slab(static_cast<std::size_t>(state.range(0)));
   set_thread_count(static_cast<int>(state.range(1)));
   for (auto _ : state) {
     sim.step();
@@ -203,9 +215,11 @@ BENCHMARK(BM_BondKernelBatch)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicroseco
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
+    ->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GranularSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
+    ->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
