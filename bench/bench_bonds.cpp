@@ -116,16 +116,16 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
 
-// The ordered slab on range(1) OpenMP threads. Every row steps one and the same simulation, kept
-// between the rows: separate simulations differ by where their memory lands (README), by more than
-// the threads change.
-void BM_BondedSlabStepThreads(benchmark::State& state) {
-  static std::map<std::size_t, std::unique_ptr<BondedSim>> kept;
+// Steps on range(1) OpenMP threads a simulation made by make(range(0)) once and kept between the rows:
+// separate simulations differ by where their memory lands (README), by more than the threads change.
+template <class Sim, class Make>
+void step_on_threads(benchmark::State& state, Make make) {
+  static std::map<std::size_t, std::unique_ptr<Sim>> kept;
   const auto count = static_cast<std::size_t>(state.range(0));
   if (kept.count(count) == 0) {
-    kept[count] = std::make_unique<BondedSim>(bench::bonded_slab<BondedSim>(count));
+    kept[count] = std::make_unique<Sim>(make(count));
   }
-  BondedSim& sim = *kept.at(count);
+  Sim& sim = *kept.at(count);
   const int before = thread_count();
   set_thread_count(static_cast<int>(state.range(1)));
   for (auto _ : state) {
@@ -134,6 +134,11 @@ void BM_BondedSlabStepThreads(benchmark::State& state) {
   set_thread_count(before);
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
   state.counters["threads"] = static_cast<double>(state.range(1));
+}
+
+// The ordered bonded slab on range(1) threads.
+void BM_BondedSlabStepThreads(benchmark::State& state) {
+  step_on_threads<BondedSim>(state, [](std::size_t count) { return bench::bonded_slab<BondedSim>(count); });
 }
 
 // The same slab unbonded under gravity: radii grown by 0.5 % so that touching neighbours press on each
@@ -175,23 +180,8 @@ void BM_GranularSlabStep(benchmark::State& state) {
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
 }
 
-// The unbonded slab on range(1) OpenMP threads, every row stepping one simulation kept between them.
-void BM_GranularSlabStepThreads(benchmark::State& state) {
-  static std::map<std::size_t, std::unique_ptr<Simulation<>>> kept;
-  const auto count = static_cast<std::size_t>(state.range(0));
-  if (kept.count(count) == 0) {
-    kept[count] = std::make_unique<Simulation<>>(granular_slab(count));
-  }
-  Simulation<>& sim = *kept.at(count);
-  const int before = thread_count();
-  set_thread_count(static_cast<int>(state.range(1)));
-  for (auto _ : state) {
-    sim.step();
-  }
-  set_thread_count(before);
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
-  state.counters["threads"] = static_cast<double>(state.range(1));
-}
+// The unbonded slab on range(1) threads.
+void BM_GranularSlabStepThreads(benchmark::State& state) { step_on_threads<Simulation<>>(state, granular_slab); }
 
 // The integrator alone (symplectic Euler: kick with the rolling limiter, drift) on the slab's particles.
 void BM_Integrator(benchmark::State& state) {
