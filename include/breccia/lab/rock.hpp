@@ -96,21 +96,22 @@ namespace detail {
   return rock;
 }
 
-/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa), with Table 2's particle friction 0.5:
-/// the lambda 1.8 Table 2 set before its friction was lowered (E_b 3.13 GPa, S_t = S_s 5.99 MPa, S_c 28.4
-/// MPa, which gave UCS 44.75 +- 0.87 MPa, T 5.39 +- 0.19 MPa, E 16.09 +- 0.24 GPa over 8 cylinders and 8
-/// discs, UCS / T 8.30) with the bond and particle moduli (not the plates') times 39.99 / 16.09 and every
-/// strength times 152 / 44.75. Every modulus (the plates' too) and strength scaled by one factor,
-/// with the plates' speed by its square root, scales every stress exactly (test_lab's similarity test);
-/// with two factors the strengths grow against the moduli by 1.367.
-/// Measured like the Table 2 sets (8 cylinders, 4 discs, no mass scaling): UCS 155.19 +- 3.72 MPa (+2.1 %),
-/// T 20.49 +- 1.81 MPa (+10.5 %), E 39.34 +- 1.11 GPa (-1.6 %). Seed by seed the UCS is the first rock's times 3.397 within 2 % on the mean
-/// and E times 2.485 within 0.3 % (seed 1 apart), but T is 11 % above it, so UCS / T is 7.57 against the
-/// target's 8.20: NOT calibrated to 3 %. The friction that calibrated the first rock (0.37) is the next
-/// step (README).
+/// The second rock (targets UCS 152 MPa, T 18.54 MPa, E 39.99 GPa, the study's Table 4 set), made from
+/// calibrated_table2() as a start and calibrated in one run: the bond and particle moduli (not the
+/// plates') times 39.99 / 15.62 and every strength times 152 / 45.02 (E's and the UCS's targets over
+/// calibrated_table2's figures), with its particle-particle sliding friction 0.37. Every modulus (the
+/// plates' too) and strength scaled by one factor, with the plates' speed by its square root, scales
+/// every stress exactly (test_lab's similarity test); with two factors the strengths grow against the
+/// moduli by 1.319, which lowers UCS / T (README, "The second rock calibrated"). `rock_laboratory --rock
+/// table4 --size small --calibrate --lever radius` on the means of 4 UCS cylinders (Phi 30 x 60 mm at
+/// porosity 0.41, seeds 1-4) and 4 discs (Phi 50 x 25 mm at 0.397, seeds 1-4), without mass scaling, met
+/// all three targets with this start: UCS 153.05 +- 5.03 MPa (+0.7 %), T 19.02 +- 1.42 MPa (+2.6 %), E
+/// 38.86 +- 2.19 GPa (-2.8 %; seed 1's cylinder, damaged in its gauge length, gives 32.3 GPa, the others
+/// 40.8-41.3). S_s = S_t, S_c / S_t = 4.74 as in Table 2.
 [[nodiscard]] inline RockParameters calibrated_table4() {
-  RockParameters rock = detail::with_bonds(study_table4(), 1.571, 1.8, 7.7793e9, 20.346e6, 96.465e6);
-  rock.particle.youngs_modulus = 99.42e9;
+  RockParameters rock = detail::with_bonds(study_table4(), 1.571, 1.8, 7.861e9, 20.02e6, 94.91e6);
+  rock.particle.youngs_modulus = 102.41e9;
+  rock.particle.sliding_friction = 0.37;
   return rock;
 }
 
