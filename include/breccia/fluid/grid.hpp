@@ -36,7 +36,7 @@
 ///     the opposite force, cell by cell with the same weights (momentum_exchange()).
 /// Boundaries: each face of the box is no-flow or at a fixed pressure; cells can be held at a fixed
 /// pressure (a drained region); an inlet feeds a volumetric rate Q(t) (v_in A_in) into chosen cells,
-/// split by cell volume. Inflow, outflow and stored volume are booked every solve (history()).
+/// split by cell volume or by given shares. Inflow, outflow and stored volume are booked every solve (history()).
 
 #include "breccia/core/archive.hpp"
 #include "breccia/core/concepts.hpp"
@@ -103,7 +103,7 @@ struct GridParameters {
 struct CouplingRecord {
   double time = 0.0;            ///< end of the interval (s)
   double interval = 0.0;        ///< dt_f (s)
-  double inlet_pressure = 0.0;  ///< volume-weighted mean over the inlet cells (Pa)
+  double inlet_pressure = 0.0;  ///< mean over the inlet cells, weighted by their shares of the inflow (Pa)
   double inflow = 0.0;          ///< Q at time (m^3/s)
   double outflow = 0.0;         ///< through fixed-pressure faces and into fixed cells (m^3/s)
   double injected = 0.0;        ///< cumulative (m^3)
@@ -214,23 +214,36 @@ class Grid {
 
   /// Feeds rate(t) (m^3/s) into cells, split by volume (equal cells: equally). Replaces an earlier inlet.
   void set_inlet(std::vector<std::size_t> cells, std::function<double(double)> rate) {
+    std::vector<double> shares(cells.size(), 1.0);
+    set_inlet(std::move(cells), std::move(shares), std::move(rate));
+  }
+
+  /// Feeds rate(t) (m^3/s) into cells, cell cells[k] taking the part shares[k] / sum(shares) (a cell
+  /// listed twice takes both parts): an inlet that covers cells in part, such as a borehole's section
+  /// over the cells it crosses. Replaces an earlier inlet.
+  void set_inlet(std::vector<std::size_t> cells, std::vector<double> shares, std::function<double(double)> rate) {
     check_cells("set_inlet", cells);
     if (cells.empty()) {
       throw InputError("breccia: Grid::set_inlet: the inlet needs at least one cell");
     }
+    if (shares.size() != cells.size()) {
+      throw InputError("breccia: Grid::set_inlet: " + std::to_string(shares.size()) + " shares for " +
+                       std::to_string(cells.size()) + " cells");
+    }
     if (!rate) {
       throw InputError("breccia: Grid::set_inlet: the rate function is empty");
     }
-    std::fill(inlet_share_.begin(), inlet_share_.end(), 0.0);
-    for (const std::size_t c : cells) {
-      if (fixed_[c] != 0) {
-        throw InputError("breccia: Grid::set_inlet: cell " + std::to_string(c) + " is held at a fixed pressure");
+    double total = 0.0;
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      require_positive("Grid::set_inlet shares[" + std::to_string(k) + "]", shares[k]);
+      if (fixed_[cells[k]] != 0) {
+        throw InputError("breccia: Grid::set_inlet: cell " + std::to_string(cells[k]) + " is held at a fixed pressure");
       }
-      inlet_share_[c] = 1.0;
+      total += shares[k];
     }
-    const double count = static_cast<double>(std::count(inlet_share_.begin(), inlet_share_.end(), 1.0));
-    for (double& s : inlet_share_) {
-      s /= count;
+    std::fill(inlet_share_.begin(), inlet_share_.end(), 0.0);
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      inlet_share_[cells[k]] += shares[k] / total;
     }
     inlet_cells_ = std::move(cells);
     std::sort(inlet_cells_.begin(), inlet_cells_.end());
@@ -826,7 +839,7 @@ class Grid {
     r.inflow = inflow;
     r.outflow = outflow;
     r.picard_iterations = iterations;
-    double stored = 0.0, inlet_volume = 0.0, inlet_pressure = 0.0;
+    double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0;
     const double cell = cell_volume();
     for (std::size_t c = 0; c < cell_count(); ++c) {
       if (fixed_[c] == 0 && !p_.steady) {
@@ -834,11 +847,11 @@ class Grid {
                           fluid_fraction_[c] - old_fraction_[c]);
       }
       if (inlet_share_[c] > 0.0) {
-        inlet_volume += cell;
-        inlet_pressure += cell * pressure_[c];
+        share_sum += inlet_share_[c];
+        inlet_pressure += inlet_share_[c] * pressure_[c];
       }
     }
-    r.inlet_pressure = inlet_volume > 0.0 ? inlet_pressure / inlet_volume : 0.0;
+    r.inlet_pressure = share_sum > 0.0 ? inlet_pressure / share_sum : 0.0;
     const CouplingRecord previous = history_.empty() ? CouplingRecord{} : history_.back();
     r.injected = previous.injected + inflow * dt_f;
     r.drained = previous.drained + outflow * dt_f;
