@@ -53,6 +53,7 @@ breccia_add_test(test_fluid)
 breccia_add_test(test_parallel)
 breccia_add_test(test_packing)
 breccia_add_test(test_calibration)
+breccia_add_test(test_fractures)
 breccia_add_test(test_lab SLOW)
 
 # Every public header compiles on its own (and twice in one unit: include guards).

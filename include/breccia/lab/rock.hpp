@@ -124,11 +124,9 @@ using RockSimulation =
 inline constexpr MaterialIndex rock_material = 0;
 inline constexpr MaterialIndex plate_material = 1;
 
-/// A simulation holding the spheres as rock particles, bonded (every pair within lambda_c (R_i + R_j),
-/// stress-free). density_scale multiplies the particle density (mass scaling; 1: none).
-[[nodiscard]] inline RockSimulation make_rock_simulation(std::span<const specimen::Sphere> spheres,
-                                                         const RockParameters& rock, double density_scale = 1.0,
-                                                         double global_damping = 0.0) {
+namespace detail {
+/// The rock's particles (density times density_scale) and its plates, with their interaction.
+[[nodiscard]] inline MaterialTable rock_materials(const RockParameters& rock, double density_scale) {
   require_in_range("density_scale", density_scale, 1.0, 1e12, true, true);
   MaterialTable materials;
   Material particle = rock.particle;
@@ -136,14 +134,32 @@ inline constexpr MaterialIndex plate_material = 1;
   materials.add(particle);
   materials.add(rock.plate);
   materials.set_interaction(rock_material, plate_material, rock.particle_plate);
-  RockSimulation sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), drag::None{},
-                     integrate::SymplecticEuler(global_damping));
+  return materials;
+}
+
+/// A simulation of the given type holding the spheres as particles of material 0, bonded.
+template <class Sim>
+[[nodiscard]] Sim bonded(std::span<const specimen::Sphere> spheres, MaterialTable materials, const RockParameters& rock,
+                         typename Sim::drag_law_type drag, typename Sim::integrator_type integrator,
+                         typename Sim::fluid_model_type fluid) {
+  Sim sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), std::move(drag),
+          std::move(integrator), std::move(fluid));
   sim.reserve_particles(spheres.size());
   for (const specimen::Sphere& s : spheres) {
     sim.add_particle(ParticleInit{.position = s.centre, .radius = s.radius, .material = rock_material});
   }
   sim.create_bonds();
   return sim;
+}
+}  // namespace detail
+
+/// A simulation holding the spheres as rock particles, bonded (every pair within lambda_c (R_i + R_j),
+/// stress-free). density_scale multiplies the particle density (mass scaling; 1: none).
+[[nodiscard]] inline RockSimulation make_rock_simulation(std::span<const specimen::Sphere> spheres,
+                                                         const RockParameters& rock, double density_scale = 1.0,
+                                                         double global_damping = 0.0) {
+  return detail::bonded<RockSimulation>(spheres, detail::rock_materials(rock, density_scale), rock, drag::None{},
+                                        integrate::SymplecticEuler(global_damping), fluid::None{});
 }
 
 /// Bond count and coordination of a bonded simulation.

@@ -1,0 +1,222 @@
+#ifndef BRECCIA_LAB_FRACTURES_HPP
+#define BRECCIA_LAB_FRACTURES_HPP
+
+/// Main fractures from the broken bonds of a slab with holes, counted as the study counts them by eye
+/// in its Figs. 9 and 11-13: each crack that runs out from a hole's wall is one fracture, so a straight
+/// fracture through a hole along sigma1 is two (its two wings).
+///
+///  1. The broken bonds (their midpoints, in the slab's plane) are joined into cracks: two lie in one
+///     crack when they are at most `link` apart (a crack's bonds lie about a particle diameter apart).
+///  2. A crack with a bond within `link` of a hole's wall starts at that hole.
+///  3. Around each hole, the bonds of the cracks that start there are taken outside a ring of width
+///     `ring` round its wall (where a hole's wall crumbles, every crack meets every other), and only
+///     those nearer to this hole's wall than to any other's (a crack between two holes is split at
+///     the midline). Joined again with `link`, each piece that starts at the ring's edge is a branch.
+///  4. A branch that reaches `min_length` beyond the wall is a main fracture. Its direction is the mean
+///     of the unit vectors from the hole's centre to its bonds; its angle to sigma1 is the acute angle
+///     between that direction and sigma1's axis, in [0, pi/2].
+
+#include "breccia/core/error.hpp"
+#include "breccia/core/types.hpp"
+#include "breccia/specimen/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+namespace breccia::lab {
+
+struct FractureParameters {
+  double link = 5e-3;         ///< broken bonds at most this far apart lie in one crack (m), > 0
+  double ring = 5e-3;         ///< width of the ring round a hole's wall left out when branches are split (m), >= 0
+  double min_length = 10e-3;  ///< a branch reaching this far beyond the wall is a main fracture (m), > 0
+};
+
+struct Fracture {
+  std::size_t hole = 0;           ///< the hole it runs from
+  std::size_t bonds = 0;          ///< broken bonds in it
+  double length = 0.0;            ///< distance of its farthest bond from the hole's wall (m)
+  double tip_x = 0.0, tip_y = 0.0;  ///< that bond's midpoint (m)
+  double azimuth = 0.0;           ///< its direction from the hole's centre, from +x towards +y (rad), (-pi, pi]
+  double angle_to_sigma1 = 0.0;   ///< acute angle between its direction and sigma1's axis (rad), [0, pi/2]
+};
+
+struct FractureReport {
+  std::vector<Fracture> fractures;  ///< main fractures, by hole, each hole's by decreasing length
+  /// Indices of the broken bonds in cracks that start at a hole (the hydraulic fractures and their
+  /// side cracks), ascending.
+  std::vector<std::size_t> attached;
+  /// The longest main fracture, or fractures.size() when there is none.
+  [[nodiscard]] std::size_t longest() const noexcept {
+    std::size_t best = fractures.size();
+    for (std::size_t k = 0; k < fractures.size(); ++k) {
+      if (best == fractures.size() || fractures[k].length > fractures[best].length) {
+        best = k;
+      }
+    }
+    return best;
+  }
+};
+
+namespace detail {
+
+/// Union-find over indices with path halving.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), std::size_t{0}); }
+  std::size_t find(std::size_t a) {
+    while (parent_[a] != a) {
+      parent_[a] = parent_[parent_[a]];
+      a = parent_[a];
+    }
+    return a;
+  }
+  void join(std::size_t a, std::size_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) {
+      parent_[std::max(a, b)] = std::min(a, b);  // the smaller index is the root: the result is order-free
+    }
+  }
+
+ private:
+  std::vector<std::size_t> parent_;
+};
+
+/// Joins the chosen points (indices into x, y) that are at most `link` apart; returns each one's root.
+[[nodiscard]] inline std::vector<std::size_t> join_points(std::span<const Vec3> points, std::span<const std::size_t> chosen,
+                                                          double link) {
+  DisjointSets sets(chosen.size());
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
+  const auto key = [](std::int64_t i, std::int64_t j) { return i * 4'000'037 + j; };
+  const auto cell = [link](double v) { return static_cast<std::int64_t>(std::floor(v / link)); };
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    const Vec3& p = points[chosen[k]];
+    cells[key(cell(p.x()), cell(p.y()))].push_back(k);
+  }
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    const Vec3& p = points[chosen[k]];
+    const std::int64_t ci = cell(p.x()), cj = cell(p.y());
+    for (std::int64_t di = -1; di <= 1; ++di) {
+      for (std::int64_t dj = -1; dj <= 1; ++dj) {
+        const auto found = cells.find(key(ci + di, cj + dj));
+        if (found == cells.end()) {
+          continue;
+        }
+        for (const std::size_t m : found->second) {
+          const Vec3& q = points[chosen[m]];
+          if (m > k && std::hypot(p.x() - q.x(), p.y() - q.y()) <= link) {
+            sets.join(k, m);
+          }
+        }
+      }
+    }
+  }
+  std::vector<std::size_t> root(chosen.size());
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    root[k] = sets.find(k);
+  }
+  return root;
+}
+
+}  // namespace detail
+
+/// The main fractures among broken bonds at `points` (midpoints; z is ignored) of a slab with holes;
+/// sigma1_azimuth is sigma1's direction in the slab's plane, from +x towards +y (rad).
+[[nodiscard]] inline FractureReport find_fractures(std::span<const Vec3> points, std::span<const specimen::Hole> holes,
+                                                   double sigma1_azimuth, const FractureParameters& p = {}) {
+  require_positive("FractureParameters.link", p.link);
+  require_non_negative("FractureParameters.ring", p.ring);
+  require_positive("FractureParameters.min_length", p.min_length);
+  require_finite("sigma1_azimuth", sigma1_azimuth);
+  const auto wall_distance = [&](const Vec3& x, std::size_t h) {
+    return std::hypot(x.x() - holes[h].x, x.y() - holes[h].y) - holes[h].radius;
+  };
+  FractureReport report;
+  std::vector<std::size_t> all(points.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  const std::vector<std::size_t> crack = detail::join_points(points, all, p.link);
+  // cracks that start at each hole
+  std::vector<std::vector<std::uint8_t>> starts(holes.size(), std::vector<std::uint8_t>(points.size(), 0));
+  std::vector<std::uint8_t> attached(points.size(), 0);
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    for (std::size_t h = 0; h < holes.size(); ++h) {
+      if (wall_distance(points[k], h) <= p.link) {
+        starts[h][crack[k]] = 1;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    for (std::size_t h = 0; h < holes.size(); ++h) {
+      if (starts[h][crack[k]] != 0) {
+        attached[k] = 1;
+      }
+    }
+    if (attached[k] != 0) {
+      report.attached.push_back(k);
+    }
+  }
+  for (std::size_t h = 0; h < holes.size(); ++h) {
+    std::vector<std::size_t> near;  // this hole's bonds outside the ring
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const double d = wall_distance(points[k], h);
+      if (starts[h][crack[k]] == 0 || d <= p.ring) {
+        continue;
+      }
+      bool nearest = true;
+      for (std::size_t o = 0; o < holes.size(); ++o) {
+        nearest = nearest && (o == h || wall_distance(points[k], o) > d);
+      }
+      if (nearest) {
+        near.push_back(k);
+      }
+    }
+    const std::vector<std::size_t> branch = detail::join_points(points, near, p.link);
+    std::vector<Fracture> found;
+    for (std::size_t b = 0; b < near.size(); ++b) {
+      if (branch[b] != b) {
+        continue;  // b is not a branch's first bond
+      }
+      Fracture f;
+      f.hole = h;
+      double inner = std::numeric_limits<double>::infinity(), ux = 0.0, uy = 0.0;
+      for (std::size_t m = b; m < near.size(); ++m) {
+        if (branch[m] != b) {
+          continue;
+        }
+        const Vec3& x = points[near[m]];
+        const double d = wall_distance(x, h);
+        inner = std::min(inner, d);
+        if (d > f.length) {
+          f.length = d;
+          f.tip_x = x.x();
+          f.tip_y = x.y();
+        }
+        const double r = d + holes[h].radius;
+        ux += (x.x() - holes[h].x) / r;
+        uy += (x.y() - holes[h].y) / r;
+        ++f.bonds;
+      }
+      if (inner > p.ring + p.link || f.length < p.min_length) {
+        continue;  // not starting at the ring's edge, or too short
+      }
+      f.azimuth = std::atan2(uy, ux);
+      double a = std::fmod(std::abs(f.azimuth - sigma1_azimuth), pi);
+      f.angle_to_sigma1 = std::min(a, pi - a);
+      found.push_back(f);
+    }
+    std::stable_sort(found.begin(), found.end(), [](const Fracture& a, const Fracture& b) { return a.length > b.length; });
+    report.fractures.insert(report.fractures.end(), found.begin(), found.end());
+  }
+  return report;
+}
+
+}  // namespace breccia::lab
+
+#endif  // BRECCIA_LAB_FRACTURES_HPP
