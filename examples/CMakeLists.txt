@@ -25,6 +25,10 @@ breccia_add_example(pack_slab)
 find_package(nlohmann_json 3 REQUIRED)  # Debian: nlohmann-json3-dev (header-only)
 breccia_add_example(rock_laboratory)
 target_link_libraries(rock_laboratory PRIVATE nlohmann_json::nlohmann_json)
+breccia_add_example(hydraulic_fracturing)
+target_link_libraries(hydraulic_fracturing PRIVATE nlohmann_json::nlohmann_json)
+# Its default case (the verification case) is read from the source tree's inputs.
+target_compile_definitions(hydraulic_fracturing PRIVATE BRECCIA_EXAMPLE_INPUTS="${CMAKE_CURRENT_SOURCE_DIR}/inputs")
 
 if(BRECCIA_BUILD_TESTS)
   # The main example at a reduced size, as CI runs it: it must come to rest and write its outputs.
@@ -114,4 +118,16 @@ if(BRECCIA_BUILD_TESTS)
     "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
     "example: rock_laboratory, most of a disc's breaks before its peak lie near the plates"
     PROPERTIES LABELS example FIXTURES_REQUIRED "lab_specimens;lab_resumed")
+  # Hydraulic fracturing at the small size, as CI runs it: the single-hole case of the second rock at
+  # sigma1 - sigma3 = 16 MPa (check_fracturing.cmake says what is checked).
+  set(hf_dir ${CMAKE_CURRENT_BINARY_DIR}/hydraulic_fracturing_test)
+  add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa, small"
+    COMMAND hydraulic_fracturing --size small --output ${hf_dir} ${CMAKE_CURRENT_SOURCE_DIR}/inputs/single_hole_ds16.json)
+  set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa, small" PROPERTIES LABELS example
+    FIXTURES_SETUP hf_case)
+  add_test(NAME "example: hydraulic_fracturing breaks down, D_r grows, the fracture runs along sigma1"
+    COMMAND ${CMAKE_COMMAND} -DSUMMARY=${hf_dir}/small/single_hole_ds16/summary.json
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fracturing.cmake)
+  set_tests_properties("example: hydraulic_fracturing breaks down, D_r grows, the fracture runs along sigma1" PROPERTIES
+    LABELS example FIXTURES_REQUIRED hf_case)
 endif()

@@ -13,11 +13,12 @@
 //     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa"},
 //     "fluid": {"density": "1000 kg/m^3", "viscosity": "1 mPa s", "bulk_modulus": "2.2 GPa", "cell": "6.6 mm"},
 //     "injection": {"velocity": "16 m/s"},
-//     "run": {"confinement_time": "5 ms", "max_time": "40 ms", "stop_at_edge": true}
+//     "run": {"confinement_time": "5 ms", "max_time": "40 ms", "stop_at_edge": true},
+//     "study": {"breakdown_pressure": "11.37 MPa", "pattern": "one fracture along sigma1 (Fig. 7)"}
 //   }
 //
-// "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); the others
-// are required. read_fracturing_case checks every field (type, unit, range), the geometry across
+// "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); "study" (the
+// study's own figures, for the tables) is optional, and so are its keys; the others are required. read_fracturing_case checks every field (type, unit, range), the geometry across
 // fields (radii, holes inside the slab and apart, cells at least as large as the largest radius), and
 // rejects unknown keys with the nearest valid name (examples/common/input.hpp).
 
@@ -25,6 +26,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -52,6 +54,10 @@ struct FracturingCase {
   double confinement_time = 5e-3;       ///< s of confinement before the injection starts
   double max_time = 40e-3;              ///< s, injection included
   bool stop_at_edge = true;             ///< stop when a fracture reaches the slab's edge
+  /// The study's figures for the case, for the tables (optional): its breakdown pressure (Pa; NaN when it
+  /// gives none) and its words on the fracture pattern.
+  double study_breakdown_pressure = std::numeric_limits<double>::quiet_NaN();
+  std::string study_pattern;
 };
 
 [[nodiscard]] inline FracturingCase read_fracturing_case(const nlohmann::json& j, const std::string& source) {
@@ -137,6 +143,11 @@ struct FracturingCase {
                                  " ms leaves no time to inject after confinement_time = " +
                                  breccia::detail::format_number(c.confinement_time * 1e3) + " ms");
   }
+  InputObject study = root.object("study", false);
+  c.study_breakdown_pressure =
+      study.quantity("breakdown_pressure", stress, above(0.0, 1e9), std::numeric_limits<double>::quiet_NaN());
+  c.study_pattern = study.text("pattern", 300, "");
+  study.finish();
   root.finish();
   return c;
 }

@@ -1,0 +1,789 @@
+// hydraulic_fracturing: the study's hydraulic-fracturing cases (its sections 3.2.2, 4.1 and 4.2). A
+// slab of bonded rock (300 x 300 x 10 mm, radii uniform in [0.5, 2] mm) with one or two holes through
+// its thickness is confined by servo-controlled walls on its four edges (sigma_x, sigma_y) between two
+// fixed frictionless walls on its faces; then water is injected into the holes at the inlet velocity
+// through a fluid grid coupled to the particles (Gidaspow drag, the pressure's gradient), the slab's
+// edges drained. The run stops when a fracture from a hole reaches the slab's edge, or at the case's
+// max_time.
+//
+//   hydraulic_fracturing [--size small|full] [--output DIR] [--timestep-fraction F] [--table-only]
+//                        [CASE.json ...]          (--help lists all)
+//
+// A case is a JSON file (examples/inputs/, read by examples/common/fracturing_case.hpp); without one the
+// verification case runs. --size full is the case as written; --size small (the default) keeps the
+// physics and cuts the slab to 100 x 100 mm around its centre (the same thickness, radii, holes, cells,
+// fluid, stresses and inlet velocity), with the case's times divided by 3 and a porosity of at least
+// 0.405 (the smaller square jams below it).
+//
+// Outputs per case, in DIR/<size>/<case>/: pressure.csv and pressure.png (borehole pressure against
+// time), damage.csv and damage.png (damage ratio D_r, globally and between the holes), fracture_<k>.png
+// (the slab from above, particles coloured by damage, broken bonds marked, holes and sigma1 drawn),
+// fracture_sequence.png, fluid.csv (every fluid solve), the VTK series slab.pvd (particles with their
+// damage, breaks, the fluid grid) and summary.json. After every case, DIR/<size>/cases.md tables all
+// cases found there beside the study's figures and the Hubbert-Willis estimate.
+
+#include "common/cli.hpp"
+#include "common/fracturing_case.hpp"
+#include "common/image.hpp"
+#include "common/plot.hpp"
+#include "common/render.hpp"
+
+#include <breccia/breccia.hpp>
+#include <breccia/io/fluid_output.hpp>
+#include <breccia/io/vtk_bonds.hpp>
+#include <breccia/lab/fractures.hpp>
+#include <breccia/lab/fracturing.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#ifndef BRECCIA_EXAMPLE_INPUTS
+#define BRECCIA_EXAMPLE_INPUTS "examples/inputs"
+#endif
+
+using namespace breccia;
+namespace ex = breccia::examples;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr double small_side = 0.1;     // m: the square a small case keeps
+constexpr double small_time_scale = 3;  // a small case's times are the case's divided by this
+// The 100 mm square jams below this porosity (0.400 jams; the full slab packs to 0.397): a small case
+// packs to the larger of this and the case's.
+constexpr double small_min_porosity = 0.405;
+// A breakdown is a peak of the borehole pressure followed by a fall of at least this fraction of it, with
+// a main fracture from a hole (the pressure's plateau without fracture wanders by about 0.3 %; its first
+// overshoot, before it settles, can fall by 4 % without a fracture).
+constexpr double breakdown_drop = 0.02;
+
+struct Options {
+  std::string size = "small";
+  fs::path output = "out/hydraulic_fracturing";
+  double timestep_fraction = 0.5;
+  double confinement_damping = 0.7;
+  double servo_speed = 0.5;
+  double sample_every = 2e-6;
+  int pictures = 8;
+  bool table_only = false;
+  std::vector<fs::path> cases;
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  const std::vector<std::string> known{"--help", "--size", "--output", "--timestep-fraction", "--confinement-damping",
+                                       "--servo-speed", "--sample-every", "--pictures", "--table-only"};
+  for (int k = 1; k < argc; ++k) {
+    const std::string option = argv[k];
+    if (option == "--help" || option == "-h") {
+      std::cout
+          << "usage: hydraulic_fracturing [options] [CASE.json ...]\n"
+             "  CASE.json     a case file (examples/inputs/); default: the verification case\n"
+             "  --size S      small (default): the slab cut to 100 x 100 mm round its centre, the case's times / 3,\n"
+             "                porosity at least 0.405;\n"
+             "                full: the case as written (the study's 300 x 300 mm slab)\n"
+             "  --output DIR  default out/hydraulic_fracturing (a case writes DIR/<size>/<name>/)\n"
+             "  --timestep-fraction F   time step as a fraction of the critical one, in [0.01, 1]; default 0.5 (half\n"
+             "                the bonds' limit, the recommended step)\n"
+             "  --confinement-damping A Cundall's global damping while the walls confine the slab, in [0, 0.95];\n"
+             "                default 0.7 (none while the fluid is injected)\n"
+             "  --servo-speed V   fastest speed of a confining wall, m/s, in (0, 10]; default 0.5\n"
+             "  --sample-every T  simulated seconds between rows of pressure.csv, in [1e-8, 1e-3]; default 2e-6\n"
+             "  --pictures N  fracture pictures over the injection, in [1, 100]; default 8\n"
+             "  --table-only  only rewrite DIR/<size>/cases.md from the summaries there\n";
+      std::exit(0);
+    }
+    if (option == "--table-only") {
+      o.table_only = true;
+      continue;
+    }
+    if (option.rfind("--", 0) != 0) {
+      o.cases.emplace_back(option);
+      continue;
+    }
+    if (std::find(known.begin(), known.end(), option) == known.end()) {
+      ex::unknown_option("hydraulic_fracturing", option, known);
+    }
+    if (k + 1 >= argc) {
+      throw InputError("hydraulic_fracturing: option " + option + " needs a value (see --help)");
+    }
+    const std::string value = argv[++k];
+    const auto number = [&](double lo, double hi, bool lo_open = false) {
+      return ex::parse_number("hydraulic_fracturing", option, value, lo, hi, lo_open);
+    };
+    if (option == "--size") {
+      if (value != "small" && value != "full") {
+        throw InputError("hydraulic_fracturing: --size = '" + value + "' is not one of small, full");
+      }
+      o.size = value;
+    } else if (option == "--output") {
+      o.output = value;
+    } else if (option == "--timestep-fraction") {
+      o.timestep_fraction = number(0.01, 1.0);
+    } else if (option == "--confinement-damping") {
+      o.confinement_damping = number(0.0, 0.95);
+    } else if (option == "--servo-speed") {
+      o.servo_speed = number(0.0, 10.0, true);
+    } else if (option == "--sample-every") {
+      o.sample_every = number(1e-8, 1e-3);
+    } else if (option == "--pictures") {
+      o.pictures = static_cast<int>(number(1, 100));
+    }
+  }
+  if (o.cases.empty() && !o.table_only) {
+    o.cases.emplace_back(fs::path(BRECCIA_EXAMPLE_INPUTS) / "verification.json");
+  }
+  return o;
+}
+
+lab::RockParameters rock_named(const std::string& name) {
+  if (name == "table2") return lab::study_table2();
+  if (name == "table4") return lab::study_table4();
+  if (name == "calibrated_table2") return lab::calibrated_table2();
+  return lab::calibrated_table4();
+}
+
+/// The laboratory's tensile strength behind a rock (the study's Table 1, or the second rock's target).
+double laboratory_tensile_strength(const std::string& rock) {
+  return rock.find("table2") != std::string::npos ? 5.12e6 : 18.54e6;
+}
+
+/// The laboratory's Young's modulus behind a rock (Table 1, or the second rock's target).
+double laboratory_youngs_modulus(const std::string& rock) {
+  return rock.find("table2") != std::string::npos ? 15.64e9 : 39.99e9;
+}
+
+/// The study's colours of damage: blue (intact), green, red (every bond broken).
+ex::Colour damage_colour(double d) {
+  constexpr ex::Colour blue{40, 70, 200}, green{60, 190, 60}, red{220, 40, 30};
+  return d < 0.5 ? ex::mix(blue, green, 2.0 * d) : ex::mix(green, red, 2.0 * d - 1.0);
+}
+
+/// Half-size copy (2 x 2 pixel means).
+ex::Image halve(const ex::Image& in) {
+  ex::Image out(in.width() / 2, in.height() / 2);
+  for (int y = 0; y < out.height(); ++y) {
+    for (int x = 0; x < out.width(); ++x) {
+      int r = 0, g = 0, b = 0;
+      for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+          const ex::Colour c = in.get(2 * x + dx, 2 * y + dy);
+          r += c.r;
+          g += c.g;
+          b += c.b;
+        }
+      }
+      out.set(x, y, {static_cast<std::uint8_t>(r / 4), static_cast<std::uint8_t>(g / 4), static_cast<std::uint8_t>(b / 4)});
+    }
+  }
+  return out;
+}
+
+struct Sample {
+  double time, pressure;  // s since the injection began; mean borehole pressure, Pa
+  std::vector<double> hole_pressure;
+  double sigma_x, sigma_y, injected, damage, damage_between;
+  std::size_t broken, fractures;
+};
+
+class CaseRun {
+ public:
+  CaseRun(ex::FracturingCase c, const Options& o, fs::path dir) : c_(std::move(c)), o_(o), dir_(std::move(dir)) {}
+
+  json run() {
+    const auto wall_start = std::chrono::steady_clock::now();
+    fs::create_directories(dir_);
+    for (const auto& entry : fs::directory_iterator(dir_)) {
+      if (entry.path().filename().string().rfind("fracture_", 0) == 0) {
+        fs::remove(entry.path());  // an earlier run's pictures
+      }
+    }
+    const bool small = o_.size == "small";
+    width_ = small ? std::min(c_.width, small_side) : c_.width;
+    height_ = small ? std::min(c_.height, small_side) : c_.height;
+    const double scale = small ? small_time_scale : 1.0;
+    confinement_time_ = c_.confinement_time / scale;
+    max_time_ = c_.max_time / scale;
+    for (const ex::Hole& h : c_.holes) {
+      holes_.push_back({h.x, h.y, 0.5 * h.diameter});
+      if (std::abs(h.x) + 0.5 * h.diameter >= 0.5 * width_ - 2 * c_.radius_max ||
+          std::abs(h.y) + 0.5 * h.diameter >= 0.5 * height_ - 2 * c_.radius_max) {
+        throw InputError("hydraulic_fracturing: " + c_.name + ": a hole at (" + detail::format_number(h.x * 1e3) +
+                         ", " + detail::format_number(h.y * 1e3) + ") mm does not fit the " +
+                         detail::format_number(width_ * 1e3) + " mm slab of --size " + o_.size);
+      }
+    }
+    sigma1_ = std::max(c_.sigma_x, c_.sigma_y);
+    sigma3_ = std::min(c_.sigma_x, c_.sigma_y);
+    sigma1_azimuth_ = c_.sigma_y >= c_.sigma_x ? 0.5 * pi : 0.0;
+
+    // packing, holes, bonds
+    const specimen::Box box(Vec3(-width_ / 2, -height_ / 2, 0.0), Vec3(width_ / 2, height_ / 2, c_.thickness));
+    specimen::PackingParameters pp;
+    pp.porosity = small ? std::max(c_.porosity, small_min_porosity) : c_.porosity;
+    pp.seed = c_.seed;
+    pp.min_radius = c_.radius_min;
+    pp.max_radius = c_.radius_max;
+    const lab::RockParameters rock = rock_named(c_.rock);
+    pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
+    specimen::Packing pk = specimen::pack(box, pp);
+    const std::size_t carved = specimen::carve_holes(pk.spheres, holes_) +
+                               specimen::remove_floaters(pk.spheres, rock.bond.contact_radius_multiplier);
+    std::printf("%s (%s): slab %.0f x %.0f x %.0f mm, %zu particles at porosity %.4f (%zu removed by the holes), "
+                "packed in %.1f s\n",
+                c_.name.c_str(), o_.size.c_str(), width_ * 1e3, height_ * 1e3, c_.thickness * 1e3, pk.spheres.size(),
+                pk.report.porosity, carved, pk.report.seconds);
+    std::fflush(stdout);
+
+    fluid::GridParameters g;
+    g.lower = box.lower();
+    g.upper = box.upper();
+    g.cells = {std::max(1, static_cast<int>(std::lround(width_ / c_.cell))),
+               std::max(1, static_cast<int>(std::lround(height_ / c_.cell))), 1};
+    g.fluid = {c_.fluid_density, c_.fluid_viscosity, c_.fluid_bulk_modulus};
+    for (const fluid::Face f : {fluid::Face::x_minus, fluid::Face::x_plus, fluid::Face::y_minus, fluid::Face::y_plus}) {
+      g.faces[static_cast<std::size_t>(f)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+    }
+    lab::FracturingSimulation sim = lab::make_fracturing_simulation(pk.spheres, rock, fluid::Grid(g));
+    for (const specimen::Hole& h : holes_) {
+      boreholes_.push_back(lab::borehole_cells(sim.fluid(), h));
+    }
+    lab::inject_into_boreholes(sim.fluid(), boreholes_, holes_, c_.injection_velocity, confinement_time_);
+    const lab::BondingReport bonding = lab::bonding_report(sim);
+    const double half[2] = {width_ / 2, height_ / 2};
+    for (int axis = 0; axis < 2; ++axis) {
+      for (const double side : {-1.0, 1.0}) {
+        const Vec3 normal = -side * Vec3::Unit(axis);
+        edges_.push_back({sim.add_wall(PlaneWall::moving(side * half[axis] * Vec3::Unit(axis), normal, lab::smooth_wall_material,
+                                                         Vec3::Zero())),
+                          axis == 0 ? c_.sigma_x : c_.sigma_y, (axis == 0 ? height_ : width_) * c_.thickness, half[axis]});
+      }
+    }
+    sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+    sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
+    const double dt = o_.timestep_fraction * sim.timestep_limits().critical();
+    sim.set_timestep(dt);
+    // the edge walls' controller: a time constant of four P-wave transits of the half-width, the stress
+    // averaged over a twentieth of it
+    modulus_ = laboratory_youngs_modulus(c_.rock);
+    const double wave = std::sqrt(modulus_ / (rock.particle.density * (1.0 - pk.report.porosity)));
+    tau_ = 4.0 * 0.5 * std::max(width_, height_) / wave;
+    control_steps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt)));
+    std::printf("  %zu bonds (%.2f per particle), %zu x %zu fluid cells, time step %.3g s\n", bonding.bonds,
+                bonding.coordination, sim.fluid().dimensions()[0], sim.fluid().dimensions()[1], dt);
+
+    // confinement
+    sim.integrator().set_global_damping(o_.confinement_damping);
+    const auto steps_for = [dt](double t) { return static_cast<std::uint64_t>(std::ceil(t / dt - 1e-9)); };
+    run_steps(sim, steps_for(confinement_time_));
+    const double sx = wall_stress(0), sy = wall_stress(1);
+    std::printf("  confined for %.3g ms: sigma_x %.3f MPa (target %.3f), sigma_y %.3f MPa (target %.3f)\n",
+                confinement_time_ * 1e3, sx / 1e6, c_.sigma_x / 1e6, sy / 1e6, c_.sigma_y / 1e6);
+    std::fflush(stdout);
+    const std::size_t broken_in_confinement = sim.bonds().size() - sim.intact_bond_count();
+    sim.integrator().set_global_damping(0.0);
+    line_holes(sim);
+
+    // injection
+    io::PvdSeries series(dir_, "slab");
+    io::FluidHistory fluid_history(dir_ / "fluid.csv");
+    std::vector<std::string> columns{"time_s", "borehole_pressure_Pa"};
+    for (std::size_t h = 0; h < holes_.size(); ++h) {
+      columns.push_back("hole" + std::to_string(h) + "_pressure_Pa");
+    }
+    for (const char* name : {"sigma_x_Pa", "sigma_y_Pa", "injected_m3", "damage_ratio", "damage_ratio_between_holes",
+                             "broken_bonds", "main_fractures"}) {
+      columns.emplace_back(name);
+    }
+    io::CsvWriter csv(dir_ / "pressure.csv", columns);
+    const double injection_start = sim.time();
+    const std::uint64_t sample_steps = std::max<std::uint64_t>(1, steps_for(o_.sample_every));
+    const double picture_every = (max_time_ - confinement_time_) / o_.pictures;
+    double next_picture = 0.0;
+    std::vector<std::pair<double, ex::Image>> frames;
+    lab::FractureReport fractures;
+    bool reached_edge = false;
+    std::string stopped = "max_time";
+    std::size_t analysed_breaks = ~std::size_t{0};
+    try {
+      while (true) {
+        const double t = sim.time() - injection_start;
+        if (sim.breaks().size() != analysed_breaks) {
+          fractures = analyse(sim);
+          analysed_breaks = sim.breaks().size();
+          reached_edge = reaches_edge(sim, fractures);
+        }
+        record(sim, t, fractures, csv);
+        fluid_history.write(sim.fluid());
+        const bool last = (c_.stop_at_edge && reached_edge) || sim.time() >= max_time_ - 0.5 * dt;
+        if (t >= next_picture - 0.5 * dt || last) {
+          frames.emplace_back(t, picture(sim, t, fractures));
+          write_frame(sim, series, t);
+          next_picture += picture_every;
+        }
+        if (last) {
+          stopped = reached_edge ? "a fracture reached the slab's edge" : "max_time";
+          break;
+        }
+        run_steps(sim, sample_steps);
+      }
+    } catch (const std::exception& e) {
+      stopped = std::string("unstable: ") + e.what();
+      std::printf("  the run stopped: %s\n", e.what());
+    }
+    csv.flush();
+    fluid_history.csv().flush();
+
+    // pictures of the sequence
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      char name[64];
+      std::snprintf(name, sizeof name, "fracture_%02zu.png", k);
+      frames[k].second.write_png(dir_ / name);
+    }
+    write_sequence(frames);
+    write_plots();
+
+    // breakdown: the peak of the borehole pressure, and how far it fell after it
+    std::size_t peak = 0;
+    for (std::size_t k = 0; k < samples_.size(); ++k) {
+      if (samples_[k].pressure > samples_[peak].pressure) {
+        peak = k;
+      }
+    }
+    double after = samples_.empty() ? 0.0 : samples_[peak].pressure;
+    for (std::size_t k = peak; k < samples_.size(); ++k) {
+      after = std::min(after, samples_[k].pressure);
+    }
+    const double breakdown = samples_.empty() ? 0.0 : samples_[peak].pressure;
+    const double drop = breakdown > 0.0 ? 1.0 - after / breakdown : 0.0;
+    const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+    json j;
+    j["name"] = c_.name;
+    j["size"] = o_.size;
+    j["rock"] = c_.rock;
+    j["slab_mm"] = {width_ * 1e3, height_ * 1e3, c_.thickness * 1e3};
+    j["particles"] = sim.particles().size();
+    j["porosity"] = pk.report.porosity;
+    j["bonds"] = sim.bonds().size();
+    j["fluid_cells"] = sim.fluid().cell_count();
+    j["timestep_s"] = dt;
+    j["steps"] = sim.step_count();
+    j["holes"] = json::array();
+    for (const specimen::Hole& h : holes_) {
+      j["holes"].push_back({{"x_mm", h.x * 1e3}, {"y_mm", h.y * 1e3}, {"diameter_mm", 2e3 * h.radius}});
+    }
+    j["sigma_x_MPa"] = c_.sigma_x / 1e6;
+    j["sigma_y_MPa"] = c_.sigma_y / 1e6;
+    j["confined_sigma_x_MPa"] = sx / 1e6;
+    j["confined_sigma_y_MPa"] = sy / 1e6;
+    j["bonds_broken_in_confinement"] = broken_in_confinement;
+    j["hole_lining_particles"] = lining_.size();
+    j["injection_velocity_m_s"] = c_.injection_velocity;
+    j["injection_rate_m3_s"] = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().inflow;
+    j["breakdown_pressure_MPa"] = breakdown / 1e6;
+    j["breakdown_time_ms"] = samples_.empty() ? 0.0 : samples_[peak].time * 1e3;
+    j["pressure_drop_after_peak"] = drop;
+    const bool detected = drop >= breakdown_drop && !fractures.fractures.empty();
+    j["breakdown_detected"] = detected;
+    j["hubbert_willis_MPa"] = lab::hubbert_willis(sigma1_, sigma3_, laboratory_tensile_strength(c_.rock)) / 1e6;
+    j["laboratory_tensile_strength_MPa"] = laboratory_tensile_strength(c_.rock) / 1e6;
+    if (std::isfinite(c_.study_breakdown_pressure)) {
+      j["study_breakdown_pressure_MPa"] = c_.study_breakdown_pressure / 1e6;
+    }
+    j["study_pattern"] = c_.study_pattern;
+    j["damage_ratio"] = samples_.empty() ? 0.0 : samples_.back().damage;
+    if (holes_.size() > 1) {
+      j["damage_ratio_between_holes"] = samples_.empty() ? 0.0 : samples_.back().damage_between;
+    }
+    j["broken_bonds"] = sim.breaks().size();
+    j["main_fractures"] = json::array();
+    for (const lab::Fracture& f : fractures.fractures) {
+      j["main_fractures"].push_back({{"hole", f.hole},
+                                     {"length_mm", f.length * 1e3},
+                                     {"azimuth_deg", f.azimuth * 180 / pi},
+                                     {"angle_to_sigma1_deg", f.angle_to_sigma1 * 180 / pi},
+                                     {"broken_bonds", f.bonds}});
+    }
+    j["longest_fracture_angle_to_sigma1_deg"] =
+        fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
+                                                        : json(nullptr);
+    j["reached_edge"] = reached_edge;
+    j["stopped"] = stopped;
+    j["injection_time_ms"] = samples_.empty() ? 0.0 : samples_.back().time * 1e3;
+    j["wall_time_s"] = wall_seconds;
+    io::write_atomically(dir_ / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
+    std::printf("  breakdown pressure %.2f MPa at %.3f ms of injection (then falling by %.0f %%)%s; study %s; "
+                "Hubbert-Willis %.2f MPa\n",
+                breakdown / 1e6, j["breakdown_time_ms"].get<double>(), 100 * drop,
+                detected ? "" : " [no breakdown: no fall with a fracture from the hole]",
+                std::isfinite(c_.study_breakdown_pressure) ? (detail::format_number(c_.study_breakdown_pressure / 1e6) + " MPa").c_str() : "-",
+                j["hubbert_willis_MPa"].get<double>());
+    std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
+    for (const lab::Fracture& f : fractures.fractures) {
+      std::printf(" [%.0f mm at %.0f deg to sigma1]", f.length * 1e3, f.angle_to_sigma1 * 180 / pi);
+    }
+    std::printf("; stopped: %s after %.3f ms of injection; %llu steps, %.0f s\n", stopped.c_str(),
+                j["injection_time_ms"].get<double>(), static_cast<unsigned long long>(sim.step_count()), wall_seconds);
+    std::printf("  summary: %s\n  pictures: %s\n", (dir_ / "summary.json").string().c_str(),
+                (dir_ / "fracture_sequence.png").string().c_str());
+    return j;
+  }
+
+ private:
+  /// The particles that line the holes, each given a load: the borehole's pressure on the part of the
+  /// hole's wall it covers. The wall (radius R, thickness t) is cut into patches of about 1 x 1 mm; the
+  /// particle first hit by a ray from the hole's axis through a patch's centre carries that patch, so
+  /// the loads add up to the pressure on the whole wall, p 2 pi R t, each along its patches' normals.
+  void line_holes(lab::FracturingSimulation& sim) {
+    const auto x = sim.particles().position();
+    const auto r = sim.particles().radius();
+    const auto id = sim.particles().id();
+    for (std::size_t h = 0; h < holes_.size(); ++h) {
+      const Vec3 axis(holes_[h].x, holes_[h].y, 0.0);
+      std::vector<std::size_t> near;
+      for (std::size_t a = 0; a < sim.particles().size(); ++a) {
+        if (std::hypot(x[a].x() - axis.x(), x[a].y() - axis.y()) < holes_[h].radius + 3.0 * c_.radius_max) {
+          near.push_back(a);
+        }
+      }
+      const int around = std::max(8, static_cast<int>(std::ceil(2 * pi * holes_[h].radius / 1e-3)));
+      const int up = std::max(1, static_cast<int>(std::ceil(c_.thickness / 1e-3)));
+      const double patch = 2 * pi * holes_[h].radius / around * c_.thickness / up;
+      std::map<std::size_t, Vec3> carried;  // particle -> its patches' area vectors
+      for (int i = 0; i < around; ++i) {
+        const double angle = 2 * pi * (i + 0.5) / around;
+        const Vec3 u(std::cos(angle), std::sin(angle), 0.0);
+        for (int k = 0; k < up; ++k) {
+          const Vec3 origin = axis + Vec3(0.0, 0.0, c_.thickness * (k + 0.5) / up);
+          double first = std::numeric_limits<double>::infinity();
+          std::size_t hit = near.size();
+          for (std::size_t m = 0; m < near.size(); ++m) {
+            const Vec3 d = x[near[m]] - origin;
+            const double along = d.dot(u), across2 = d.squaredNorm() - along * along, rr = r[near[m]] * r[near[m]];
+            if (along > 0.0 && across2 < rr && along - std::sqrt(rr - across2) < first) {
+              first = along - std::sqrt(rr - across2);
+              hit = m;
+            }
+          }
+          if (hit < near.size()) {
+            carried.try_emplace(near[hit], Vec3::Zero()).first->second += patch * u;  // (Eigen leaves a new Vec3 unset)
+          }
+        }
+      }
+      for (const auto& [a, area] : carried) {
+        lining_.push_back({sim.add_load(PointLoad{.id = id[a]}), h, area});
+      }
+    }
+    press_hole_walls(sim);
+  }
+
+  /// Sets the lining particles' loads from the boreholes' present pressures.
+  void press_hole_walls(lab::FracturingSimulation& sim) const {
+    std::vector<double> p;
+    for (const lab::BoreholeCells& b : boreholes_) {
+      p.push_back(b.pressure(sim.fluid()));
+    }
+    for (const Lining& l : lining_) {
+      sim.set_load(l.load, p[l.hole] * l.area);
+    }
+  }
+
+  /// Mean stress on the two edge walls of an axis over the last control interval (Pa).
+  [[nodiscard]] double wall_stress(int axis) const {
+    return 0.5 * (edges_[2 * static_cast<std::size_t>(axis)].mean + edges_[2 * static_cast<std::size_t>(axis) + 1].mean);
+  }
+
+  /// Steps the simulation; every control_steps_ steps each edge wall's speed along its normal is set from
+  /// its stress averaged over them, v = (target - mean) L / (E tau) (a first-order approach to the target
+  /// with time constant tau for a slab of modulus E and half-width L), at most the servo speed.
+  void run_steps(lab::FracturingSimulation& sim, std::uint64_t steps) {
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      sim.step();
+      for (EdgeWall& e : edges_) {
+        e.sum += sim.walls()[e.wall].normal_force() / e.area;
+      }
+      if (++since_control_ == control_steps_) {
+        press_hole_walls(sim);
+        for (EdgeWall& e : edges_) {
+          e.mean = e.sum / static_cast<double>(since_control_);
+          e.sum = 0.0;
+          const double speed = std::clamp((e.target - e.mean) * e.half_width / (modulus_ * tau_), -o_.servo_speed, o_.servo_speed);
+          PlaneWall& w = sim.walls()[e.wall];
+          w.set_velocity(speed * w.normal());
+        }
+        since_control_ = 0;
+      }
+    }
+  }
+
+  [[nodiscard]] lab::FractureReport analyse(const lab::FracturingSimulation& sim) const {
+    std::vector<Vec3> points;
+    points.reserve(sim.breaks().size());
+    for (const BondBreak& b : sim.breaks()) {
+      points.push_back(b.midpoint);
+    }
+    lab::FractureParameters fp;
+    fp.link = 2.5 * c_.radius_max;
+    fp.ring = 2.5 * c_.radius_max;
+    fp.min_length = 10e-3;
+    return lab::find_fractures(points, holes_, sigma1_azimuth_, fp);
+  }
+
+  /// Whether a crack from a hole has come within one link (2.5 r_max) of the slab's edge.
+  [[nodiscard]] bool reaches_edge(const lab::FracturingSimulation& sim, const lab::FractureReport& r) const {
+    const double margin = 2.5 * c_.radius_max;
+    for (const std::size_t k : r.attached) {
+      const Vec3& x = sim.breaks()[k].midpoint;
+      if (std::abs(x.x()) >= 0.5 * width_ - margin || std::abs(x.y()) >= 0.5 * height_ - margin) {
+        return true;
+      }
+    }
+    return false;
+  }
+
+  /// Inside the band between the two holes' centres, as wide as the holes.
+  [[nodiscard]] bool between_holes(const Vec3& x) const {
+    const specimen::Hole& a = holes_[0];
+    const specimen::Hole& b = holes_[1];
+    const double lx = b.x - a.x, ly = b.y - a.y, l = std::hypot(lx, ly);
+    const double s = ((x.x() - a.x) * lx + (x.y() - a.y) * ly) / l;
+    const double n = std::abs((x.x() - a.x) * ly - (x.y() - a.y) * lx) / l;
+    return s >= 0.0 && s <= l && n <= std::min(a.radius, b.radius);
+  }
+
+  void record(const lab::FracturingSimulation& sim, double t, const lab::FractureReport& r, io::CsvWriter& csv) {
+    Sample s;
+    s.time = t;
+    s.pressure = 0.0;
+    for (const lab::BoreholeCells& b : boreholes_) {
+      s.hole_pressure.push_back(b.pressure(sim.fluid()));
+      s.pressure += s.hole_pressure.back() / static_cast<double>(boreholes_.size());
+    }
+    s.sigma_x = wall_stress(0);
+    s.sigma_y = wall_stress(1);
+    s.injected = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().injected;
+    s.damage = sim.damage_ratio();
+    s.damage_between = holes_.size() > 1 ? sim.damage_ratio([this](const Vec3& x) { return between_holes(x); }) : 0.0;
+    s.broken = sim.breaks().size();
+    s.fractures = r.fractures.size();
+    std::vector<double> row{s.time, s.pressure};
+    row.insert(row.end(), s.hole_pressure.begin(), s.hole_pressure.end());
+    for (const double v : {s.sigma_x, s.sigma_y, s.injected, s.damage, s.damage_between, static_cast<double>(s.broken),
+                           static_cast<double>(s.fractures)}) {
+      row.push_back(v);
+    }
+    csv.write_row(row);
+    samples_.push_back(std::move(s));
+  }
+
+  [[nodiscard]] ex::Image picture(const lab::FracturingSimulation& sim, double t, const lab::FractureReport& r) const {
+    const std::vector<double> damage = lab::particle_damage(sim);
+    ex::View view;
+    view.lo = Vec3(-width_ / 2, -height_ / 2, 0.0);
+    view.hi = Vec3(width_ / 2, height_ / 2, c_.thickness);
+    view.width = 900;
+    view.from_top = true;
+    char caption[200];
+    std::snprintf(caption, sizeof caption, "%s  t = %.3f ms  p = %.2f MPa  D_r = %.4f  %zu main fractures", c_.name.c_str(),
+                  t * 1e3, samples_.empty() ? 0.0 : samples_.back().pressure / 1e6, sim.damage_ratio(), r.fractures.size());
+    view.caption = caption;
+    ex::Image image = ex::render_front(sim.particles(), view, [&](std::size_t a) { return damage_colour(damage[a]); });
+    const double scale = view.width / width_;
+    const auto px = [&](double x) { return (x + width_ / 2) * scale; };
+    const auto py = [&](double y) { return (height_ / 2 - y) * scale; };
+    for (const BondBreak& b : sim.breaks()) {  // broken bonds: black dots at their midpoints
+      image.fill_rectangle(px(b.midpoint.x()) - 1, py(b.midpoint.y()) - 1, px(b.midpoint.x()) + 1, py(b.midpoint.y()) + 1,
+                           ex::black);
+    }
+    for (const specimen::Hole& h : holes_) {
+      image.circle(px(h.x), py(h.y), h.radius * scale, ex::black, 2.0);
+    }
+    // sigma1's direction: a double arrow at the top right
+    const double cx = view.width - 60, cy = 70, len = 40;
+    const double ux = std::cos(sigma1_azimuth_), uy = -std::sin(sigma1_azimuth_);
+    image.fill_rectangle(cx - 55, cy - 55, cx + 55, cy + 55, ex::white);
+    image.line(cx - len * ux, cy - len * uy, cx + len * ux, cy + len * uy, ex::black, 3.0);
+    for (const double sgn : {-1.0, 1.0}) {
+      const double tx = cx + sgn * len * ux, ty = cy + sgn * len * uy;
+      image.line(tx, ty, tx - sgn * 12 * ux + 8 * uy, ty - sgn * 12 * uy - 8 * ux, ex::black, 3.0);
+      image.line(tx, ty, tx - sgn * 12 * ux - 8 * uy, ty - sgn * 12 * uy + 8 * ux, ex::black, 3.0);
+    }
+    image.text(cx - 50, cy - 52, sigma1_ > sigma3_ ? "sigma1" : "sigma1 = sigma3", ex::black, 1.5);
+    // damage legend
+    for (int k = 0; k < 150; ++k) {
+      image.fill_rectangle(10 + k, 10, 11 + k, 24, damage_colour(k / 149.0));
+    }
+    image.text(10, 28, "damage 0 - 1", ex::black, 1.5);
+    return image;
+  }
+
+  void write_frame(const lab::FracturingSimulation& sim, io::PvdSeries& series, double t) const {
+    io::UnstructuredGrid particles = io::particle_grid(sim.particles());
+    const std::vector<double> damage = lab::particle_damage(sim);
+    particles.add_point_data("damage", std::span<const double>(damage));
+    series.write_frame(t, {{"particles", particles}, {"breaks", io::break_grid(sim)}, {"fluid", io::fluid_image(sim.fluid())}});
+  }
+
+  void write_sequence(const std::vector<std::pair<double, ex::Image>>& frames) const {
+    if (frames.empty()) {
+      return;
+    }
+    // four panels: a quarter, half, three quarters of the run and its end
+    std::vector<std::size_t> pick;
+    for (const double f : {0.25, 0.5, 0.75, 1.0}) {
+      const auto k = static_cast<std::size_t>(std::lround(f * static_cast<double>(frames.size() - 1)));
+      if (pick.empty() || pick.back() != k) {
+        pick.push_back(k);
+      }
+    }
+    std::vector<ex::Image> small;
+    for (const std::size_t k : pick) {
+      small.push_back(halve(frames[k].second));
+    }
+    const int w = small[0].width(), h = small[0].height();
+    ex::Image out(w * static_cast<int>(std::min<std::size_t>(2, small.size())), h * static_cast<int>((small.size() + 1) / 2));
+    for (std::size_t k = 0; k < small.size(); ++k) {
+      out.paste(small[k], w * static_cast<int>(k % 2), h * static_cast<int>(k / 2));
+    }
+    out.write_png(dir_ / "fracture_sequence.png");
+  }
+
+  void write_plots() const {
+    ex::Series p, d, db;
+    p.label = "borehole pressure";
+    d.label = "D_r";
+    db.label = "D_r between the holes";
+    db.colour = {214, 39, 40};
+    for (const Sample& s : samples_) {
+      p.x.push_back(s.time * 1e3);
+      p.y.push_back(s.pressure / 1e6);
+      d.x.push_back(s.time * 1e3);
+      d.y.push_back(s.damage);
+      db.x.push_back(s.time * 1e3);
+      db.y.push_back(s.damage_between);
+    }
+    ex::Plot plot(c_.name + ": borehole pressure (" + o_.size + " size)", "time of injection (ms)", "pressure (MPa)");
+    plot.add(p);
+    if (std::isfinite(c_.study_breakdown_pressure)) {
+      plot.add_reference({c_.study_breakdown_pressure / 1e6, {44, 160, 44}, "study's breakdown pressure"});
+    }
+    plot.add_reference({lab::hubbert_willis(sigma1_, sigma3_, laboratory_tensile_strength(c_.rock)) / 1e6, {214, 39, 40},
+                        "Hubbert-Willis 3 sigma3 - sigma1 + T"});
+    plot.write_png(dir_ / "pressure.png");
+    ex::Plot damage(c_.name + ": damage ratio (" + o_.size + " size)", "time of injection (ms)", "D_r");
+    damage.add(d);
+    if (holes_.size() > 1) {
+      damage.add(db);
+    }
+    damage.write_png(dir_ / "damage.png");
+  }
+
+  ex::FracturingCase c_;
+  const Options& o_;
+  fs::path dir_;
+  double width_ = 0.0, height_ = 0.0, confinement_time_ = 0.0, max_time_ = 0.0;
+  double sigma1_ = 0.0, sigma3_ = 0.0, sigma1_azimuth_ = 0.0;
+  std::vector<specimen::Hole> holes_;
+  std::vector<lab::BoreholeCells> boreholes_;
+  std::vector<Sample> samples_;
+  struct EdgeWall {
+    std::size_t wall;
+    double target, area, half_width;
+    double sum = 0.0, mean = 0.0;  ///< stress summed over this control interval; mean over the last
+  };
+  std::vector<EdgeWall> edges_;
+  struct Lining {
+    std::size_t load, hole;
+    Vec3 area;  ///< the area vectors of the wall's patches it carries, outward (m^2)
+  };
+  std::vector<Lining> lining_;
+  double modulus_ = 0.0, tau_ = 0.0;
+  std::uint64_t control_steps_ = 1, since_control_ = 0;
+};
+
+std::string fixed(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+/// DIR/<size>/cases.md: every case's summary found there, beside the study's figures.
+void write_table(const fs::path& dir, const std::string& size) {
+  std::map<std::string, json> summaries;
+  if (fs::exists(dir)) {
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      const fs::path file = entry.path() / "summary.json";
+      if (entry.is_directory() && fs::exists(file)) {
+        std::ifstream in(file);
+        summaries[entry.path().filename().string()] = json::parse(in);
+      }
+    }
+  }
+  std::ostringstream md;
+  md << "# Hydraulic fracturing, " << size << " size\n\n"
+     << "Written by `hydraulic_fracturing --size " << size << "` from the summaries in this folder. Pressures in MPa;\n"
+     << "Hubbert-Willis is 3 sigma3 - sigma1 + T with the laboratory's T (5.12 MPa for the Table 2 rock, 18.54 MPa\n"
+     << "for the second). Fractures: main fractures from the holes (at least 10 mm long), each with its angle to sigma1.\n\n"
+     << "| case | rock | slab (mm) | particles | sigma_x / sigma_y | breakdown | drop after it | study | Hubbert-Willis | "
+        "main fractures (angle to sigma1) | study's pattern | D_r | D_r between holes | injected (ms) | stopped | wall time (s) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, j] : summaries) {
+    std::string angles;
+    for (const json& f : j["main_fractures"]) {
+      angles += (angles.empty() ? "" : ", ") + fixed(f["angle_to_sigma1_deg"].get<double>(), 0) + "°";
+    }
+    const auto slab = j["slab_mm"];
+    md << "| " << name << " | " << j["rock"].get<std::string>() << " | " << fixed(slab[0].get<double>(), 0) << " x "
+       << fixed(slab[1].get<double>(), 0) << " | " << j["particles"].get<std::size_t>() << " | "
+       << fixed(j["sigma_x_MPa"].get<double>(), 0) << " / " << fixed(j["sigma_y_MPa"].get<double>(), 0) << " | "
+       << fixed(j["breakdown_pressure_MPa"].get<double>(), 2) << " | "
+       << fixed(100 * j["pressure_drop_after_peak"].get<double>(), 0) << " % | "
+       << (j.contains("study_breakdown_pressure_MPa") ? fixed(j["study_breakdown_pressure_MPa"].get<double>(), 2) : "-")
+       << " | " << fixed(j["hubbert_willis_MPa"].get<double>(), 2) << " | " << j["main_fractures"].size()
+       << (angles.empty() ? "" : " (" + angles + ")") << " | " << j["study_pattern"].get<std::string>() << " | "
+       << fixed(j["damage_ratio"].get<double>(), 4) << " | "
+       << (j.contains("damage_ratio_between_holes") ? fixed(j["damage_ratio_between_holes"].get<double>(), 4) : "-")
+       << " | " << fixed(j["injection_time_ms"].get<double>(), 3) << " | " << j["stopped"].get<std::string>() << " | "
+       << fixed(j["wall_time_s"].get<double>(), 0) << " |\n";
+  }
+  fs::create_directories(dir);
+  io::write_atomically(dir / "cases.md", [&](std::ostream& out) { out << md.str(); });
+  std::printf("table of %zu cases: %s\n", summaries.size(), (dir / "cases.md").string().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come, also into a file
+  const Options o = parse(argc, argv);
+  const fs::path dir = o.output / o.size;
+  int failed = 0;
+  for (const fs::path& file : o.cases) {
+    const ex::FracturingCase c = ex::read_fracturing_case(ex::read_json_file(file), file.string());
+    CaseRun run(c, o, dir / c.name);
+    const json j = run.run();
+    failed += j["stopped"].get<std::string>().rfind("unstable", 0) == 0 ? 1 : 0;
+    write_table(dir, o.size);
+  }
+  if (o.table_only) {
+    write_table(dir, o.size);
+  }
+  return failed == 0 ? 0 : 1;
+} catch (const std::exception& error) {
+  std::cerr << error.what() << '\n';
+  return 1;
+}
