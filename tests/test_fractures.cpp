@@ -65,7 +65,7 @@ TEST_CASE("fractures: four radiating fractures, their angles to sigma1 folded in
   CHECK(r.attached.size() == points.size() - far);
 }
 
-TEST_CASE("fractures: a crack between two holes is split at the midline; both holes own a branch") {
+TEST_CASE("fractures: a crack between two holes is split at the midline, and both holes own a branch") {
   const std::vector<specimen::Hole> holes{{-20e-3, 0.0, 10e-3}, {20e-3, 0.0, 10e-3}};
   std::vector<Vec3> points;
   ray(points, -20e-3, 0.0, 0.0, 10.5e-3, 29.5e-3);  // from wall to wall along the line of the holes
