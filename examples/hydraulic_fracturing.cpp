@@ -1,9 +1,9 @@
 // hydraulic_fracturing: the study's hydraulic-fracturing cases (its sections 3.2.2, 4.1 and 4.2). A
 // slab of bonded rock (300 x 300 x 10 mm, radii uniform in [0.5, 2] mm) with one or two holes through
-// its thickness is confined by servo-controlled walls on its four edges (sigma_x, sigma_y) between two
-// fixed frictionless walls on its faces; then water is injected into the holes at the inlet velocity
-// through a fluid grid coupled to the particles (Gidaspow drag, the pressure's gradient), the slab's
-// edges drained. The run stops when a fracture from a hole reaches the slab's edge, or at the case's
+// its thickness is confined by frictionless walls on its four edges, moved by a stress controller to
+// sigma_x, sigma_y, between two fixed frictionless walls on its faces; then water is injected into the
+// holes at the inlet velocity through a fluid grid coupled to the particles (Gidaspow drag, the
+// pressure's gradient; the holes' pressure on their walls' particles), the slab's edges drained. The run stops when a fracture from a hole reaches the slab's edge, or at the case's
 // max_time.
 //
 //   hydraulic_fracturing [--size small|full] [--output DIR] [--timestep-fraction F] [--table-only]
