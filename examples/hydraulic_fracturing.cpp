@@ -31,6 +31,7 @@
 #include <breccia/breccia.hpp>
 #include <breccia/io/fluid_output.hpp>
 #include <breccia/io/vtk_bonds.hpp>
+#include <breccia/lab/calibration.hpp>
 #include <breccia/lab/fractures.hpp>
 #include <breccia/lab/fracturing.hpp>
 
@@ -156,14 +157,9 @@ lab::RockParameters rock_named(const std::string& name) {
   return lab::calibrated_table4();
 }
 
-/// The laboratory's tensile strength behind a rock (the study's Table 1, or the second rock's target).
-double laboratory_tensile_strength(const std::string& rock) {
-  return rock.find("table2") != std::string::npos ? 5.12e6 : 18.54e6;
-}
-
-/// The laboratory's Young's modulus behind a rock (Table 1, or the second rock's target).
-double laboratory_youngs_modulus(const std::string& rock) {
-  return rock.find("table2") != std::string::npos ? 15.64e9 : 39.99e9;
+/// The laboratory's figures behind a rock (the study's Table 1, or the second rock's targets).
+lab::CalibrationTargets laboratory(const std::string& rock) {
+  return rock == "table2" || rock == "calibrated_table2" ? lab::table1_targets() : lab::second_rock_targets();
 }
 
 /// The study's colours of damage: blue (intact), green, red (every bond broken).
@@ -278,7 +274,7 @@ class CaseRun {
     sim.set_timestep(dt);
     // the edge walls' controller: a time constant of four P-wave transits of the half-width, the stress
     // averaged over a twentieth of it
-    modulus_ = laboratory_youngs_modulus(c_.rock);
+    modulus_ = laboratory(c_.rock).youngs;
     const double wave = std::sqrt(modulus_ / (rock.particle.density * (1.0 - pk.report.porosity)));
     tau_ = 4.0 * 0.5 * std::max(width_, height_) / wave;
     control_steps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt)));
@@ -313,7 +309,7 @@ class CaseRun {
     const std::uint64_t sample_steps = std::max<std::uint64_t>(1, steps_for(o_.sample_every));
     const double picture_every = (max_time_ - confinement_time_) / o_.pictures;
     double next_picture = 0.0;
-    std::vector<std::pair<double, ex::Image>> frames;
+    std::vector<ex::Image> frames;  // each picture at half size, for the sequence; written whole as it is made
     lab::FractureReport fractures;
     bool reached_edge = false;
     std::string stopped = "max_time";
@@ -330,8 +326,13 @@ class CaseRun {
         fluid_history.write(sim.fluid());
         const bool last = (c_.stop_at_edge && reached_edge) || sim.time() >= max_time_ - 0.5 * dt;
         if (t >= next_picture - 0.5 * dt || last) {
-          frames.emplace_back(t, picture(sim, t, fractures));
-          write_frame(sim, series, t);
+          const std::vector<double> damage = lab::particle_damage(sim);
+          const ex::Image image = picture(sim, damage, t, fractures);
+          char name[64];
+          std::snprintf(name, sizeof name, "fracture_%02zu.png", frames.size());
+          image.write_png(dir_ / name);
+          frames.push_back(halve(image));
+          write_frame(sim, damage, series, t);
           next_picture += picture_every;
         }
         if (last) {
@@ -348,11 +349,6 @@ class CaseRun {
     fluid_history.csv().flush();
 
     // pictures of the sequence
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      char name[64];
-      std::snprintf(name, sizeof name, "fracture_%02zu.png", k);
-      frames[k].second.write_png(dir_ / name);
-    }
     write_sequence(frames);
     write_plots();
 
@@ -399,8 +395,8 @@ class CaseRun {
     j["pressure_drop_after_peak"] = drop;
     const bool detected = drop >= breakdown_drop && !fractures.fractures.empty();
     j["breakdown_detected"] = detected;
-    j["hubbert_willis_MPa"] = lab::hubbert_willis(sigma1_, sigma3_, laboratory_tensile_strength(c_.rock)) / 1e6;
-    j["laboratory_tensile_strength_MPa"] = laboratory_tensile_strength(c_.rock) / 1e6;
+    j["hubbert_willis_MPa"] = lab::hubbert_willis(sigma1_, sigma3_, laboratory(c_.rock).tensile) / 1e6;
+    j["laboratory_tensile_strength_MPa"] = laboratory(c_.rock).tensile / 1e6;
     if (std::isfinite(c_.study_breakdown_pressure)) {
       j["study_breakdown_pressure_MPa"] = c_.study_breakdown_pressure / 1e6;
     }
@@ -590,8 +586,8 @@ class CaseRun {
     samples_.push_back(std::move(s));
   }
 
-  [[nodiscard]] ex::Image picture(const lab::FracturingSimulation& sim, double t, const lab::FractureReport& r) const {
-    const std::vector<double> damage = lab::particle_damage(sim);
+  [[nodiscard]] ex::Image picture(const lab::FracturingSimulation& sim, const std::vector<double>& damage, double t,
+                                  const lab::FractureReport& r) const {
     ex::View view;
     view.lo = Vec3(-width_ / 2, -height_ / 2, 0.0);
     view.hi = Vec3(width_ / 2, height_ / 2, c_.thickness);
@@ -631,14 +627,14 @@ class CaseRun {
     return image;
   }
 
-  void write_frame(const lab::FracturingSimulation& sim, io::PvdSeries& series, double t) const {
+  void write_frame(const lab::FracturingSimulation& sim, const std::vector<double>& damage, io::PvdSeries& series,
+                   double t) const {
     io::UnstructuredGrid particles = io::particle_grid(sim.particles());
-    const std::vector<double> damage = lab::particle_damage(sim);
     particles.add_point_data("damage", std::span<const double>(damage));
     series.write_frame(t, {{"particles", particles}, {"breaks", io::break_grid(sim)}, {"fluid", io::fluid_image(sim.fluid())}});
   }
 
-  void write_sequence(const std::vector<std::pair<double, ex::Image>>& frames) const {
+  void write_sequence(const std::vector<ex::Image>& frames) const {
     if (frames.empty()) {
       return;
     }
@@ -652,7 +648,7 @@ class CaseRun {
     }
     std::vector<ex::Image> small;
     for (const std::size_t k : pick) {
-      small.push_back(halve(frames[k].second));
+      small.push_back(frames[k]);
     }
     const int w = small[0].width(), h = small[0].height();
     ex::Image out(w * static_cast<int>(std::min<std::size_t>(2, small.size())), h * static_cast<int>((small.size() + 1) / 2));
@@ -681,7 +677,7 @@ class CaseRun {
     if (std::isfinite(c_.study_breakdown_pressure)) {
       plot.add_reference({c_.study_breakdown_pressure / 1e6, {44, 160, 44}, "study's breakdown pressure"});
     }
-    plot.add_reference({lab::hubbert_willis(sigma1_, sigma3_, laboratory_tensile_strength(c_.rock)) / 1e6, {214, 39, 40},
+    plot.add_reference({lab::hubbert_willis(sigma1_, sigma3_, laboratory(c_.rock).tensile) / 1e6, {214, 39, 40},
                         "Hubbert-Willis 3 sigma3 - sigma1 + T"});
     plot.write_png(dir_ / "pressure.png");
     ex::Plot damage(c_.name + ": damage ratio (" + o_.size + " size)", "time of injection (ms)", "D_r");

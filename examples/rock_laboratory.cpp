@@ -499,9 +499,7 @@ int main(int argc, char** argv) try {
   if (o.rolling_friction >= 0.0) {
     rock.particle.rolling_friction = o.rolling_friction;
   }
-  const lab::CalibrationTargets targets = o.rock == "table2"
-                                              ? lab::CalibrationTargets{.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9}
-                                              : lab::CalibrationTargets{.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
+  const lab::CalibrationTargets targets = o.rock == "table2" ? lab::table1_targets() : lab::second_rock_targets();
   const std::filesystem::path out = o.output / o.rock;
   std::filesystem::create_directories(out);
 

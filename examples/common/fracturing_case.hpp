@@ -18,9 +18,10 @@
 //   }
 //
 // "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); "study" (the
-// study's own figures, for the tables) is optional, and so are its keys; the others are required. read_fracturing_case checks every field (type, unit, range), the geometry across
-// fields (radii, holes inside the slab and apart, cells at least as large as the largest radius), and
-// rejects unknown keys with the nearest valid name (examples/common/input.hpp).
+// study's own figures, for the tables) is optional, and so are its keys; the others are required.
+// read_fracturing_case checks every field (type, unit, range), the geometry across fields (radii, holes
+// inside the slab and apart, cells at least as large as the largest radius), and rejects unknown keys
+// with the nearest valid name (examples/common/input.hpp).
 
 #include "common/input.hpp"
 

@@ -49,6 +49,15 @@ struct CalibrationTargets {
   double youngs = 0.0;   ///< Pa, > 0
 };
 
+/// The laboratory's figures for the study's first rock (its Table 1, behind Table 2's parameters).
+[[nodiscard]] constexpr CalibrationTargets table1_targets() noexcept {
+  return {.ucs = 45.24e6, .tensile = 5.12e6, .youngs = 15.64e9};
+}
+/// The second rock's (the study's section 4.1, after Cheng et al. 2020; behind Table 4's bonds).
+[[nodiscard]] constexpr CalibrationTargets second_rock_targets() noexcept {
+  return {.ucs = 152e6, .tensile = 18.54e6, .youngs = 39.99e9};
+}
+
 /// What one virtual-laboratory run of a parameter set gives.
 struct Measurement {
   double ucs = 0.0;

@@ -89,7 +89,8 @@ class DisjointSets {
   std::vector<std::size_t> parent_;
 };
 
-/// Joins the chosen points (indices into x, y) that are at most `link` apart; returns each one's root.
+/// Joins the chosen points (indices into points) lying at most `link` apart in x, y; returns each one's
+/// root, the smallest position in `chosen` of its set.
 [[nodiscard]] inline std::vector<std::size_t> join_points(std::span<const Vec3> points, std::span<const std::size_t> chosen,
                                                           double link) {
   DisjointSets sets(chosen.size());
@@ -142,9 +143,8 @@ class DisjointSets {
   std::vector<std::size_t> all(points.size());
   std::iota(all.begin(), all.end(), std::size_t{0});
   const std::vector<std::size_t> crack = detail::join_points(points, all, p.link);
-  // cracks that start at each hole
+  // cracks that start at each hole (marked at their roots), and the bonds in any of them
   std::vector<std::vector<std::uint8_t>> starts(holes.size(), std::vector<std::uint8_t>(points.size(), 0));
-  std::vector<std::uint8_t> attached(points.size(), 0);
   for (std::size_t k = 0; k < points.size(); ++k) {
     for (std::size_t h = 0; h < holes.size(); ++h) {
       if (wall_distance(points[k], h) <= p.link) {
@@ -153,12 +153,7 @@ class DisjointSets {
     }
   }
   for (std::size_t k = 0; k < points.size(); ++k) {
-    for (std::size_t h = 0; h < holes.size(); ++h) {
-      if (starts[h][crack[k]] != 0) {
-        attached[k] = 1;
-      }
-    }
-    if (attached[k] != 0) {
+    if (std::any_of(starts.begin(), starts.end(), [&](const std::vector<std::uint8_t>& s) { return s[crack[k]] != 0; })) {
       report.attached.push_back(k);
     }
   }
@@ -178,36 +173,34 @@ class DisjointSets {
       }
     }
     const std::vector<std::size_t> branch = detail::join_points(points, near, p.link);
+    // one pass over the bonds, each adding to its branch (indexed by the branch's root)
+    std::vector<Fracture> branches(near.size());
+    std::vector<double> inner(near.size(), std::numeric_limits<double>::infinity()), ux(near.size(), 0.0),
+        uy(near.size(), 0.0);
+    for (std::size_t m = 0; m < near.size(); ++m) {
+      Fracture& f = branches[branch[m]];
+      const Vec3& x = points[near[m]];
+      const double d = wall_distance(x, h);
+      inner[branch[m]] = std::min(inner[branch[m]], d);
+      if (d > f.length) {
+        f.length = d;
+        f.tip_x = x.x();
+        f.tip_y = x.y();
+      }
+      const double r = d + holes[h].radius;
+      ux[branch[m]] += (x.x() - holes[h].x) / r;
+      uy[branch[m]] += (x.y() - holes[h].y) / r;
+      ++f.bonds;
+    }
     std::vector<Fracture> found;
     for (std::size_t b = 0; b < near.size(); ++b) {
-      if (branch[b] != b) {
-        continue;  // b is not a branch's first bond
+      Fracture& f = branches[b];
+      if (f.bonds == 0 || inner[b] > p.ring + p.link || f.length < p.min_length) {
+        continue;  // not a branch's root, not starting at the ring's edge, or too short
       }
-      Fracture f;
       f.hole = h;
-      double inner = std::numeric_limits<double>::infinity(), ux = 0.0, uy = 0.0;
-      for (std::size_t m = b; m < near.size(); ++m) {
-        if (branch[m] != b) {
-          continue;
-        }
-        const Vec3& x = points[near[m]];
-        const double d = wall_distance(x, h);
-        inner = std::min(inner, d);
-        if (d > f.length) {
-          f.length = d;
-          f.tip_x = x.x();
-          f.tip_y = x.y();
-        }
-        const double r = d + holes[h].radius;
-        ux += (x.x() - holes[h].x) / r;
-        uy += (x.y() - holes[h].y) / r;
-        ++f.bonds;
-      }
-      if (inner > p.ring + p.link || f.length < p.min_length) {
-        continue;  // not starting at the ring's edge, or too short
-      }
-      f.azimuth = std::atan2(uy, ux);
-      double a = std::fmod(std::abs(f.azimuth - sigma1_azimuth), pi);
+      f.azimuth = std::atan2(uy[b], ux[b]);
+      const double a = std::fmod(std::abs(f.azimuth - sigma1_azimuth), pi);
       f.angle_to_sigma1 = std::min(a, pi - a);
       found.push_back(f);
     }
