@@ -3,8 +3,9 @@
 // its thickness is confined by frictionless walls on its four edges, moved by a stress controller to
 // sigma_x, sigma_y, between two fixed frictionless walls on its faces; then water is injected into the
 // holes at the inlet velocity through a fluid grid coupled to the particles (Gidaspow drag, the
-// pressure's gradient; the holes' pressure on their walls' particles), the slab's edges drained. The run stops when a fracture from a hole reaches the slab's edge, or at the case's
-// max_time.
+// pressure's gradient; the holes' pressure on their walls' particles), the slab's edges drained. The run
+// stops a tenth of its injection window after a fracture from a hole has reached the slab's edge (so
+// that the pressure's fall is recorded), or at the case's max_time.
 //
 //   hydraulic_fracturing [--size small|full] [--output DIR] [--timestep-fraction F] [--table-only]
 //                        [CASE.json ...]          (--help lists all)
@@ -312,6 +313,10 @@ class CaseRun {
     std::vector<ex::Image> frames;  // each picture at half size, for the sequence; written whole as it is made
     lab::FractureReport fractures;
     bool reached_edge = false;
+    double edge_time = 0.0;  // of injection, when a fracture first reached the edge
+    // after that the run goes on for a tenth of its injection window, so that the pressure's fall after
+    // the breakdown is recorded
+    const double edge_tail = 0.1 * (max_time_ - confinement_time_);
     std::string stopped = "max_time";
     std::size_t analysed_breaks = ~std::size_t{0};
     try {
@@ -320,11 +325,15 @@ class CaseRun {
         if (sim.breaks().size() != analysed_breaks) {
           fractures = analyse(sim);
           analysed_breaks = sim.breaks().size();
-          reached_edge = reaches_edge(sim, fractures);
+          if (!reached_edge && reaches_edge(sim, fractures)) {
+            reached_edge = true;
+            edge_time = t;
+          }
         }
         record(sim, t, fractures, csv);
         fluid_history.write(sim.fluid());
-        const bool last = (c_.stop_at_edge && reached_edge) || sim.time() >= max_time_ - 0.5 * dt;
+        const bool last = (c_.stop_at_edge && reached_edge && t >= edge_time + edge_tail - 0.5 * dt) ||
+                          sim.time() >= max_time_ - 0.5 * dt;
         if (t >= next_picture - 0.5 * dt || last) {
           const std::vector<double> damage = lab::particle_damage(sim);
           const ex::Image image = picture(sim, damage, t, fractures);
@@ -336,7 +345,8 @@ class CaseRun {
           next_picture += picture_every;
         }
         if (last) {
-          stopped = reached_edge ? "a fracture reached the slab's edge" : "max_time";
+          stopped = reached_edge && c_.stop_at_edge && sim.time() < max_time_ - 0.5 * dt ? "a fracture reached the slab's edge"
+                                                                                          : "max_time";
           break;
         }
         run_steps(sim, sample_steps);
@@ -418,6 +428,9 @@ class CaseRun {
         fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
                                                         : json(nullptr);
     j["reached_edge"] = reached_edge;
+    if (reached_edge) {
+      j["edge_reached_ms"] = edge_time * 1e3;
+    }
     j["stopped"] = stopped;
     j["injection_time_ms"] = samples_.empty() ? 0.0 : samples_.back().time * 1e3;
     j["wall_time_s"] = wall_seconds;
