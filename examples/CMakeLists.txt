@@ -130,4 +130,18 @@ if(BRECCIA_BUILD_TESTS)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fracturing.cmake)
   set_tests_properties("example: hydraulic_fracturing breaks down, D_r grows, the fracture runs along sigma1" PROPERTIES
     LABELS example FIXTURES_REQUIRED hf_case)
+  # Under 16 MPa the fractures lie closer to sigma1 than under none. The single hole under no difference
+  # does not break at the small size (README), so the two-hole pair of the study's Fig. 13 is compared
+  # (azimuth 45 degrees, 40 mm of rock between the holes).
+  foreach(ds 00 16)
+    add_test(NAME "example: hydraulic_fracturing, two holes at ${ds} MPa, small"
+      COMMAND hydraulic_fracturing --size small --output ${hf_dir} ${CMAKE_CURRENT_SOURCE_DIR}/inputs/two_hole_ds${ds}.json)
+    set_tests_properties("example: hydraulic_fracturing, two holes at ${ds} MPa, small" PROPERTIES LABELS example
+      FIXTURES_SETUP hf_pair)
+  endforeach()
+  add_test(NAME "example: hydraulic_fracturing, fractures closer to sigma1 under 16 MPa than under none"
+    COMMAND ${CMAKE_COMMAND} -DISOTROPIC=${hf_dir}/small/two_hole_ds00/summary.json
+            -DDEVIATORIC=${hf_dir}/small/two_hole_ds16/summary.json -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fracture_turn.cmake)
+  set_tests_properties("example: hydraulic_fracturing, fractures closer to sigma1 under 16 MPa than under none" PROPERTIES
+    LABELS example FIXTURES_REQUIRED hf_pair)
 endif()

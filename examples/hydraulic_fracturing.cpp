@@ -424,6 +424,12 @@ class CaseRun {
                                      {"angle_to_sigma1_deg", f.angle_to_sigma1 * 180 / pi},
                                      {"broken_bonds", f.bonds}});
     }
+    double weighted = 0.0, total_length = 0.0;
+    for (const lab::Fracture& f : fractures.fractures) {
+      weighted += f.length * f.angle_to_sigma1;
+      total_length += f.length;
+    }
+    j["mean_fracture_angle_to_sigma1_deg"] = total_length > 0.0 ? json(weighted / total_length * 180 / pi) : json(nullptr);
     j["longest_fracture_angle_to_sigma1_deg"] =
         fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
                                                         : json(nullptr);
