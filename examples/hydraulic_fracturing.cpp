@@ -441,11 +441,12 @@ class CaseRun {
     j["injection_time_ms"] = samples_.empty() ? 0.0 : samples_.back().time * 1e3;
     j["wall_time_s"] = wall_seconds;
     io::write_atomically(dir_ / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
-    std::printf("  breakdown pressure %.2f MPa at %.3f ms of injection (then falling by %.0f %%)%s; study %s; "
+    const std::string study =
+        std::isfinite(c_.study_breakdown_pressure) ? detail::format_number(c_.study_breakdown_pressure / 1e6) + " MPa" : "-";
+    std::printf("  %s %.2f MPa at %.3f ms of injection (then falling by %.0f %%); the study's breakdown pressure %s; "
                 "Hubbert-Willis %.2f MPa\n",
-                breakdown / 1e6, j["breakdown_time_ms"].get<double>(), 100 * drop,
-                detected ? "" : " [no breakdown: no fall with a fracture from the hole]",
-                std::isfinite(c_.study_breakdown_pressure) ? (detail::format_number(c_.study_breakdown_pressure / 1e6) + " MPa").c_str() : "-",
+                detected ? "breakdown pressure" : "no breakdown (no fall with a fracture from a hole): the borehole pressure peaked at",
+                breakdown / 1e6, j["breakdown_time_ms"].get<double>(), 100 * drop, study.c_str(),
                 j["hubbert_willis_MPa"].get<double>());
     std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
     for (const lab::Fracture& f : fractures.fractures) {
