@@ -118,6 +118,12 @@ if(BRECCIA_BUILD_TESTS)
     "example: rock_laboratory, a specimen's Brazilian curve does not depend on the others or the threads"
     "example: rock_laboratory, most of a disc's breaks before its peak lie near the plates"
     PROPERTIES LABELS example FIXTURES_REQUIRED "lab_specimens;lab_resumed")
+  add_test(NAME "example: hydraulic_fracturing names a --size it does not know" COMMAND hydraulic_fracturing --size medium)
+  set_tests_properties("example: hydraulic_fracturing names a --size it does not know" PROPERTIES LABELS example
+    PASS_REGULAR_EXPRESSION "--size = 'medium' is not one of small, full")
+  add_test(NAME "example: hydraulic_fracturing names a case file it cannot read" COMMAND hydraulic_fracturing no_such_case.json)
+  set_tests_properties("example: hydraulic_fracturing names a case file it cannot read" PROPERTIES LABELS example
+    PASS_REGULAR_EXPRESSION "no_such_case.json")
   # Hydraulic fracturing at the small size, as CI runs it: the single-hole case of the second rock at
   # sigma1 - sigma3 = 16 MPa (check_fracturing.cmake says what is checked).
   set(hf_dir ${CMAKE_CURRENT_BINARY_DIR}/hydraulic_fracturing_test)
