@@ -136,6 +136,41 @@ if(BRECCIA_BUILD_TESTS)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fracturing.cmake)
   set_tests_properties("example: hydraulic_fracturing breaks down, D_r grows, the fracture runs along sigma1" PROPERTIES
     LABELS example FIXTURES_REQUIRED hf_case)
+  # The same case in three pieces: stopped with a checkpoint in the confinement (0.2 ms) and in the
+  # injection (0.45 ms), each time resumed: it writes the same series and pictures as the straight run.
+  # A checkpoint written with other options is refused, and a finished case is left as it is.
+  set(hf_split ${CMAKE_CURRENT_BINARY_DIR}/hydraulic_fracturing_split)
+  set(hf_case_file ${CMAKE_CURRENT_SOURCE_DIR}/inputs/single_hole_ds16.json)
+  add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa stopped while confining"
+    COMMAND hydraulic_fracturing --output ${hf_split} --stop-at 2e-4 ${hf_case_file})
+  set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa stopped while confining" PROPERTIES
+    LABELS example FIXTURES_SETUP hf_piece1 PASS_REGULAR_EXPRESSION "stopped at t = 0.20[0-9]* ms \\(--stop-at\\)")
+  add_test(NAME "example: hydraulic_fracturing refuses a checkpoint written with other options"
+    COMMAND hydraulic_fracturing --output ${hf_split} --resume --sample-every 4e-6 ${hf_case_file})
+  set_tests_properties("example: hydraulic_fracturing refuses a checkpoint written with other options" PROPERTIES
+    LABELS example FIXTURES_REQUIRED hf_piece1 FIXTURES_SETUP hf_refused
+    PASS_REGULAR_EXPRESSION "checkpoint.brck was written for another case file, --size or options")
+  add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa resumed and stopped while injecting"
+    COMMAND hydraulic_fracturing --output ${hf_split} --resume --stop-at 4.5e-4 ${hf_case_file})
+  set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa resumed and stopped while injecting"
+    PROPERTIES LABELS example FIXTURES_REQUIRED "hf_piece1;hf_refused" FIXTURES_SETUP hf_piece2
+    PASS_REGULAR_EXPRESSION "resumed from .* \\(confining\\)")
+  add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa resumed to its end"
+    COMMAND hydraulic_fracturing --output ${hf_split} --resume ${hf_case_file})
+  set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa resumed to its end" PROPERTIES
+    LABELS example FIXTURES_REQUIRED hf_piece2 FIXTURES_SETUP hf_resumed
+    PASS_REGULAR_EXPRESSION "resumed from .* \\(injecting\\)")
+  add_test(NAME "example: hydraulic_fracturing, --resume leaves a finished case as it is"
+    COMMAND hydraulic_fracturing --output ${hf_split} --resume ${hf_case_file})
+  set_tests_properties("example: hydraulic_fracturing, --resume leaves a finished case as it is" PROPERTIES
+    LABELS example FIXTURES_REQUIRED hf_resumed FIXTURES_SETUP hf_finished PASS_REGULAR_EXPRESSION "finished already")
+  foreach(file pressure.csv fluid.csv fracture_sequence.png slab.pvd slab_particles_000004.vtu)
+    add_test(NAME "example: hydraulic_fracturing resumed in pieces equals straight: ${file}"
+      COMMAND ${CMAKE_COMMAND} -E compare_files ${hf_dir}/small/single_hole_ds16/${file}
+              ${hf_split}/small/single_hole_ds16/${file})
+    set_tests_properties("example: hydraulic_fracturing resumed in pieces equals straight: ${file}" PROPERTIES
+      LABELS example FIXTURES_REQUIRED "hf_case;hf_finished")
+  endforeach()
   # Under 16 MPa the fractures lie closer to sigma1 than under none. The single hole under no difference
   # does not break at the small size (README), so the two-hole pair of the study's Fig. 13 is compared
   # (azimuth 45 degrees, 40 mm of rock between the holes).

@@ -22,6 +22,12 @@
 // fracture_sequence.png, fluid.csv (every fluid solve), the VTK series slab.pvd (particles with their
 // damage, breaks, the fluid grid) and summary.json. After every case, DIR/<size>/cases.md tables all
 // cases found there beside the study's figures and the Hubbert-Willis estimate.
+//
+// A case writes checkpoint.brck in its folder every --checkpoint-every seconds of wall time (default
+// 600), and removes it when it finishes. Run again with --resume, a case goes on from its checkpoint
+// and writes the same files as a run that never stopped; a case that finished with the same case file
+// and options is left as it is. --stop-at T stops each case with a checkpoint at simulated time T, to
+// split a long run into pieces.
 
 #include "common/cli.hpp"
 #include "common/fracturing_case.hpp"
@@ -30,6 +36,7 @@
 #include "common/render.hpp"
 
 #include <breccia/breccia.hpp>
+#include <breccia/io/checkpoint.hpp>
 #include <breccia/io/fluid_output.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/calibration.hpp>
@@ -46,6 +53,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -80,6 +88,9 @@ struct Options {
   double servo_speed = 0.5;
   double sample_every = 2e-6;
   int pictures = 8;
+  double checkpoint_every = 600.0;                          // s of wall time between checkpoints; 0: none
+  bool resume = false;                                      // go on from each case's checkpoint
+  double stop_at = std::numeric_limits<double>::infinity();  // s of simulated time: checkpoint and stop
   bool table_only = false;
   std::vector<fs::path> cases;
 };
@@ -87,7 +98,8 @@ struct Options {
 Options parse(int argc, char** argv) {
   Options o;
   const std::vector<std::string> known{"--help", "--size", "--output", "--timestep-fraction", "--confinement-damping",
-                                       "--servo-speed", "--sample-every", "--pictures", "--table-only"};
+                                       "--servo-speed", "--sample-every", "--pictures", "--table-only",
+                                       "--checkpoint-every", "--resume", "--stop-at"};
   for (int k = 1; k < argc; ++k) {
     const std::string option = argv[k];
     if (option == "--help" || option == "-h") {
@@ -105,11 +117,22 @@ Options parse(int argc, char** argv) {
              "  --servo-speed V   fastest speed of a confining wall, m/s, in (0, 10]; default 0.5\n"
              "  --sample-every T  simulated seconds between rows of pressure.csv, in [1e-8, 1e-3]; default 2e-6\n"
              "  --pictures N  fracture pictures over the injection, in [1, 100]; default 8\n"
+             "  --checkpoint-every S  a case writes checkpoint.brck in its folder every S s of wall time, in [0, 1e6];\n"
+             "                default 600 (0: never); a finished case removes it\n"
+             "  --resume      a case whose checkpoint was written with the same case file, --size and options goes on\n"
+             "                from it (its outputs continue as if it had not stopped); a finished case with the\n"
+             "                same ones is left as it is; any other case runs from the start\n"
+             "  --stop-at T   write a checkpoint and stop once a case's simulated time (confinement included)\n"
+             "                reaches T s, in (0, 1]; to split a long run into pieces, each continued with --resume\n"
              "  --table-only  only rewrite DIR/<size>/cases.md from the summaries there\n";
       std::exit(0);
     }
     if (option == "--table-only") {
       o.table_only = true;
+      continue;
+    }
+    if (option == "--resume") {
+      o.resume = true;
       continue;
     }
     if (option.rfind("--", 0) != 0) {
@@ -143,6 +166,10 @@ Options parse(int argc, char** argv) {
       o.sample_every = number(1e-8, 1e-3);
     } else if (option == "--pictures") {
       o.pictures = static_cast<int>(number(1, 100));
+    } else if (option == "--checkpoint-every") {
+      o.checkpoint_every = number(0.0, 1e6);
+    } else if (option == "--stop-at") {
+      o.stop_at = number(0.0, 1.0, true);
     }
   }
   if (o.cases.empty() && !o.table_only) {
@@ -190,23 +217,69 @@ ex::Image halve(const ex::Image& in) {
 }
 
 struct Sample {
-  double time, pressure;  // s since the injection began; mean borehole pressure, Pa
+  double time = 0.0, pressure = 0.0;  // s since the injection began; mean borehole pressure, Pa
   std::vector<double> hole_pressure;
-  double sigma_x, sigma_y, injected, damage, damage_between;
-  std::size_t broken, fractures;
+  double sigma_x = 0.0, sigma_y = 0.0, injected = 0.0, damage = 0.0, damage_between = 0.0;
+  std::size_t broken = 0, fractures = 0;
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {  // for checkpoints
+    a(s.time, s.pressure, s.hole_pressure, s.sigma_x, s.sigma_y, s.injected, s.damage, s.damage_between, s.broken,
+      s.fractures);
+  }
 };
+
+/// What a checkpoint or a finished summary must have been written for: the case file as read, the size
+/// and every option that changes the results.
+std::string run_signature(const json& case_file, const Options& o) {
+  char numbers[200];
+  std::snprintf(numbers, sizeof numbers, " timestep_fraction %.17g confinement_damping %.17g servo_speed %.17g "
+                "sample_every %.17g pictures %d", o.timestep_fraction, o.confinement_damping, o.servo_speed,
+                o.sample_every, o.pictures);
+  return "case " + case_file.dump() + " size " + o.size + numbers;
+}
+
+std::string hex(std::uint64_t v) {
+  char buffer[20];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(v));
+  return buffer;
+}
 
 class CaseRun {
  public:
-  CaseRun(ex::FracturingCase c, const Options& o, fs::path dir) : c_(std::move(c)), o_(o), dir_(std::move(dir)) {}
+  CaseRun(ex::FracturingCase c, const Options& o, fs::path dir, std::string signature)
+      : c_(std::move(c)), o_(o), dir_(std::move(dir)), signature_(std::move(signature)), series_(dir_, "slab") {}
+
+  /// The program's state beside the simulation's, in the order a checkpoint holds it.
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.lining_, s.sx_, s.sy_, s.broken_in_confinement_,
+      s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_, s.frames_,
+      s.reached_edge_, s.edge_time_, s.wall_at_checkpoint_);
+  }
 
   json run() {
     const auto wall_start = std::chrono::steady_clock::now();
     fs::create_directories(dir_);
-    for (const auto& entry : fs::directory_iterator(dir_)) {
-      if (entry.path().filename().string().rfind("fracture_", 0) == 0) {
-        fs::remove(entry.path());  // an earlier run's pictures
+    const fs::path checkpoint = dir_ / "checkpoint.brck";
+    const fs::path summary = dir_ / "summary.json";
+    const std::string signature_hash = hex(archive::fnv1a(signature_));
+    const bool resuming = o_.resume && fs::exists(checkpoint);
+    if (o_.resume && !resuming) {
+      if (fs::exists(summary)) {
+        std::ifstream in(summary);
+        json done = json::parse(in, nullptr, false);
+        if (!done.is_discarded() && done.value("signature_fnv1a", "") == signature_hash) {
+          std::printf("%s (%s): finished already, with the same case file and options: %s\n", c_.name.c_str(),
+                      o_.size.c_str(), summary.string().c_str());
+          return done;
+        }
       }
+      std::printf("%s (%s): --resume: no checkpoint %s; the case runs from the start\n", c_.name.c_str(),
+                  o_.size.c_str(), checkpoint.string().c_str());
+    }
+    if (!resuming) {  // an earlier run's summary and checkpoint go (its pictures when this one's injection begins)
+      fs::remove(summary);
+      fs::remove(checkpoint);
     }
     const bool small = o_.size == "small";
     width_ = small ? std::min(c_.width, small_side) : c_.width;
@@ -282,21 +355,97 @@ class CaseRun {
     std::printf("  %zu bonds (%.2f per particle), %zu x %zu fluid cells, time step %.3g s\n", bonding.bonds,
                 bonding.coordination, sim.fluid().dimensions()[0], sim.fluid().dimensions()[1], dt);
 
-    // confinement
-    sim.integrator().set_global_damping(o_.confinement_damping);
     const auto steps_for = [dt](double t) { return static_cast<std::uint64_t>(std::ceil(t / dt - 1e-9)); };
-    run_steps(sim, steps_for(confinement_time_));
-    const double sx = wall_stress(0), sy = wall_stress(1);
+    const std::uint64_t sample_steps = std::max<std::uint64_t>(1, steps_for(o_.sample_every));
+    if (resuming) {
+      io::load_checkpoint(sim, checkpoint, [&](archive::Reader& r) {
+        std::string written_for;
+        r(written_for);
+        if (written_for != signature_) {
+          throw InputError("hydraulic_fracturing: --resume: " + checkpoint.string() +
+                           " was written for another case file, --size or options; give the same ones, or run "
+                           "without --resume to start afresh (which removes it)");
+        }
+        r(*this);
+      });
+      wall_before_ = wall_at_checkpoint_;
+      std::printf("  resumed from %s at step %llu, t = %.4f ms (%s)\n", checkpoint.string().c_str(),
+                  static_cast<unsigned long long>(sim.step_count()), sim.time() * 1e3,
+                  phase_ == confining ? "confining" : "injecting");
+    }
+    // What a checkpoint does: it saves the run, and says whether the run stops here (--stop-at).
+    auto last_checkpoint = std::chrono::steady_clock::now();
+    io::CsvWriter* csv_out = nullptr;
+    io::FluidHistory* fluid_out = nullptr;
+    const auto checkpoint_stops = [&] {
+      const bool stop = sim.time() >= o_.stop_at - 0.5 * dt;
+      const bool due = o_.checkpoint_every > 0.0 &&
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
+                           o_.checkpoint_every;
+      if (stop || due) {
+        if (csv_out != nullptr) {
+          csv_out->flush();  // the series on disk hold at least the rows the checkpoint counts
+          csv_rows_ = csv_out->rows();
+        }
+        if (fluid_out != nullptr) {
+          fluid_out->csv().flush();
+          fluid_rows_ = fluid_out->csv().rows();
+        }
+        wall_at_checkpoint_ =
+            wall_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+        io::save_checkpoint(sim, checkpoint, [&](archive::Writer& w) {
+          w(signature_);
+          w(std::as_const(*this));
+        });
+        last_checkpoint = std::chrono::steady_clock::now();
+      }
+      if (stop) {
+        std::printf("  stopped at t = %.4f ms (--stop-at), step %llu; checkpoint %s (go on with --resume)\n",
+                    sim.time() * 1e3, static_cast<unsigned long long>(sim.step_count()), checkpoint.string().c_str());
+      }
+      return stop;
+    };
+    const json stopped_here = {{"name", c_.name}, {"stopped", "stop_at"}};
+
+    // confinement, in pieces of a sample's steps (a checkpoint may fall between two)
+    if (phase_ == confining) {
+      sim.integrator().set_global_damping(o_.confinement_damping);
+      const std::uint64_t confinement_steps = steps_for(confinement_time_);
+      while (confinement_done_ < confinement_steps) {
+        const std::uint64_t n = std::min(sample_steps, confinement_steps - confinement_done_);
+        run_steps(sim, n);
+        confinement_done_ += n;
+        if (checkpoint_stops()) {
+          return stopped_here;
+        }
+      }
+      sx_ = wall_stress(0);
+      sy_ = wall_stress(1);
+      broken_in_confinement_ = sim.bonds().size() - sim.intact_bond_count();
+      line_holes(sim);
+      injection_start_ = sim.time();
+      phase_ = injecting;
+    }
     std::printf("  confined for %.3g ms: sigma_x %.3f MPa (target %.3f), sigma_y %.3f MPa (target %.3f)\n",
-                confinement_time_ * 1e3, sx / 1e6, c_.sigma_x / 1e6, sy / 1e6, c_.sigma_y / 1e6);
+                confinement_time_ * 1e3, sx_ / 1e6, c_.sigma_x / 1e6, sy_ / 1e6, c_.sigma_y / 1e6);
     std::fflush(stdout);
-    const std::size_t broken_in_confinement = sim.bonds().size() - sim.intact_bond_count();
     sim.integrator().set_global_damping(0.0);
-    line_holes(sim);
 
     // injection
-    io::PvdSeries series(dir_, "slab");
-    io::FluidHistory fluid_history(dir_ / "fluid.csv");
+    const bool continuing = resuming && !samples_.empty();  // a checkpoint after the first sample
+    if (!continuing) {
+      for (const auto& entry : fs::directory_iterator(dir_)) {
+        if (entry.path().filename().string().rfind("fracture_", 0) == 0) {
+          fs::remove(entry.path());  // an earlier run's pictures
+        }
+      }
+    }
+    std::optional<io::FluidHistory> fluid_history;
+    if (continuing) {
+      fluid_history.emplace(dir_ / "fluid.csv", fluid_rows_);
+    } else {
+      fluid_history.emplace(dir_ / "fluid.csv");
+    }
     std::vector<std::string> columns{"time_s", "borehole_pressure_Pa"};
     for (std::size_t h = 0; h < holes_.size(); ++h) {
       columns.push_back("hole" + std::to_string(h) + "_pressure_Pa");
@@ -305,61 +454,65 @@ class CaseRun {
                              "broken_bonds", "main_fractures"}) {
       columns.emplace_back(name);
     }
-    io::CsvWriter csv(dir_ / "pressure.csv", columns);
-    const double injection_start = sim.time();
-    const std::uint64_t sample_steps = std::max<std::uint64_t>(1, steps_for(o_.sample_every));
+    std::optional<io::CsvWriter> csv;
+    if (continuing) {
+      csv.emplace(dir_ / "pressure.csv", columns, csv_rows_);
+    } else {
+      csv.emplace(dir_ / "pressure.csv", columns);
+    }
+    csv_out = &*csv;
+    fluid_out = &*fluid_history;
     const double picture_every = (max_time_ - confinement_time_) / o_.pictures;
-    double next_picture = 0.0;
-    std::vector<ex::Image> frames;  // each picture at half size, for the sequence; written whole as it is made
-    lab::FractureReport fractures;
-    bool reached_edge = false;
-    double edge_time = 0.0;  // of injection, when a fracture first reached the edge
-    // after that the run goes on for a tenth of its injection window, so that the pressure's fall after
-    // the breakdown is recorded
+    // after a fracture has reached the edge the run goes on for a tenth of its injection window, so that
+    // the pressure's fall after the breakdown is recorded
     const double edge_tail = 0.1 * (max_time_ - confinement_time_);
+    lab::FractureReport fractures;  // found again after a resume: it follows from the breaks
     std::string stopped = "max_time";
     std::size_t analysed_breaks = ~std::size_t{0};
     try {
       while (true) {
-        const double t = sim.time() - injection_start;
+        const double t = sim.time() - injection_start_;
         if (sim.breaks().size() != analysed_breaks) {
           fractures = analyse(sim);
           analysed_breaks = sim.breaks().size();
-          if (!reached_edge && reaches_edge(sim, fractures)) {
-            reached_edge = true;
-            edge_time = t;
+          if (!reached_edge_ && reaches_edge(sim, fractures)) {
+            reached_edge_ = true;
+            edge_time_ = t;
           }
         }
-        record(sim, t, fractures, csv);
-        fluid_history.write(sim.fluid());
-        const bool last = (c_.stop_at_edge && reached_edge && t >= edge_time + edge_tail - 0.5 * dt) ||
+        record(sim, t, fractures, *csv);
+        fluid_history->write(sim.fluid());
+        const bool last = (c_.stop_at_edge && reached_edge_ && t >= edge_time_ + edge_tail - 0.5 * dt) ||
                           sim.time() >= max_time_ - 0.5 * dt;
-        if (t >= next_picture - 0.5 * dt || last) {
+        if (t >= next_picture_ - 0.5 * dt || last) {
           const std::vector<double> damage = lab::particle_damage(sim);
           const ex::Image image = picture(sim, damage, t, fractures);
           char name[64];
-          std::snprintf(name, sizeof name, "fracture_%02zu.png", frames.size());
+          std::snprintf(name, sizeof name, "fracture_%02zu.png", frames_.size());
           image.write_png(dir_ / name);
-          frames.push_back(halve(image));
-          write_frame(sim, damage, series, t);
-          next_picture += picture_every;
+          frames_.push_back(halve(image));  // each picture at half size, for the sequence
+          write_frame(sim, damage, series_, t);
+          next_picture_ += picture_every;
         }
         if (last) {
-          stopped = reached_edge && c_.stop_at_edge && sim.time() < max_time_ - 0.5 * dt ? "a fracture reached the slab's edge"
-                                                                                          : "max_time";
+          stopped = reached_edge_ && c_.stop_at_edge && sim.time() < max_time_ - 0.5 * dt ? "a fracture reached the slab's edge"
+                                                                                            : "max_time";
           break;
         }
         run_steps(sim, sample_steps);
+        if (checkpoint_stops()) {
+          return stopped_here;
+        }
       }
     } catch (const std::exception& e) {
       stopped = std::string("unstable: ") + e.what();
       std::printf("  the run stopped: %s\n", e.what());
     }
-    csv.flush();
-    fluid_history.csv().flush();
+    csv->flush();
+    fluid_history->csv().flush();
 
     // pictures of the sequence
-    write_sequence(frames);
+    write_sequence(frames_);
     write_plots();
 
     // breakdown: the peak of the borehole pressure, and how far it fell after it
@@ -375,7 +528,8 @@ class CaseRun {
     }
     const double breakdown = samples_.empty() ? 0.0 : samples_[peak].pressure;
     const double drop = breakdown > 0.0 ? 1.0 - after / breakdown : 0.0;
-    const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const double wall_seconds =
+        wall_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
     json j;
     j["name"] = c_.name;
@@ -394,9 +548,9 @@ class CaseRun {
     }
     j["sigma_x_MPa"] = c_.sigma_x / 1e6;
     j["sigma_y_MPa"] = c_.sigma_y / 1e6;
-    j["confined_sigma_x_MPa"] = sx / 1e6;
-    j["confined_sigma_y_MPa"] = sy / 1e6;
-    j["bonds_broken_in_confinement"] = broken_in_confinement;
+    j["confined_sigma_x_MPa"] = sx_ / 1e6;
+    j["confined_sigma_y_MPa"] = sy_ / 1e6;
+    j["bonds_broken_in_confinement"] = broken_in_confinement_;
     j["hole_lining_particles"] = lining_.size();
     j["injection_velocity_m_s"] = c_.injection_velocity;
     j["injection_rate_m3_s"] = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().inflow;
@@ -433,14 +587,16 @@ class CaseRun {
     j["longest_fracture_angle_to_sigma1_deg"] =
         fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
                                                         : json(nullptr);
-    j["reached_edge"] = reached_edge;
-    if (reached_edge) {
-      j["edge_reached_ms"] = edge_time * 1e3;
+    j["reached_edge"] = reached_edge_;
+    if (reached_edge_) {
+      j["edge_reached_ms"] = edge_time_ * 1e3;
     }
     j["stopped"] = stopped;
     j["injection_time_ms"] = samples_.empty() ? 0.0 : samples_.back().time * 1e3;
     j["wall_time_s"] = wall_seconds;
-    io::write_atomically(dir_ / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
+    j["signature_fnv1a"] = signature_hash;  // of the case file as read, --size and the options (for --resume)
+    io::write_atomically(summary, [&](std::ostream& out) { out << j.dump(2) << '\n'; });
+    fs::remove(checkpoint);  // the outputs are whole
     const std::string study =
         std::isfinite(c_.study_breakdown_pressure) ? detail::format_number(c_.study_breakdown_pressure / 1e6) + " MPa" : "-";
     std::printf("  %s %.2f MPa at %.3f ms of injection (then falling by %.0f %%); the study's breakdown pressure %s; "
@@ -711,20 +867,43 @@ class CaseRun {
   ex::FracturingCase c_;
   const Options& o_;
   fs::path dir_;
+  std::string signature_;
+  // the run's state, in checkpoints (fields() above)
+  enum Phase : std::uint8_t { confining = 0, injecting = 1 };
+  std::uint8_t phase_ = confining;
+  std::uint64_t confinement_done_ = 0;  // steps
+  double sx_ = 0.0, sy_ = 0.0;          // the edges' stresses when the confinement ended, Pa
+  std::size_t broken_in_confinement_ = 0;
+  double injection_start_ = 0.0;  // s
+  io::PvdSeries series_;
+  std::size_t csv_rows_ = 0, fluid_rows_ = 0;
+  double next_picture_ = 0.0;      // s of injection
+  std::vector<ex::Image> frames_;  // the pictures so far, at half size
+  bool reached_edge_ = false;
+  double edge_time_ = 0.0;  // s of injection, when a fracture first reached the edge
+  double wall_at_checkpoint_ = 0.0, wall_before_ = 0.0;  // s of wall time before this process's piece
   double width_ = 0.0, height_ = 0.0, confinement_time_ = 0.0, max_time_ = 0.0;
   double sigma1_ = 0.0, sigma3_ = 0.0, sigma1_azimuth_ = 0.0;
   std::vector<specimen::Hole> holes_;
   std::vector<lab::BoreholeCells> boreholes_;
   std::vector<Sample> samples_;
   struct EdgeWall {
-    std::size_t wall;
-    double target, area, half_width;
+    std::size_t wall = 0;
+    double target = 0.0, area = 0.0, half_width = 0.0;
     double sum = 0.0, mean = 0.0;  ///< stress summed over this control interval; mean over the last
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.wall, s.target, s.area, s.half_width, s.sum, s.mean);
+    }
   };
   std::vector<EdgeWall> edges_;
   struct Lining {
-    std::size_t load, hole;
-    Vec3 area;  ///< the area vectors of the wall's patches it carries, outward (m^2)
+    std::size_t load = 0, hole = 0;
+    Vec3 area = Vec3::Zero();  ///< the area vectors of the wall's patches it carries, outward (m^2)
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.load, s.hole, s.area);
+    }
   };
   std::vector<Lining> lining_;
   double modulus_ = 0.0, tau_ = 0.0;
@@ -789,10 +968,11 @@ int main(int argc, char** argv) try {
   const fs::path dir = o.output / o.size;
   int failed = 0;
   for (const fs::path& file : o.cases) {
-    const ex::FracturingCase c = ex::read_fracturing_case(ex::read_json_file(file), file.string());
-    CaseRun run(c, o, dir / c.name);
+    const json case_file = ex::read_json_file(file);
+    const ex::FracturingCase c = ex::read_fracturing_case(case_file, file.string());
+    CaseRun run(c, o, dir / c.name, run_signature(case_file, o));
     const json j = run.run();
-    failed += j["stopped"].get<std::string>().rfind("unstable", 0) == 0 ? 1 : 0;
+    failed += j.value("stopped", "").rfind("unstable", 0) == 0 ? 1 : 0;
     write_table(dir, o.size);
   }
   if (o.table_only) {
