@@ -38,6 +38,7 @@
 #include <breccia/breccia.hpp>
 #include <breccia/io/checkpoint.hpp>
 #include <breccia/io/fluid_output.hpp>
+#include <breccia/io/progress.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/calibration.hpp>
 #include <breccia/lab/fractures.hpp>
@@ -373,6 +374,9 @@ class CaseRun {
                   static_cast<unsigned long long>(sim.step_count()), sim.time() * 1e3,
                   phase_ == confining ? "confining" : "injecting");
     }
+    // a progress line on stderr every 30 s of wall time (the step count is the most a case may take)
+    progress_.emplace(steps_for(max_time_), 30.0);
+    progress_->set_first_step(sim.step_count());
     // What a checkpoint does: it saves the run, and says whether the run stops here (--stop-at).
     auto last_checkpoint = std::chrono::steady_clock::now();
     io::CsvWriter* csv_out = nullptr;
@@ -685,6 +689,7 @@ class CaseRun {
   void run_steps(lab::FracturingSimulation& sim, std::uint64_t steps) {
     for (std::uint64_t k = 0; k < steps; ++k) {
       sim.step();
+      progress_->update(sim.step_count(), sim.time());
       for (EdgeWall& e : edges_) {
         e.sum += sim.walls()[e.wall].normal_force() / e.area;
       }
@@ -882,6 +887,7 @@ class CaseRun {
   bool reached_edge_ = false;
   double edge_time_ = 0.0;  // s of injection, when a fracture first reached the edge
   double wall_at_checkpoint_ = 0.0, wall_before_ = 0.0;  // s of wall time before this process's piece
+  std::optional<io::ProgressLine> progress_;
   double width_ = 0.0, height_ = 0.0, confinement_time_ = 0.0, max_time_ = 0.0;
   double sigma1_ = 0.0, sigma3_ = 0.0, sigma1_azimuth_ = 0.0;
   std::vector<specimen::Hole> holes_;
