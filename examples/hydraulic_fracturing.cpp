@@ -789,17 +789,19 @@ class CaseRun {
     for (const specimen::Hole& h : holes_) {
       image.circle(px(h.x), py(h.y), h.radius * scale, ex::black, 2.0);
     }
-    // sigma1's direction: a double arrow at the top right
-    const double cx = view.width - 60, cy = 70, len = 40;
+    // sigma1's direction: a double arrow at the top right, in a box as wide as its label
+    const std::string label = sigma1_ > sigma3_ ? "sigma1" : "sigma1 = sigma3";
+    const double half = std::max(55.0, 0.5 * ex::Image::text_size(label, 1.5)[0] + 6.0);
+    const double cx = view.width - 5 - half, cy = 70, len = 40;
     const double ux = std::cos(sigma1_azimuth_), uy = -std::sin(sigma1_azimuth_);
-    image.fill_rectangle(cx - 55, cy - 55, cx + 55, cy + 55, ex::white);
+    image.fill_rectangle(cx - half, cy - 55, cx + half, cy + 55, ex::white);
     image.line(cx - len * ux, cy - len * uy, cx + len * ux, cy + len * uy, ex::black, 3.0);
     for (const double sgn : {-1.0, 1.0}) {
       const double tx = cx + sgn * len * ux, ty = cy + sgn * len * uy;
       image.line(tx, ty, tx - sgn * 12 * ux + 8 * uy, ty - sgn * 12 * uy - 8 * ux, ex::black, 3.0);
       image.line(tx, ty, tx - sgn * 12 * ux - 8 * uy, ty - sgn * 12 * uy + 8 * ux, ex::black, 3.0);
     }
-    image.text(cx - 50, cy - 52, sigma1_ > sigma3_ ? "sigma1" : "sigma1 = sigma3", ex::black, 1.5);
+    image.text(cx - half + 5, cy - 52, label, ex::black, 1.5);
     // damage legend
     for (int k = 0; k < 150; ++k) {
       image.fill_rectangle(10 + k, 10, 11 + k, 24, damage_colour(k / 149.0));
