@@ -144,7 +144,8 @@ if(BRECCIA_BUILD_TESTS)
   add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa stopped while confining"
     COMMAND hydraulic_fracturing --output ${hf_split} --stop-at 2e-4 ${hf_case_file})
   set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa stopped while confining" PROPERTIES
-    LABELS example FIXTURES_SETUP hf_piece1 PASS_REGULAR_EXPRESSION "stopped at t = 0.20[0-9]* ms \\(--stop-at\\)")
+    LABELS example FIXTURES_SETUP hf_piece1 PASS_REGULAR_EXPRESSION "stopped at t = 0.20[0-9]* ms \\(--stop-at\\)"
+    FAIL_REGULAR_EXPRESSION "unstable|rror|cannot")
   add_test(NAME "example: hydraulic_fracturing refuses a checkpoint written with other options"
     COMMAND hydraulic_fracturing --output ${hf_split} --resume --sample-every 4e-6 ${hf_case_file})
   set_tests_properties("example: hydraulic_fracturing refuses a checkpoint written with other options" PROPERTIES
@@ -154,17 +155,24 @@ if(BRECCIA_BUILD_TESTS)
     COMMAND hydraulic_fracturing --output ${hf_split} --resume --stop-at 4.5e-4 ${hf_case_file})
   set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa resumed and stopped while injecting"
     PROPERTIES LABELS example FIXTURES_REQUIRED "hf_piece1;hf_refused" FIXTURES_SETUP hf_piece2
-    PASS_REGULAR_EXPRESSION "resumed from .* \\(confining\\)")
+    PASS_REGULAR_EXPRESSION "resumed from .* \\(confining\\)" FAIL_REGULAR_EXPRESSION "unstable|rror|cannot")
   add_test(NAME "example: hydraulic_fracturing, single hole at 16 MPa resumed to its end"
     COMMAND hydraulic_fracturing --output ${hf_split} --resume ${hf_case_file})
   set_tests_properties("example: hydraulic_fracturing, single hole at 16 MPa resumed to its end" PROPERTIES
     LABELS example FIXTURES_REQUIRED hf_piece2 FIXTURES_SETUP hf_resumed
-    PASS_REGULAR_EXPRESSION "resumed from .* \\(injecting\\)")
+    PASS_REGULAR_EXPRESSION "resumed from .* \\(injecting\\)" FAIL_REGULAR_EXPRESSION "unstable|rror|cannot")
   add_test(NAME "example: hydraulic_fracturing, --resume leaves a finished case as it is"
     COMMAND hydraulic_fracturing --output ${hf_split} --resume ${hf_case_file})
   set_tests_properties("example: hydraulic_fracturing, --resume leaves a finished case as it is" PROPERTIES
-    LABELS example FIXTURES_REQUIRED hf_resumed FIXTURES_SETUP hf_finished PASS_REGULAR_EXPRESSION "finished already")
-  foreach(file pressure.csv fluid.csv fracture_sequence.png slab.pvd slab_particles_000004.vtu)
+    LABELS example FIXTURES_REQUIRED hf_resumed FIXTURES_SETUP hf_finished PASS_REGULAR_EXPRESSION "finished already"
+    FAIL_REGULAR_EXPRESSION "resumed from|runs from the start")
+  add_test(NAME "example: hydraulic_fracturing resumed in pieces equals straight: summary.json but its wall time"
+    COMMAND ${CMAKE_COMMAND} -DSTRAIGHT=${hf_dir}/small/single_hole_ds16/summary.json
+            -DRESUMED=${hf_split}/small/single_hole_ds16/summary.json -P ${CMAKE_CURRENT_SOURCE_DIR}/check_same_summary.cmake)
+  set_tests_properties("example: hydraulic_fracturing resumed in pieces equals straight: summary.json but its wall time"
+    PROPERTIES LABELS example FIXTURES_REQUIRED "hf_case;hf_finished")
+  foreach(file pressure.csv fluid.csv pressure.png damage.png fracture_03.png fracture_sequence.png slab.pvd
+               slab_particles_000004.vtu slab_breaks_000004.vtu slab_fluid_000004.vti)
     add_test(NAME "example: hydraulic_fracturing resumed in pieces equals straight: ${file}"
       COMMAND ${CMAKE_COMMAND} -E compare_files ${hf_dir}/small/single_hole_ds16/${file}
               ${hf_split}/small/single_hole_ds16/${file})

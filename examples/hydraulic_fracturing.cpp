@@ -359,16 +359,22 @@ class CaseRun {
     const auto steps_for = [dt](double t) { return static_cast<std::uint64_t>(std::ceil(t / dt - 1e-9)); };
     const std::uint64_t sample_steps = std::max<std::uint64_t>(1, steps_for(o_.sample_every));
     if (resuming) {
-      io::load_checkpoint(sim, checkpoint, [&](archive::Reader& r) {
-        std::string written_for;
-        r(written_for);
-        if (written_for != signature_) {
-          throw InputError("hydraulic_fracturing: --resume: " + checkpoint.string() +
-                           " was written for another case file, --size or options; give the same ones, or run "
-                           "without --resume to start afresh (which removes it)");
-        }
-        r(*this);
-      });
+      const std::string advice = "; give the same case file, --size and options as the run that wrote it, or run "
+                                 "without --resume to start afresh (which removes it)";
+      try {
+        io::load_checkpoint(sim, checkpoint, [&](archive::Reader& r) {
+          std::string written_for;
+          r(written_for);
+          if (written_for != signature_) {
+            throw InputError("hydraulic_fracturing: --resume: " + checkpoint.string() +
+                             " was written for another case file, --size or options" + advice);
+          }
+          r(*this);
+        });
+      } catch (const CheckpointError& e) {  // damaged, or of another rock or grid: the simulation refused it
+        throw InputError("hydraulic_fracturing: --resume: " + checkpoint.string() + " cannot be resumed (" + e.what() +
+                         ")" + advice);
+      }
       wall_before_ = wall_at_checkpoint_;
       std::printf("  resumed from %s at step %llu, t = %.4f ms (%s)\n", checkpoint.string().c_str(),
                   static_cast<unsigned long long>(sim.step_count()), sim.time() * 1e3,
@@ -473,44 +479,45 @@ class CaseRun {
     lab::FractureReport fractures;  // found again after a resume: it follows from the breaks
     std::string stopped = "max_time";
     std::size_t analysed_breaks = ~std::size_t{0};
-    try {
-      while (true) {
-        const double t = sim.time() - injection_start_;
-        if (sim.breaks().size() != analysed_breaks) {
-          fractures = analyse(sim);
-          analysed_breaks = sim.breaks().size();
-          if (!reached_edge_ && reaches_edge(sim, fractures)) {
-            reached_edge_ = true;
-            edge_time_ = t;
-          }
-        }
-        record(sim, t, fractures, *csv);
-        fluid_history->write(sim.fluid());
-        const bool last = (c_.stop_at_edge && reached_edge_ && t >= edge_time_ + edge_tail - 0.5 * dt) ||
-                          sim.time() >= max_time_ - 0.5 * dt;
-        if (t >= next_picture_ - 0.5 * dt || last) {
-          const std::vector<double> damage = lab::particle_damage(sim);
-          const ex::Image image = picture(sim, damage, t, fractures);
-          char name[64];
-          std::snprintf(name, sizeof name, "fracture_%02zu.png", frames_.size());
-          image.write_png(dir_ / name);
-          frames_.push_back(halve(image));  // each picture at half size, for the sequence
-          write_frame(sim, damage, series_, t);
-          next_picture_ += picture_every;
-        }
-        if (last) {
-          stopped = reached_edge_ && c_.stop_at_edge && sim.time() < max_time_ - 0.5 * dt ? "a fracture reached the slab's edge"
-                                                                                            : "max_time";
-          break;
-        }
-        run_steps(sim, sample_steps);
-        if (checkpoint_stops()) {
-          return stopped_here;
+    while (true) {
+      const double t = sim.time() - injection_start_;
+      if (sim.breaks().size() != analysed_breaks) {
+        fractures = analyse(sim);
+        analysed_breaks = sim.breaks().size();
+        if (!reached_edge_ && reaches_edge(sim, fractures)) {
+          reached_edge_ = true;
+          edge_time_ = t;
         }
       }
-    } catch (const std::exception& e) {
-      stopped = std::string("unstable: ") + e.what();
-      std::printf("  the run stopped: %s\n", e.what());
+      record(sim, t, fractures, *csv);
+      fluid_history->write(sim.fluid());
+      const bool last = (c_.stop_at_edge && reached_edge_ && t >= edge_time_ + edge_tail - 0.5 * dt) ||
+                        sim.time() >= max_time_ - 0.5 * dt;
+      if (t >= next_picture_ - 0.5 * dt || last) {
+        const std::vector<double> damage = lab::particle_damage(sim);
+        const ex::Image image = picture(sim, damage, t, fractures);
+        char name[64];
+        std::snprintf(name, sizeof name, "fracture_%02zu.png", frames_.size());
+        image.write_png(dir_ / name);
+        frames_.push_back(halve(image));  // each picture at half size, for the sequence
+        write_frame(sim, damage, series_, t);
+        next_picture_ += picture_every;
+      }
+      if (last) {
+        stopped = reached_edge_ && c_.stop_at_edge && sim.time() < max_time_ - 0.5 * dt ? "a fracture reached the slab's edge"
+                                                                                          : "max_time";
+        break;
+      }
+      try {  // a run that goes unstable stops here, and its outputs so far are written below
+        run_steps(sim, sample_steps);
+      } catch (const std::exception& e) {  // InstabilityError, or the fluid grid's pressure gone wrong
+        stopped = std::string("unstable: ") + e.what();
+        std::printf("  the run stopped: %s\n", e.what());
+        break;
+      }
+      if (checkpoint_stops()) {
+        return stopped_here;
+      }
     }
     csv->flush();
     fluid_history->csv().flush();

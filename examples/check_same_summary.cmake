@@ -1,0 +1,23 @@
+# cmake -DSTRAIGHT=<summary.json> -DRESUMED=<summary.json> -P check_same_summary.cmake
+# A case run straight and the same case stopped and resumed (README, "Long runs in pieces") give the
+# same summary, key for key and to the last digit, but for their wall times.
+foreach(run STRAIGHT RESUMED)
+  file(READ "${${run}}" text)
+  string(JSON text REMOVE "${text}" wall_time_s)
+  string(JSON keys_${run} LENGTH "${text}")
+  set(text_${run} "${text}")
+endforeach()
+if(NOT text_STRAIGHT STREQUAL text_RESUMED)
+  string(JSON n LENGTH "${text_STRAIGHT}")
+  math(EXPR last "${n} - 1")
+  foreach(k RANGE ${last})
+    string(JSON key MEMBER "${text_STRAIGHT}" ${k})
+    string(JSON a GET "${text_STRAIGHT}" ${key})
+    string(JSON b ERROR_VARIABLE missing GET "${text_RESUMED}" ${key})
+    if(NOT a STREQUAL b)
+      message(SEND_ERROR "${key}: ${a} straight, ${b} resumed")
+    endif()
+  endforeach()
+  message(FATAL_ERROR "${STRAIGHT} and ${RESUMED} differ (${keys_STRAIGHT} and ${keys_RESUMED} keys)")
+endif()
+message(STATUS "the summaries agree in ${keys_STRAIGHT} keys but wall_time_s")
