@@ -41,7 +41,7 @@ class Plot {
 
   void write_png(const std::filesystem::path& path, int width = 900, int height = 600) const {
     Image image(width, height);
-    const double left = 100, right = 30, top = 50, bottom = 70;
+    const double left = 100, right = 30, top = 75, bottom = 70;  // the y label sits between title and plot
     const double x0 = left, x1 = width - right, y0 = height - bottom, y1 = top;
     // Data ranges.
     double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
@@ -121,25 +121,53 @@ class Plot {
 
     // Labels and legend.
     const auto title_size = Image::text_size(title_, 2.5);
-    image.text((width - title_size[0]) / 2, 15, title_, black, 2.5);
+    image.text((width - title_size[0]) / 2, 12, title_, black, 2.5);
     const auto xl = Image::text_size(x_label_);
     image.text((x0 + x1 - xl[0]) / 2, height - 30, x_label_, black);
-    image.text(10, 20, y_label_, black);
-    double legend_y = y1 + 10;
-    const auto legend = [&](const std::string& label, Colour c) {
-      if (label.empty()) {
-        return;
-      }
-      const auto size = Image::text_size(label);
-      image.fill_rectangle(x1 - size[0] - 50, legend_y + 5, x1 - size[0] - 25, legend_y + 9, c);
-      image.text(x1 - size[0] - 15, legend_y, label, black);
-      legend_y += size[1] + 8;
-    };
+    image.text(10, top - Image::text_size(y_label_)[1] - 8, y_label_, black);
+    // The legend goes in the top or bottom right corner, whichever covers fewer of the data's points
+    // (the reference lines count too); a white box under it keeps it legible.
+    std::vector<std::pair<std::string, Colour>> entries;
     for (const Series& s : series_) {
-      legend(s.label, s.colour);
+      entries.emplace_back(s.label, s.colour);
     }
     for (const ReferenceLine& r : references_) {
-      legend(r.label, r.colour);
+      entries.emplace_back(r.label, r.colour);
+    }
+    double legend_w = 0.0, legend_h = 0.0;
+    for (const auto& [label, colour] : entries) {
+      if (!label.empty()) {
+        const auto size = Image::text_size(label);
+        legend_w = std::max(legend_w, size[0] + 50);
+        legend_h += size[1] + 8;
+      }
+    }
+    const auto covered = [&](double top_y) {
+      std::size_t n = 0;
+      const auto inside = [&](double x, double y) {
+        return x >= x1 - legend_w - 5 && y >= top_y - 3 && y <= top_y + legend_h + 3;
+      };
+      for (const Series& s : series_) {
+        for (std::size_t k = 0; k < s.x.size(); ++k) {
+          n += inside(px(s.x[k]), py(transform(s.y[k]))) ? 1 : 0;
+        }
+      }
+      for (const ReferenceLine& r : references_) {
+        n += inside(x1 - 1, py(transform(r.y))) ? 10 : 0;  // a line hidden counts as ten points
+      }
+      return n;
+    };
+    const double top_legend = y1 + 10, bottom_legend = y0 - 10 - legend_h;
+    double legend_y = covered(bottom_legend) < covered(top_legend) ? bottom_legend : top_legend;
+    for (const auto& [label, colour] : entries) {
+      if (label.empty()) {
+        continue;
+      }
+      const auto size = Image::text_size(label);
+      image.fill_rectangle(x1 - size[0] - 55, legend_y - 3, x1 - 5, legend_y + size[1] + 3, white);
+      image.fill_rectangle(x1 - size[0] - 50, legend_y + 5, x1 - size[0] - 25, legend_y + 9, colour);
+      image.text(x1 - size[0] - 15, legend_y, label, black);
+      legend_y += size[1] + 8;
     }
     image.write_png(path);
   }
