@@ -385,21 +385,21 @@ class CaseRun {
     progress_->set_first_step(sim.step_count());
     // What a checkpoint does: it saves the run, and says whether the run stops here (--stop-at).
     auto last_checkpoint = std::chrono::steady_clock::now();
-    io::CsvWriter* csv_out = nullptr;
-    io::FluidHistory* fluid_out = nullptr;
+    std::optional<io::CsvWriter> csv;  // the injection's series, opened when it begins
+    std::optional<io::FluidHistory> fluid_history;
     const auto checkpoint_stops = [&] {
       const bool stop = sim.time() >= o_.stop_at - 0.5 * dt;
       const bool due = o_.checkpoint_every > 0.0 &&
                        std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
                            o_.checkpoint_every;
       if (stop || due) {
-        if (csv_out != nullptr) {
-          csv_out->flush();  // the series on disk hold at least the rows the checkpoint counts
-          csv_rows_ = csv_out->rows();
+        if (csv) {
+          csv->flush();  // the series on disk hold at least the rows the checkpoint counts
+          csv_rows_ = csv->rows();
         }
-        if (fluid_out != nullptr) {
-          fluid_out->csv().flush();
-          fluid_rows_ = fluid_out->csv().rows();
+        if (fluid_history) {
+          fluid_history->csv().flush();
+          fluid_rows_ = fluid_history->csv().rows();
         }
         wall_at_checkpoint_ =
             wall_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -450,7 +450,6 @@ class CaseRun {
         }
       }
     }
-    std::optional<io::FluidHistory> fluid_history;
     if (continuing) {
       fluid_history.emplace(dir_ / "fluid.csv", fluid_rows_);
     } else {
@@ -464,14 +463,11 @@ class CaseRun {
                              "broken_bonds", "main_fractures"}) {
       columns.emplace_back(name);
     }
-    std::optional<io::CsvWriter> csv;
     if (continuing) {
       csv.emplace(dir_ / "pressure.csv", columns, csv_rows_);
     } else {
       csv.emplace(dir_ / "pressure.csv", columns);
     }
-    csv_out = &*csv;
-    fluid_out = &*fluid_history;
     const double picture_every = (max_time_ - confinement_time_) / o_.pictures;
     // after a fracture has reached the edge the run goes on for a tenth of its injection window, so that
     // the pressure's fall after the breakdown is recorded
