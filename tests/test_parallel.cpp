@@ -8,7 +8,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <random>
 #include <cstring>
 #include <vector>
 
@@ -21,6 +24,7 @@ struct Final {
   std::vector<Quaternion> q;
   std::vector<BondBreak> breaks;
   std::size_t contacts = 0;
+  std::size_t crossing = 0;  // bonds whose two particles two threads own (KeyOrderedSplit for two)
 };
 
 template <class T>
@@ -63,7 +67,11 @@ Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
   }
   sim.set_timestep(0.3 * sim.timestep_limits().critical());
   sim.run(1000);
-  return final_state(sim);
+  Final out = final_state(sim);
+  KeyOrderedSplit split;
+  split.build(sim.bonds().size(), 2, [&](std::size_t q) { return pair_key(sim.bonds()[q].id_i, sim.bonds()[q].id_j); });
+  out.crossing = split.crossing_count();
+  return out;
 }
 
 // Unbonded spheres, packed with 0.5 % overlaps so that they push apart at once, settling under gravity
@@ -73,6 +81,7 @@ Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
 struct Settled {
   Final state;
   std::size_t pairs = 0, wall_contacts = 0;
+  std::size_t crossing = 0;  // listed pairs whose two particles different threads own, for three threads
   std::uint64_t builds = 0;
 };
 
@@ -102,6 +111,10 @@ Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int 
   });
   out.state = final_state(sim);
   out.pairs = sim.neighbor_list().size();
+  KeyOrderedSplit split;
+  const auto keys = sim.neighbor_list().keys();
+  split.build(keys.size(), 3, [&](std::size_t p) { return keys[p]; });
+  out.crossing = split.crossing_count();
   out.builds = sim.neighbor_build_count();
   return out;
 }
@@ -120,10 +133,12 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   const Final two = pull(packing.spheres, 2);
   set_thread_count(before);
   set_parallel_threshold(threshold);
-  std::printf("parallel determinism (%s): %zu particles, %zu bonds broken, %zu contacts at the end\n",
+  std::printf("parallel determinism (%s): %zu particles, %zu bonds broken, %zu contacts at the end, %zu bonds "
+              "shared by the two threads\n",
               has_openmp() ? "OpenMP, 1 and 2 threads" : "built without OpenMP: both runs on one thread",
-              one.x.size(), one.breaks.size(), one.contacts);
+              one.x.size(), one.breaks.size(), one.contacts, one.crossing);
   CHECK(one.breaks.size() > 20);  // the run does break bonds
+  CHECK(one.crossing > 10);        // and two threads share some bonds' particles
   CHECK(one.contacts > 0);
   check_same(one, two);
   REQUIRE(one.breaks.size() == two.breaks.size());
@@ -146,10 +161,10 @@ TEST_CASE("an unbonded box settling onto its walls ends in the same state to the
   set_thread_count(before);
   set_parallel_threshold(threshold);
   std::printf("parallel determinism, granular (%s): %zu particles, %zu listed pairs, %zu contacts, up to %zu wall "
-              "contacts, %llu neighbour builds\n",
+              "contacts, %llu neighbour builds, %zu pairs shared by threads on three\n",
               has_openmp() ? "1, 2 and 3 threads" : "no OpenMP", one.state.x.size(), one.pairs, one.state.contacts,
-              one.wall_contacts, static_cast<unsigned long long>(one.builds));
-  CHECK(one.pairs > pair_chunk);  // the pair loop runs in more than one chunk
+              one.wall_contacts, static_cast<unsigned long long>(one.builds), one.crossing);
+  CHECK(one.crossing > 10);  // pairs whose particles two different threads own
   CHECK(one.state.contacts > 1000);
   CHECK(one.wall_contacts > 200);
   CHECK(one.builds > 1);  // the list was rebuilt while the spheres moved
@@ -157,4 +172,108 @@ TEST_CASE("an unbonded box settling onto its walls ends in the same state to the
   check_same(one.state, three.state);
   CHECK(one.builds == two.builds);
   CHECK(one.builds == three.builds);
+}
+
+namespace {
+
+// A list of pairs of n particles with keys ascending, about `per` pairs a particle, each with a term
+// of a random size (so that the order of the additions shows in the sums' last bits).
+struct ToyList {
+  std::vector<std::uint64_t> keys;
+  std::vector<double> term;
+};
+ToyList toy_list(ParticleId n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<ParticleId> reach(1, 40);
+  std::uniform_real_distribution<double> exponent(-8.0, 8.0);
+  ToyList l;
+  for (ParticleId i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const ParticleId j = i + reach(rng);
+      if (j < n) {
+        l.keys.push_back(pair_key(i, j));
+      }
+    }
+  }
+  std::sort(l.keys.begin(), l.keys.end());
+  l.keys.erase(std::unique(l.keys.begin(), l.keys.end()), l.keys.end());
+  for (std::size_t p = 0; p < l.keys.size(); ++p) {
+    l.term.push_back(std::pow(10.0, exponent(rng)));
+  }
+  return l;
+}
+
+}  // namespace
+
+TEST_CASE("KeyOrderedSplit cuts a key-sorted list where the lower id changes and finds the entries two owners share") {
+  const ToyList l = toy_list(300, 3);
+  for (const std::size_t team : {1U, 2U, 3U, 7U}) {
+    KeyOrderedSplit split;
+    split.build(l.keys.size(), team, [&](std::size_t p) { return l.keys[p]; });
+    REQUIRE(split.team() == team);
+    CHECK(split.begin(0) == 0);
+    CHECK(split.end(team - 1) == l.keys.size());
+    std::size_t crossing = 0;
+    for (std::size_t t = 0; t < team; ++t) {
+      CHECK(split.begin(t) <= split.end(t));
+      std::size_t next = 0;
+      for (std::size_t p = split.begin(t); p < split.end(t); ++p) {
+        const auto lower = static_cast<ParticleId>(l.keys[p] >> 32U);
+        const auto higher = static_cast<ParticleId>(l.keys[p] & 0xFFFFFFFFU);
+        CHECK(split.owner(lower) == t);  // a segment owns the lower particles of all its entries
+        CHECK(split.owner(higher) >= t);
+        const bool shared = split.owner(higher) != t;
+        CHECK(shared == (next < split.crossing(t).size() && split.crossing(t)[next] == p));
+        next += shared ? 1 : 0;
+      }
+      CHECK(next == split.crossing(t).size());
+      crossing += next;
+    }
+    CHECK(crossing == split.crossing_count());
+    if (team > 1) {
+      CHECK(crossing > 0);
+    }
+  }
+}
+
+TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit, for any number of threads and segments") {
+  const ParticleId n = 2000;
+  const ToyList l = toy_list(n, 5);
+  // One serial pass in key order: the reference.
+  std::vector<double> serial(n, 0.0);
+  for (std::size_t p = 0; p < l.keys.size(); ++p) {
+    serial[l.keys[p] >> 32U] -= l.term[p];
+    serial[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+  }
+  const int before = thread_count();
+  for (const int threads : {1, 2, 3}) {
+    for (const std::size_t team : {1U, 2U, 3U, 5U}) {
+      set_thread_count(threads);
+      KeyOrderedSplit split;
+      split.build(l.keys.size(), team, [&](std::size_t p) { return l.keys[p]; });
+      std::vector<std::vector<double>> crossing(team);
+      std::vector<double> sum(n, 0.0);
+      std::vector<int> evaluated(l.keys.size(), 0);
+      const auto evaluate = [&](std::size_t, const std::size_t* positions, std::size_t count, double* out) {
+        for (std::size_t k = 0; k < count; ++k) {
+          out[k] = l.term[positions[k]];
+          ++evaluated[positions[k]];
+        }
+      };
+      const auto add_lower = [&](std::size_t p, double term) { sum[l.keys[p] >> 32U] -= term; };
+      const auto add_higher = [&](std::size_t p, double term) { sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * term; };
+      BRECCIA_OMP(parallel)
+      ordered_sums(split, crossing, evaluate, add_lower, add_higher);
+      CHECK(std::all_of(evaluated.begin(), evaluated.end(), [](int e) { return e == 1; }));  // each entry once
+      CHECK(std::memcmp(sum.data(), serial.data(), n * sizeof(double)) == 0);
+      // A sum in another order differs somewhere in the last bits: the comparison can fail.
+      std::vector<double> reversed(n, 0.0);
+      for (std::size_t p = l.keys.size(); p-- > 0;) {
+        reversed[l.keys[p] >> 32U] -= l.term[p];
+        reversed[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+      }
+      CHECK(std::memcmp(reversed.data(), serial.data(), n * sizeof(double)) != 0);
+    }
+  }
+  set_thread_count(before);
 }

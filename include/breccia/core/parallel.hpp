@@ -4,13 +4,23 @@
 /// OpenMP, when the code is compiled with it (CMake links OpenMP::OpenMP_CXX to breccia::breccia when it
 /// finds it; option BRECCIA_OPENMP). Without it the pragmas vanish and everything runs on one thread.
 ///
-/// Determinism: a parallel loop only computes per-item results (one pair's or one bond's loads, one
-/// particle's update) into its own slot; the sums onto particles are then made in the fixed key order:
-/// for pairs by each thread over the particles of its own range of indices, and for bonds by each
-/// particle over its own bonds (the same additions in the same order as one serial pass). A run's
-/// result is therefore the same to the last bit for any number of threads.
+/// Determinism: every sum onto a particle receives its terms in one fixed order, the order of a single
+/// pass over the list they come from (pairs and bonds, sorted by pair key; walls one after another), so
+/// a run's result is the same to the last bit for any number of threads. The pair and bond loops do it
+/// with KeyOrderedSplit and ordered_sums below: each thread owns a range of particle ids and walks the
+/// list's entries whose lower id it owns, in key order, adding their loads to its own particles at once;
+/// only the few entries whose other particle belongs to a later thread are computed first and added
+/// where key order puts them.
 
+#include "breccia/core/types.hpp"
+
+#include <algorithm>
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -33,12 +43,6 @@ inline std::size_t& threshold() noexcept {
 /// Loops shorter than this run on the calling thread (a parallel region costs microseconds); default 4096.
 [[nodiscard]] inline std::size_t parallel_threshold() noexcept { return detail::threshold(); }
 inline void set_parallel_threshold(std::size_t items) noexcept { detail::threshold() = items; }
-/// Bonds computed per parallel pass before their sums (bounds the scratch memory).
-inline constexpr std::size_t parallel_chunk = 16384;
-/// Pairs computed per parallel pass before their sums: 8192 pairs' results (0.9 MB) stay in a
-/// core's L2 cache until the sums read them (16,384 pairs made the unbonded slab's step 30 % slower).
-inline constexpr std::size_t pair_chunk = 8192;
-
 /// Threads the loops use (1 without OpenMP).
 [[nodiscard]] inline int thread_count() noexcept {
 #ifdef _OPENMP
@@ -81,6 +85,149 @@ inline void set_thread_count(int threads) noexcept {
 #else
   return false;
 #endif
+}
+
+/// A list of pair entries (bonds or contact pairs) sorted by pair key, cut into `team` consecutive
+/// segments of about equal length, each cut where the lower id changes. Segment t owns the particles
+/// with ids in [first_id(t), first_id(t + 1)): every entry of segment t has its lower-id particle
+/// there, and its higher-id particle there or in a later segment (then the entry is "crossing").
+/// In key order, a particle's terms from earlier segments (all crossing) come before those of its own
+/// segment, which is what ordered_sums relies on.
+class KeyOrderedSplit {
+ public:
+  /// key(p) for p in [0, size): the entries' pair keys, ascending.
+  template <class Key>
+  void build(std::size_t size, std::size_t team, Key&& key) {
+    team = std::max<std::size_t>(team, 1);
+    size_ = size;
+    begin_.assign(team + 1, size);
+    first_id_.assign(team + 1, no_id);
+    begin_[0] = 0;
+    first_id_[0] = 0;
+    const auto lower = [&key](std::size_t p) { return static_cast<ParticleId>(key(p) >> 32U); };
+    for (std::size_t t = 1; t < team; ++t) {
+      std::size_t cut = std::max(begin_[t - 1], size * t / team);
+      while (cut > 0 && cut < size && lower(cut) == lower(cut - 1)) {
+        ++cut;
+      }
+      begin_[t] = cut;
+      first_id_[t] = cut < size ? lower(cut) : no_id;
+    }
+    crossing_.assign(team, {});
+    incoming_.assign(team, {});
+    for (std::size_t t = 0; t + 1 < team; ++t) {
+      for (std::size_t p = begin_[t]; p < begin_[t + 1]; ++p) {
+        const auto higher = static_cast<ParticleId>(key(p) & 0xFFFFFFFFU);
+        if (higher >= first_id_[t + 1]) {
+          incoming_[owner(higher)].push_back({t, crossing_[t].size()});
+          crossing_[t].push_back(p);
+        }
+      }
+    }
+  }
+  /// Whether the split was built for a list of this size on this many threads.
+  [[nodiscard]] bool fits(std::size_t size, std::size_t team) const noexcept {
+    return !begin_.empty() && size_ == size && this->team() == std::max<std::size_t>(team, 1);
+  }
+  void clear() noexcept {
+    begin_.clear();
+    size_ = 0;
+  }
+  [[nodiscard]] std::size_t team() const noexcept { return begin_.empty() ? 0 : begin_.size() - 1; }
+  [[nodiscard]] std::size_t begin(std::size_t t) const noexcept { return begin_[t]; }
+  [[nodiscard]] std::size_t end(std::size_t t) const noexcept { return begin_[t + 1]; }
+  [[nodiscard]] ParticleId first_id(std::size_t t) const noexcept { return first_id_[t]; }
+  /// The segment that owns particle `id`.
+  [[nodiscard]] std::size_t owner(ParticleId id) const noexcept {
+    return static_cast<std::size_t>(std::upper_bound(first_id_.begin(), first_id_.end() - 1, id) - first_id_.begin()) - 1;
+  }
+  /// Positions, ascending, of segment t's entries whose higher-id particle a later segment owns.
+  [[nodiscard]] std::span<const std::size_t> crossing(std::size_t t) const noexcept { return crossing_[t]; }
+  /// The crossing entries of earlier segments whose higher-id particle segment t owns, in key order:
+  /// (segment, index into its crossing()).
+  [[nodiscard]] std::span<const std::pair<std::size_t, std::size_t>> incoming(std::size_t t) const noexcept {
+    return incoming_[t];
+  }
+  [[nodiscard]] std::size_t crossing_count() const noexcept {
+    std::size_t n = 0;
+    for (const auto& c : crossing_) {
+      n += c.size();
+    }
+    return n;
+  }
+
+ private:
+  static constexpr ParticleId no_id = ~ParticleId{0};
+  std::size_t size_ = 0;
+  std::vector<std::size_t> begin_;     // team + 1 positions
+  std::vector<ParticleId> first_id_;   // team + 1 ids (the last: none)
+  std::vector<std::vector<std::size_t>> crossing_;
+  std::vector<std::vector<std::pair<std::size_t, std::size_t>>> incoming_;
+};
+
+/// Entries per block of ordered_sums' walk: their results wait in a buffer small enough for L1.
+inline constexpr std::size_t ordered_block = 64;
+
+/// The loads of a key-sorted list summed onto its particles, each particle receiving its terms in key
+/// order for any number of threads. Call it inside a parallel region (or outside one: one thread);
+/// split.team() segments are shared among the region's threads.
+///  - evaluate(segment, positions, count, results): computes the entries at `positions` (ascending,
+///    all in `segment`) into results[0, count);
+///  - add_lower(p, result), add_higher(p, result): add entry p's loads to its lower-id or higher-id
+///    particle (a result without loads adds nothing);
+///  - crossing[segment]: room for the results of split.crossing(segment).
+/// First every segment's crossing entries are computed; after a barrier each segment adds to its
+/// particles the crossing terms of earlier segments (they come first in key order) and then walks its
+/// own entries in key order, in blocks: computed, then added.
+template <class Result, class Evaluate, class AddLower, class AddHigher>
+void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>& crossing, Evaluate&& evaluate,
+                  AddLower&& add_lower, AddHigher&& add_higher) {
+  const std::size_t stride = team_size();
+  const std::size_t first = team_member();
+  const std::size_t segments = split.team();
+  for (std::size_t s = first; s < segments; s += stride) {
+    const auto cross = split.crossing(s);
+    crossing[s].resize(cross.size());
+    if (!cross.empty()) {
+      evaluate(s, cross.data(), cross.size(), crossing[s].data());
+    }
+  }
+  BRECCIA_OMP(barrier)
+  std::array<std::size_t, ordered_block> positions;
+  std::array<Result, ordered_block> results;
+  for (std::size_t s = first; s < segments; s += stride) {
+    for (const auto& [from, k] : split.incoming(s)) {
+      add_higher(split.crossing(from)[k], crossing[from][k]);
+    }
+    const auto cross = split.crossing(s);
+    std::size_t next = 0;  // the next crossing entry of segment s
+    for (std::size_t block = split.begin(s); block < split.end(s); block += ordered_block) {
+      const std::size_t last = std::min(split.end(s), block + ordered_block);
+      std::size_t count = 0;
+      std::size_t seen = next;
+      for (std::size_t p = block; p < last; ++p) {
+        if (seen < cross.size() && cross[seen] == p) {
+          ++seen;
+        } else {
+          positions[count++] = p;
+        }
+      }
+      if (count > 0) {
+        evaluate(s, positions.data(), count, results.data());
+      }
+      std::size_t k = 0;
+      for (std::size_t p = block; p < last; ++p) {
+        if (next < cross.size() && cross[next] == p) {
+          add_lower(p, crossing[s][next]);
+          ++next;
+        } else {
+          add_lower(p, results[k]);
+          add_higher(p, results[k]);
+          ++k;
+        }
+      }
+    }
+  }
 }
 
 }  // namespace breccia

@@ -524,8 +524,8 @@ class Simulation {
     forces_current_ = in.forces_current_;
     forces_shape_ = in.forces_shape_;
     contact_count_ = in.contact_count_;
-    bond_sums_ = BondSums{};  // rebuilt from the bonds at the next bond loop
-    bond_sums_.bonds = ~std::size_t{0};
+    bond_split_.clear();  // rebuilt from the bonds at the next bond loop
+    pair_split_.clear();
   }
 
   // ---------------------------------------------------------------- diagnostics
@@ -809,7 +809,6 @@ class Simulation {
       b.i = index_of[b.id_i];
       b.j = index_of[b.id_j];
     }
-    bond_sums_.bonds = ~std::size_t{0};  // the particles' slots moved: rebuilt at the next bond loop
     for (std::size_t k = 0; k < loads_.size(); ++k) {
       load_index_[k] = index_of[loads_[k].id];
     }
@@ -1029,98 +1028,76 @@ class Simulation {
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
     const auto pairs = neighbors_.pairs();
-    // In chunks: the loads of each pair computed in parallel into its slot, then summed onto the
-    // particles in parallel, each thread summing onto the particles it owns (a range of storage
-    // indices) in key order, the order one serial pass adds them (parallel.hpp).
-    for (std::size_t begin = 0; begin < pairs.size(); begin += pair_chunk) {
-      const std::size_t count = std::min(pair_chunk, pairs.size() - begin);
-      pair_out_.resize(count);
-      pair_flag_.resize(count);
-      std::size_t touching_pairs = 0;
-      std::size_t first_overlap = count;  // the first pair, in key order, that overlaps too far
-      BRECCIA_OMP(parallel reduction(+ : touching_pairs) reduction(min : first_overlap) if (count > parallel_threshold()))
-      {
-        BRECCIA_OMP(for schedule(static))
-        for (std::size_t q = 0; q < count; ++q) {
-          const std::size_t p = begin + q;
-          pair_flag_[q] = 0;
-          if (is_excluded(p)) {
-            continue;
-          }
-          const auto [i, j] = pairs[p];
-          const auto touch = touching(i, j);
-          if (!touch) {
-            if constexpr (Advance) {
-              forget(pair_state_[p]);
-            }
-            continue;
-          }
-          if (touch->overlap > std::min(radius[i], radius[j])) {
-            pair_flag_[q] = 2;
-            pair_out_[q].normal_force = touch->overlap;
-            first_overlap = std::min(first_overlap, q);
-            continue;
-          }
-          const ContactKinematics k = pair_kinematics(i, j, touch->normal, touch->overlap);
-          typename Contact::state_type scratch;
-          pair_out_[q] = contact_.evaluate(k, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
-          pair_flag_[q] = 1;
-          ++touching_pairs;
-        }  // the loop's barrier: every slot is written before any sum reads it
-        // Thread t owns the particles in [split(t), split(t + 1)): split(t) is the first particle of the
-        // pair at which the chunk's touching pairs pass t/T of their number (and no smaller than the
-        // split before), so that each thread meets about as many touching pairs' first particles. Every
-        // thread finds the same splits from the flags.
-        const std::size_t team = team_size();
-        const std::size_t t = team_member();
-        std::uint32_t own_begin = 0;
-        std::uint32_t own_end = ~std::uint32_t{0};
-        if (team > 1) {
-          std::size_t total = 0;
-          for (std::size_t q = 0; q < count; ++q) {
-            total += pair_flag_[q] == 1 ? 1 : 0;
-          }
-          std::uint32_t running = 0;
-          std::size_t seen = 0;
-          std::size_t member = 1;
-          for (std::size_t q = 0; q < count && member <= t + 1 && member < team; ++q) {
-            seen += pair_flag_[q] == 1 ? team : 0;
-            while (member <= t + 1 && member < team && seen >= member * total) {
-              running = std::max(running, pairs[begin + q].i);
-              if (member == t) {
-                own_begin = running;
-              } else if (member == t + 1) {
-                own_end = running;
-              }
-              ++member;
-            }
-          }
-        }
-        const auto owned = [&](std::uint32_t a) { return a >= own_begin && a < own_end; };
-        for (std::size_t q = 0; q < count; ++q) {
-          if (pair_flag_[q] != 1) {
-            continue;
-          }
-          const auto [i, j] = pairs[begin + q];
-          const ContactForces& f = pair_out_[q];
-          if (owned(i)) {
-            force[i] -= f.force;
-            torque[i] += f.torque_i;
-            rolling[i] += f.rolling_i;
-          }
-          if (owned(j)) {
-            force[j] += f.force;
-            torque[j] += f.torque_j;
-            rolling[j] += f.rolling_j;
-          }
-        }
-      }
-      if (first_overlap < count) {
-        const auto [i, j] = pairs[begin + first_overlap];
-        fail_overlap(i, j, pair_out_[first_overlap].normal_force);
-      }
-      contact_count_ += touching_pairs;
+    // Each thread walks the pairs of its own particles in key order and adds their loads at once
+    // (ordered_sums); the few whose other particle another thread owns are computed first.
+    const std::size_t team = pairs.size() > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    if (!pair_split_.fits(pairs.size(), team) || pair_split_build_ != neighbors_.build_count()) {
+      const auto keys = neighbors_.keys();
+      pair_split_.build(pairs.size(), team, [keys](std::size_t p) { return keys[p]; });
+      pair_split_build_ = neighbors_.build_count();
     }
+    pair_crossing_.resize(team);
+    pair_tally_.assign(team, PairTally{});
+    const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, PairLoads* out) {
+      PairTally& tally = pair_tally_[segment];
+      for (std::size_t k = 0; k < count; ++k) {
+        const std::size_t p = positions[k];
+        out[k].touching = false;
+        if (is_excluded(p)) {
+          continue;
+        }
+        const auto [i, j] = pairs[p];
+        const auto touch = touching(i, j);
+        if (!touch) {
+          if constexpr (Advance) {
+            forget(pair_state_[p]);
+          }
+          continue;
+        }
+        if (touch->overlap > std::min(radius[i], radius[j])) {
+          if (p < tally.first_overlap) {
+            tally.first_overlap = p;
+            tally.overlap = touch->overlap;
+          }
+          continue;
+        }
+        const ContactKinematics kin = pair_kinematics(i, j, touch->normal, touch->overlap);
+        typename Contact::state_type scratch;
+        out[k].forces = contact_.evaluate(kin, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
+        out[k].touching = true;
+        ++tally.touching;
+      }
+    };
+    const auto add_lower = [&](std::size_t p, const PairLoads& l) {
+      if (l.touching) {
+        const std::uint32_t i = pairs[p].i;
+        force[i] -= l.forces.force;
+        torque[i] += l.forces.torque_i;
+        rolling[i] += l.forces.rolling_i;
+      }
+    };
+    const auto add_higher = [&](std::size_t p, const PairLoads& l) {
+      if (l.touching) {
+        const std::uint32_t j = pairs[p].j;
+        force[j] += l.forces.force;
+        torque[j] += l.forces.torque_j;
+        rolling[j] += l.forces.rolling_j;
+      }
+    };
+    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
+    ordered_sums(pair_split_, pair_crossing_, evaluate, add_lower, add_higher);
+    PairTally all;
+    for (const PairTally& t : pair_tally_) {
+      all.touching += t.touching;
+      if (t.first_overlap < all.first_overlap) {
+        all.first_overlap = t.first_overlap;
+        all.overlap = t.overlap;
+      }
+    }
+    if (all.first_overlap < pairs.size()) {
+      fail_overlap(pairs[all.first_overlap].i, pairs[all.first_overlap].j, all.overlap);
+    }
+    contact_count_ += all.touching;
   }
 
   template <bool Advance>
@@ -1139,13 +1116,13 @@ class Simulation {
       std::vector<WallContact>& contacts = wall_contacts_[wi];
       const std::size_t count = contacts.size();
       wall_out_.resize(count);
-      pair_flag_.resize(std::max(pair_flag_.size(), count));
+      wall_flag_.resize(std::max(wall_flag_.size(), count));
       std::size_t first_overlap = count;
       BRECCIA_OMP(parallel for schedule(static) reduction(min : first_overlap) if (count > parallel_threshold()))
       for (std::size_t q = 0; q < count; ++q) {
         WallContact& c = contacts[q];
         const std::uint32_t a = c.index;
-        pair_flag_[q] = 0;
+        wall_flag_[q] = 0;
         const double overlap = radius[a] - wall.distance(x[a]);
         if (overlap <= 0.0) {
           if constexpr (Advance) {
@@ -1165,14 +1142,14 @@ class Simulation {
         torque[a] += f.torque_i;
         rolling[a] += f.rolling_i;
         wall_out_[q] = {f.force, f.normal_stiffness};
-        pair_flag_[q] = 1;
+        wall_flag_[q] = 1;
       }
       if (first_overlap < count) {
         const std::uint32_t a = contacts[first_overlap].index;
         fail_wall_overlap(a, wi, radius[a] - wall.distance(x[a]));
       }
       for (std::size_t q = 0; q < count; ++q) {
-        if (pair_flag_[q] == 1) {
+        if (wall_flag_[q] == 1) {
           wall.add_contact(wall_out_[q].force, wall_out_[q].normal_stiffness);
         }
       }
@@ -1188,116 +1165,111 @@ class Simulation {
     const auto w = particles_.angular_velocity();
     auto force = particles_.force();
     auto torque = particles_.torque();
-    // In chunks: each intact bond's loads computed in parallel into its slot, then breaks recorded by one
-    // thread in key order, then the reactions summed in parallel per particle, each in key order
-    // (parallel.hpp).
-    if (bond_sums_.bonds != bonds_.size()) {
-      build_bond_sums();
+    // Each thread walks the bonds of its own particles in key order and adds their loads at once
+    // (ordered_sums); the few whose other particle another thread owns are computed first. Breaks are
+    // recorded afterwards by one thread in key order (they are rare, and they change the contact list).
+    const std::size_t team = bonds_.size() > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    if (!bond_split_.fits(bonds_.size(), team)) {
+      bond_split_.build(bonds_.size(), team, [this](std::size_t q) { return pair_key(bonds_[q].id_i, bonds_[q].id_j); });
     }
+    bond_crossing_.resize(team);
+    bond_broken_.resize(team);
     using State = typename Bond::state_type;
     constexpr std::size_t lanes = bond_batch();
-    for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
-      const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
-      bond_out_.resize(count);
-      // Blocks of bond_block bonds, each evaluated in batches of `lanes` intact bonds (the law's
-      // evaluate_batch, when it has one): the batches depend on the bonds alone, not on the threads.
-      const std::size_t blocks = (count + bond_block - 1) / bond_block;
-      std::size_t broke = 0;
-      BRECCIA_OMP(parallel for schedule(static) reduction(+ : broke) if (count > parallel_threshold()))
-      for (std::size_t block = 0; block < blocks; ++block) {
-        std::array<BondKinematics, lanes> kin;
-        std::array<State*, lanes> state{};
-        std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
-        std::array<std::size_t, lanes> slot{};
-        std::size_t filled = 0;
-        const auto flush = [&] {
-          for (std::size_t l = filled; l < lanes; ++l) {  // a short batch: the other lanes repeat its first
-            kin[l] = kin[0];
-            copy[l] = *state[0];
-            state[l] = &copy[l];
-          }
-          std::array<BondForces, lanes> out;
-          if constexpr (lanes == 1) {
-            out[0] = bond_.evaluate(kin[0], *state[0], dt_);
-          } else {
-            bond_.evaluate_batch(kin.data(), state.data(), dt_, out.data());
-          }
-          for (std::size_t l = 0; l < filled; ++l) {
-            bond_out_[slot[l]] = out[l];
-            broke += out[l].broken ? 1 : 0;
-          }
-          filled = 0;
-        };
-        const std::size_t last = std::min(count, (block + 1) * bond_block);
-        for (std::size_t q = block * bond_block; q < last; ++q) {
-          BondRecord& b = bonds_[begin + q];
-          if (!b.intact) {
-            bond_out_[q] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)
-            continue;
-          }
-          // A bond's loads advance by the motion since they were last brought up to date: v dt when the
-          // particles drifted since, nothing when they did not (a bond created after the last step; with
-          // an integrator that drifts before the forces, any evaluation outside a step).
-          const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-          BondKinematics& k = kin[filled];
-          k = {x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
-          if (still) {
-            k.velocity_i.setZero();
-            k.velocity_j.setZero();
-            k.angular_velocity_i.setZero();
-            k.angular_velocity_j.setZero();
-          }
+    // The bonds at `positions` in batches of `lanes` intact bonds (the law's evaluate_batch, when it has
+    // one; a short batch repeats its first bond in the other lanes).
+    const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, BondForces* out) {
+      std::array<BondKinematics, lanes> kin;
+      std::array<State*, lanes> state{};
+      std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
+      std::array<std::size_t, lanes> slot{};
+      std::size_t filled = 0;
+      const auto flush = [&] {
+        for (std::size_t l = filled; l < lanes; ++l) {
+          kin[l] = kin[0];
+          copy[l] = *state[0];
+          state[l] = &copy[l];
+        }
+        std::array<BondForces, lanes> result;
+        if constexpr (lanes == 1) {
+          result[0] = bond_.evaluate(kin[0], *state[0], dt_);
+        } else {
+          bond_.evaluate_batch(kin.data(), state.data(), dt_, result.data());
+        }
+        for (std::size_t l = 0; l < filled; ++l) {
+          out[slot[l]] = result[l];
           if constexpr (Advance) {
-            b.fresh = false;
-            state[filled] = &b.state;
-          } else {
-            copy[filled] = b.state;
-            state[filled] = &copy[filled];
-          }
-          slot[filled] = q;
-          if (++filled == lanes) {
-            flush();
+            if (result[l].broken) {
+              bond_broken_[segment].push_back({positions[slot[l]], result[l].failure_mode});
+            }
           }
         }
-        if (filled > 0) {
+        filled = 0;
+      };
+      for (std::size_t k = 0; k < count; ++k) {
+        BondRecord& b = bonds_[positions[k]];
+        if (!b.intact) {
+          out[k] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)
+          continue;
+        }
+        // A bond's loads advance by the motion since they were last brought up to date: v dt when the
+        // particles drifted since, nothing when they did not (a bond created after the last step; with
+        // an integrator that drifts before the forces, any evaluation outside a step).
+        const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
+        BondKinematics& kk = kin[filled];
+        kk = {x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+        if (still) {
+          kk.velocity_i.setZero();
+          kk.velocity_j.setZero();
+          kk.angular_velocity_i.setZero();
+          kk.angular_velocity_j.setZero();
+        }
+        if constexpr (Advance) {
+          b.fresh = false;
+          state[filled] = &b.state;
+        } else {
+          copy[filled] = b.state;
+          state[filled] = &copy[filled];
+        }
+        slot[filled] = k;
+        if (++filled == lanes) {
           flush();
         }
       }
-      // Breaks first, by one thread in key order (they are rare, and they change the contact list).
-      if constexpr (Advance) {
-        for (std::size_t q = 0; broke > 0 && q < count; ++q) {
-          BondRecord& b = bonds_[begin + q];
-          if (b.intact && bond_out_[q].broken) {
-            b.intact = false;
-            breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), bond_out_[q].failure_mode});
-            release_pair(pair_key(b.id_i, b.id_j));
-          }
-        }
+      if (filled > 0) {
+        flush();
       }
-      // Then the reactions, in parallel over the chunk's particles: each particle adds its bonds' loads in
-      // key order, the order a single pass over the bonds would add them, so the sums are the same to the
-      // last bit for any number of threads (and as that pass gave them).
-      const std::size_t first = bond_sums_.chunks[begin / parallel_chunk].begin;
-      const std::size_t last = bond_sums_.chunks[begin / parallel_chunk].end;
-      BRECCIA_OMP(parallel for schedule(static) if (last - first > parallel_threshold()))
-      for (std::size_t t = first; t < last; ++t) {
-        const std::uint32_t a = bond_sums_.particle[t];
-        for (std::uint32_t e = bond_sums_.start[t]; e < bond_sums_.start[t + 1]; ++e) {
-          const std::uint16_t entry = bond_sums_.entry[e];
-          const std::size_t q = entry >> 1U;
-          if (bond_out_[q].broken) {  // broken now or before: no loads
-            continue;
-          }
-          const BondForces& f = bond_out_[q];
-          if ((entry & 1U) == 0U) {
-            force[a] -= f.force;
-            torque[a] += f.torque_i;
-          } else {
-            force[a] += f.force;
-            torque[a] += f.torque_j;
-          }
-        }
+    };
+    const auto add_lower = [&](std::size_t q, const BondForces& f) {
+      if (!f.broken) {
+        const std::uint32_t a = bonds_[q].i;
+        force[a] -= f.force;
+        torque[a] += f.torque_i;
       }
+    };
+    const auto add_higher = [&](std::size_t q, const BondForces& f) {
+      if (!f.broken) {
+        const std::uint32_t a = bonds_[q].j;
+        force[a] += f.force;
+        torque[a] += f.torque_j;
+      }
+    };
+    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
+    ordered_sums(bond_split_, bond_crossing_, evaluate, add_lower, add_higher);
+    if constexpr (Advance) {
+      std::vector<std::pair<std::size_t, std::uint8_t>>& broken = bond_broken_[0];
+      for (std::size_t t = 1; t < team; ++t) {
+        broken.insert(broken.end(), bond_broken_[t].begin(), bond_broken_[t].end());
+        bond_broken_[t].clear();
+      }
+      std::sort(broken.begin(), broken.end());
+      for (const auto& [q, mode] : broken) {
+        BondRecord& b = bonds_[q];
+        b.intact = false;
+        breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (x[b.i] + x[b.j])), mode});
+        release_pair(pair_key(b.id_i, b.id_j));
+      }
+      broken.clear();
     }
   }
 
@@ -1314,70 +1286,6 @@ class Simulation {
       return 1;
     }
   }
-  /// Bonds per parallel work item of the bond loop (its batches never straddle two).
-  static constexpr std::size_t bond_block = 64;
-
-  /// Per chunk of the bond loop, the particles its bonds reach, and for each of them its bonds in key
-  /// order (entry = position in the chunk x 2 + end: 0 for i, 1 for j). Rebuilt with the indices.
-  struct BondSums {
-    struct Chunk {
-      std::size_t begin = 0, end = 0;  // range in particle / start
-    };
-    std::vector<Chunk> chunks;
-    std::vector<std::uint32_t> particle;
-    std::vector<std::uint32_t> start;  // particle.size() + 1 offsets into entry
-    std::vector<std::uint16_t> entry;
-    std::size_t bonds = ~std::size_t{0};  // the bond count it was built for
-  };
-  static_assert(parallel_chunk <= 32768, "a bond's position in its chunk and its end must fit 16 bits");
-
-  void build_bond_sums() {
-    BondSums& sums = bond_sums_;
-    sums.chunks.clear();
-    sums.particle.clear();
-    sums.start.assign(1, 0);
-    sums.entry.assign(2 * bonds_.size(), 0);
-    std::vector<std::uint32_t> slot(particles_.size(), ~std::uint32_t{0});
-    std::vector<std::uint32_t> per, fill;  // per touched particle: its entries, where the next one goes
-    std::uint32_t written = 0;
-    for (std::size_t begin = 0; begin < bonds_.size(); begin += parallel_chunk) {
-      const std::size_t count = std::min(parallel_chunk, bonds_.size() - begin);
-      const std::size_t first = sums.particle.size();
-      // Counting sort by particle, stable in the bonds' key order.
-      per.clear();
-      for (std::size_t q = 0; q < count; ++q) {
-        for (const std::uint32_t a : {bonds_[begin + q].i, bonds_[begin + q].j}) {
-          if (slot[a] == ~std::uint32_t{0}) {
-            slot[a] = static_cast<std::uint32_t>(sums.particle.size() - first);
-            sums.particle.push_back(a);
-            per.push_back(0);
-          }
-          ++per[slot[a]];
-        }
-      }
-      fill.assign(per.size(), 0);
-      std::uint32_t offset = written;
-      for (std::size_t t = 0; t < per.size(); ++t) {
-        fill[t] = offset;
-        offset += per[t];
-        sums.start.push_back(offset);
-      }
-      for (std::size_t q = 0; q < count; ++q) {
-        const BondRecord& b = bonds_[begin + q];
-        sums.entry[fill[slot[b.i]]++] = static_cast<std::uint16_t>(2 * q);
-        sums.entry[fill[slot[b.j]]++] = static_cast<std::uint16_t>(2 * q + 1);
-      }
-      written = offset;
-      for (std::size_t t = first; t < sums.particle.size(); ++t) {
-        slot[sums.particle[t]] = ~std::uint32_t{0};
-      }
-      sums.chunks.push_back({first, sums.particle.size()});
-    }
-    sums.particle.shrink_to_fit();
-    sums.start.shrink_to_fit();
-    sums.bonds = bonds_.size();
-  }
-
   /// What a checkpoint holds besides the configuration, read into here before it replaces the
   /// simulation's own (same names as the members, so that state_sections serves both).
   struct Snapshot {
@@ -1608,10 +1516,23 @@ class Simulation {
   std::vector<PlaneWall> walls_;
   std::vector<BondRecord> bonds_;
   std::vector<BondBreak> breaks_;
-  std::vector<BondForces> bond_out_;        // scratch of one chunk of the bond loop
-  BondSums bond_sums_;                      // who adds which bond's loads (bond_forces)
-  std::vector<ContactForces> pair_out_;     // scratch of one chunk of the pair loop
-  std::vector<std::uint8_t> pair_flag_;     // 0 nothing, 1 loads in pair_out_, 2 overlap too large
+  KeyOrderedSplit bond_split_;                           // the bonds among the threads (bond_forces)
+  std::vector<std::vector<BondForces>> bond_crossing_;   // per segment: its crossing bonds' loads
+  std::vector<std::vector<std::pair<std::size_t, std::uint8_t>>> bond_broken_;  // per segment: new breaks
+  struct PairLoads {
+    ContactForces forces;
+    bool touching;  // forces holds its loads
+  };
+  struct PairTally {
+    std::size_t touching = 0;
+    std::size_t first_overlap = ~std::size_t{0};  // the first pair, in key order, that overlaps too far
+    double overlap = 0.0;
+  };
+  KeyOrderedSplit pair_split_;                           // the listed pairs among the threads (pair_forces)
+  std::uint64_t pair_split_build_ = ~std::uint64_t{0};   // the neighbour build it was made for
+  std::vector<std::vector<PairLoads>> pair_crossing_;    // per segment: its crossing pairs' loads
+  std::vector<PairTally> pair_tally_;                    // per segment
+  std::vector<std::uint8_t> wall_flag_;                  // wall_forces: 1 where wall_out_ holds loads
   struct WallLoad {
     Vec3 force;               // on the wall
     double normal_stiffness;  // of the contact
