@@ -908,7 +908,7 @@ class Simulation {
   /// touch, and a write per pair and step costs memory bandwidth).
   template <class State>
   static void forget(State& state) noexcept {
-    static const State fresh{};
+    const State fresh{};  // not a static: its guard would be checked in every call
     if constexpr (std::is_trivially_copyable_v<State>) {
       if (std::memcmp(&state, &fresh, sizeof(State)) == 0) {
         return;
@@ -1039,7 +1039,7 @@ class Simulation {
     pair_crossing_.resize(team);
     pair_tally_.assign(team, PairTally{});
     const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, PairLoads* out) {
-      PairTally& tally = pair_tally_[segment];
+      PairTally tally = pair_tally_[segment];  // a local copy: the segments' tallies share cache lines
       for (std::size_t k = 0; k < count; ++k) {
         const std::size_t p = positions[k];
         out[k].touching = false;
@@ -1067,6 +1067,7 @@ class Simulation {
         out[k].touching = true;
         ++tally.touching;
       }
+      pair_tally_[segment] = tally;
     };
     const auto add_lower = [&](std::size_t p, const PairLoads& l) {
       if (l.touching) {
