@@ -17,6 +17,7 @@ option(BRECCIA_BUILD_EXAMPLES "Build the breccia example programs" ${PROJECT_IS_
 option(BRECCIA_BUILD_BENCHMARKS "Build the breccia microbenchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
 option(BRECCIA_OPENMP "Run breccia's loops on OpenMP threads when OpenMP is found" ON)
+option(BRECCIA_NATIVE "Compile breccia's own tests, examples and benchmarks for this machine's processor (-march=native)" OFF)
 option(BRECCIA_BUILD_FUZZERS "Build the libFuzzer targets (needs Clang; scripts/run-fuzzers)" OFF)
 
 include(GNUInstallDirs)
