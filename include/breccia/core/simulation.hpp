@@ -526,6 +526,7 @@ class Simulation {
     contact_count_ = in.contact_count_;
     bond_split_.clear();  // rebuilt from the bonds at the next bond loop
     pair_split_.clear();
+    ++pair_version_;
   }
 
   // ---------------------------------------------------------------- diagnostics
@@ -722,6 +723,7 @@ class Simulation {
   }
 
   void rebuild_neighbors() {
+    ++pair_version_;  // the list and its exclusions change
     if (!skin_set_) {
       double sum = 0.0;
       for (const double r : particles_.radius()) {
@@ -1030,22 +1032,40 @@ class Simulation {
     const auto pairs = neighbors_.pairs();
     // Each thread walks the pairs of its own particles in key order and adds their loads at once
     // (ordered_sums); the few whose other particle another thread owns are computed first.
-    const std::size_t team = pairs.size() > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
-    if (!pair_split_.fits(pairs.size(), team) || pair_split_build_ != neighbors_.build_count()) {
+    // With bonds, the loop walks only the pairs no intact bond excludes (active_pairs_, rebuilt when
+    // the list or an exclusion changes); an excluded pair adds nothing, so the sums stay as they were.
+    if constexpr (Bond::enabled) {
+      if (active_version_ != pair_version_) {
+        active_pairs_.clear();
+        for (std::size_t p = 0; p < pairs.size(); ++p) {
+          if (!is_excluded(p)) {
+            active_pairs_.push_back(static_cast<std::uint32_t>(p));
+          }
+        }
+        active_version_ = pair_version_;
+      }
+    }
+    const auto listed = [this](std::size_t q) -> std::size_t {
+      if constexpr (Bond::enabled) {
+        return active_pairs_[q];
+      } else {
+        return q;
+      }
+    };
+    const std::size_t entries = Bond::enabled ? active_pairs_.size() : pairs.size();
+    const std::size_t team = entries > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    if (!pair_split_.fits(entries, team) || pair_split_version_ != pair_version_) {
       const auto keys = neighbors_.keys();
-      pair_split_.build(pairs.size(), team, [keys](std::size_t p) { return keys[p]; });
-      pair_split_build_ = neighbors_.build_count();
+      pair_split_.build(entries, team, [&](std::size_t q) { return keys[listed(q)]; });
+      pair_split_version_ = pair_version_;
     }
     pair_crossing_.resize(team);
     pair_tally_.assign(team, PairTally{});
     const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, PairLoads* out) {
       PairTally tally = pair_tally_[segment];  // a local copy: the segments' tallies share cache lines
       for (std::size_t k = 0; k < count; ++k) {
-        const std::size_t p = positions[k];
+        const std::size_t p = listed(positions[k]);
         out[k].touching = false;
-        if (is_excluded(p)) {
-          continue;
-        }
         const auto [i, j] = pairs[p];
         const auto touch = touching(i, j);
         if (!touch) {
@@ -1069,17 +1089,17 @@ class Simulation {
       }
       pair_tally_[segment] = tally;
     };
-    const auto add_lower = [&](std::size_t p, const PairLoads& l) {
+    const auto add_lower = [&](std::size_t q, const PairLoads& l) {
       if (l.touching) {
-        const std::uint32_t i = pairs[p].i;
+        const std::uint32_t i = pairs[listed(q)].i;
         force[i] -= l.forces.force;
         torque[i] += l.forces.torque_i;
         rolling[i] += l.forces.rolling_i;
       }
     };
-    const auto add_higher = [&](std::size_t p, const PairLoads& l) {
+    const auto add_higher = [&](std::size_t q, const PairLoads& l) {
       if (l.touching) {
-        const std::uint32_t j = pairs[p].j;
+        const std::uint32_t j = pairs[listed(q)].j;
         force[j] += l.forces.force;
         torque[j] += l.forces.torque_j;
         rolling[j] += l.forces.rolling_j;
@@ -1502,6 +1522,7 @@ class Simulation {
         const auto p = static_cast<std::size_t>(found - keys.begin());
         excluded_[p] = 0;
         pair_state_[p] = typename Contact::state_type{};
+        ++pair_version_;
       }
     }
   }
@@ -1529,8 +1550,11 @@ class Simulation {
     std::size_t first_overlap = ~std::size_t{0};  // the first pair, in key order, that overlaps too far
     double overlap = 0.0;
   };
-  KeyOrderedSplit pair_split_;                           // the listed pairs among the threads (pair_forces)
-  std::uint64_t pair_split_build_ = ~std::uint64_t{0};   // the neighbour build it was made for
+  KeyOrderedSplit pair_split_;                           // the walked pairs among the threads (pair_forces)
+  std::uint64_t pair_version_ = 0;                       // counts changes of the list or its exclusions
+  std::uint64_t pair_split_version_ = ~std::uint64_t{0};  // the pair_version_ pair_split_ was made for
+  std::vector<std::uint32_t> active_pairs_;              // with bonds: the listed pairs not excluded
+  std::uint64_t active_version_ = ~std::uint64_t{0};     // the pair_version_ active_pairs_ was made for
   std::vector<std::vector<PairLoads>> pair_crossing_;    // per segment: its crossing pairs' loads
   std::vector<PairTally> pair_tally_;                    // per segment
   std::vector<std::uint8_t> wall_flag_;                  // wall_forces: 1 where wall_out_ holds loads
