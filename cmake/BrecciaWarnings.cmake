@@ -5,5 +5,10 @@ function(breccia_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
   if(BRECCIA_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      # GCC 12's own AVX-512 headers trip -Wuninitialized (GCC bug 105593: _mm512_undefined_pd's
+      # self-initialised scratch); the default build still checks our code for it.
+      target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
+    endif()
   endif()
 endfunction()

@@ -23,6 +23,7 @@
 #include "breccia/contact/restitution.hpp"
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
+#include "breccia/core/lanes.hpp"
 #include "breccia/core/material.hpp"
 #include "breccia/core/types.hpp"
 
@@ -98,14 +99,21 @@ class HertzMindlin {
     return table_[a * material_count_ + b];
   }
 
+  /// The law of the header comment. Written on plain doubles (lanes::Vec<double>) rather than Eigen's
+  /// three-vectors: Eigen splits a three-vector into a packet of two and one double, and GCC then joins
+  /// scalar results into packets through memory, a stalled store-to-load forwarding on every pair
+  /// (28 % of this function's time in the unbonded slab). The operations and their order are the same.
   [[nodiscard]] ContactForces evaluate(const ContactKinematics& k, const pair_parameters& p, state_type& state,
                                        double dt) const noexcept {
-    const Vec3& n = k.normal;
-    const Vec3 contact_velocity_i = k.velocity_i + k.angular_velocity_i.cross(k.lever_i * n);
-    const Vec3 contact_velocity_j = k.velocity_j - k.angular_velocity_j.cross(k.lever_j * n);
-    const Vec3 relative = contact_velocity_j - contact_velocity_i;
-    const double normal_speed = relative.dot(n);  // > 0 when separating
-    const Vec3 tangential_velocity = relative - normal_speed * n;
+    using V = lanes::Vec<double>;
+    const auto v = [](const Vec3& a) { return V{a.x(), a.y(), a.z()}; };
+    const auto back = [](const V& a) { return Vec3(a.x, a.y, a.z); };
+    const V n = v(k.normal);
+    const V contact_velocity_i = v(k.velocity_i) + cross(v(k.angular_velocity_i), n * k.lever_i);
+    const V contact_velocity_j = v(k.velocity_j) - cross(v(k.angular_velocity_j), n * k.lever_j);
+    const V relative = contact_velocity_j - contact_velocity_i;
+    const double normal_speed = dot(relative, n);  // > 0 when separating
+    const V tangential_velocity = relative - n * normal_speed;
 
     const double root = std::sqrt(k.effective_radius * k.overlap);
     const double normal_stiffness = 2.0 * p.effective_youngs * root;
@@ -118,32 +126,34 @@ class HertzMindlin {
     }
     const double limit = p.sliding_friction * std::abs(normal_force);
 
-    Vec3& spring = state.tangential_displacement;
-    const double stored = spring.squaredNorm();
+    V spring = v(state.tangential_displacement);
+    const double stored = dot(spring, spring);
     if (stored > 0.0) {
-      spring -= spring.dot(n) * n;
-      const double projected = spring.squaredNorm();
-      spring = projected > 0.0 ? Vec3(spring * std::sqrt(stored / projected)) : Vec3(Vec3::Zero());
+      spring = spring - n * dot(spring, n);
+      const double projected = dot(spring, spring);
+      spring = projected > 0.0 ? spring * std::sqrt(stored / projected) : V{0.0, 0.0, 0.0};
     }
-    spring += tangential_velocity * dt;
-    Vec3 tangential = -tangential_stiffness * spring;
-    const double spring_force = tangential.squaredNorm();
+    spring = spring + tangential_velocity * dt;
+    V tangential = spring * -tangential_stiffness;
+    const double spring_force = dot(tangential, tangential);
     if (spring_force > limit * limit) {
-      tangential *= limit / std::sqrt(spring_force);
-      spring = -tangential / tangential_stiffness;
+      tangential = tangential * (limit / std::sqrt(spring_force));
+      spring = V{-tangential.x / tangential_stiffness, -tangential.y / tangential_stiffness,
+                 -tangential.z / tangential_stiffness};
     } else {
-      tangential -= damping_factor * std::sqrt(tangential_stiffness * k.effective_mass) * tangential_velocity;
-      const double total = tangential.squaredNorm();
+      tangential = tangential - tangential_velocity * (damping_factor * std::sqrt(tangential_stiffness * k.effective_mass));
+      const double total = dot(tangential, tangential);
       if (total > limit * limit) {
-        tangential *= limit / std::sqrt(total);
+        tangential = tangential * (limit / std::sqrt(total));
       }
     }
+    state.tangential_displacement = back(spring);
 
-    const Vec3 moment_arm_product = n.cross(tangential);
+    const V moment_arm_product = cross(n, tangential);
     ContactForces out;
-    out.force = normal_force * n + tangential;
-    out.torque_i = -k.lever_i * moment_arm_product;
-    out.torque_j = -k.lever_j * moment_arm_product;
+    out.force = back(n * normal_force + tangential);
+    out.torque_i = back(moment_arm_product * -k.lever_i);
+    out.torque_j = back(moment_arm_product * -k.lever_j);
     out.rolling_i = p.rolling_friction * std::abs(normal_force) * k.lever_i;
     out.rolling_j = p.rolling_friction * std::abs(normal_force) * k.lever_j;
     out.normal_force = normal_force;
