@@ -97,8 +97,7 @@ void BM_ContactForces(benchmark::State& state) {
   state.counters["listed_pairs"] = static_cast<double>(sim.neighbor_list().size());
 }
 
-// Building the Verlet list from scratch (cell list; each particle, in id order, lists its higher-id
-// partners from the 27 cells around it).
+// Building the Verlet list from scratch (cell list, half stencil, sort by key).
 void BM_NeighborBuild(benchmark::State& state) {
   Simulation<> sim = dense_packing(static_cast<std::size_t>(state.range(0)));
   VerletList list(0.3e-3);

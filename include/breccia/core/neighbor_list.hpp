@@ -11,12 +11,9 @@
 /// Liquids", sec. 5.3).
 ///
 /// Pairs are oriented by id (i has the lower id) and sorted by pair_key, so their order, and any sum
-/// taken over them in that order, depends only on ids and positions, not on the storage order (nor on
-/// the threads that build the list: each particle lists its higher-id partners from the 27 cells
-/// around it, in id order, and consecutive runs of ids are joined in order; no sort of the whole list).
+/// taken over them in that order, depends only on ids and positions, not on the storage order.
 
 #include "breccia/core/error.hpp"
-#include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/types.hpp"
 
@@ -26,7 +23,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <utility>
 #include <vector>
 
 namespace breccia {
@@ -60,10 +56,10 @@ class VerletList {
     const auto radius = particles.radius();
     const auto id = particles.id();
     reference_.assign(x.begin(), x.end());
+    entries_.clear();
     ++build_count_;
     if (n < 2) {
-      pairs_.clear();
-      keys_.clear();
+      publish();
       return;
     }
 
@@ -121,75 +117,45 @@ class VerletList {
       cell_members_[fill_[cell_of_[a]]++] = static_cast<std::uint32_t>(a);
     }
 
-    // Each particle, in id order, lists its partners of higher id from its own cell and the 26 around
-    // it, sorted by id: the list comes out sorted by pair_key without a sort of the whole. The
-    // particles are shared among the threads in consecutive runs of ids, and the runs' lists are
-    // joined in order, so the list is the same for any number of threads.
-    by_id_.resize(n);
-    for (std::size_t a = 0; a < n; ++a) {
-      by_id_[a] = static_cast<std::uint32_t>(a);
-    }
-    if (!std::is_sorted(id.begin(), id.end())) {
-      std::sort(by_id_.begin(), by_id_.end(), [&id](std::uint32_t l, std::uint32_t r) { return id[l] < id[r]; });
-    }
-    const std::size_t team = n > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
-    runs_.resize(team);
-    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
-    {
-      const std::size_t stride = team_size();
-      for (std::size_t t = team_member(); t < team; t += stride) {
-        std::vector<Entry>& run = runs_[t];
-        run.clear();
-        std::vector<std::pair<ParticleId, std::uint32_t>> partners;
-        for (std::size_t k = n * t / team; k < n * (t + 1) / team; ++k) {
-          const std::uint32_t a = by_id_[k];
-          const std::size_t c = cell_of_[a];
-          const std::array<std::size_t, 3> at{c % dims[0], (c / dims[0]) % dims[1], c / (dims[0] * dims[1])};
-          std::array<std::size_t, 3> from{}, to{};
-          for (int d = 0; d < 3; ++d) {
-            from[d] = at[d] > 0 ? at[d] - 1 : 0;
-            to[d] = std::min(dims[d] - 1, at[d] + 1);
-          }
-          partners.clear();
-          for (std::size_t cz = from[2]; cz <= to[2]; ++cz) {
-            for (std::size_t cy = from[1]; cy <= to[1]; ++cy) {
-              for (std::size_t cx = from[0]; cx <= to[0]; ++cx) {
-                const std::size_t e = (cz * dims[1] + cy) * dims[0] + cx;
-                for (std::size_t q = cell_start_[e]; q < cell_start_[e + 1]; ++q) {
-                  const std::uint32_t b = cell_members_[q];
-                  if (id[b] <= id[a]) {
-                    continue;
-                  }
-                  const double reach = radius[a] + radius[b] + skin_;
-                  if ((x[b] - x[a]).squaredNorm() < reach * reach) {
-                    partners.push_back({id[b], b});
-                  }
-                }
+    // Half stencil: the cell itself (pairs after a) and 13 of its 26 neighbours.
+    const auto examine = [&](std::uint32_t a, std::uint32_t b) {
+      const double reach = radius[a] + radius[b] + skin_;
+      if ((x[b] - x[a]).squaredNorm() < reach * reach) {
+        const bool a_first = id[a] < id[b];
+        entries_.push_back({pair_key(id[a], id[b]), a_first ? a : b, a_first ? b : a});
+      }
+    };
+    for (std::size_t cz = 0; cz < dims[2]; ++cz) {
+      for (std::size_t cy = 0; cy < dims[1]; ++cy) {
+        for (std::size_t cx = 0; cx < dims[0]; ++cx) {
+          const std::size_t c = (cz * dims[1] + cy) * dims[0] + cx;
+          for (std::size_t p = cell_start_[c]; p < cell_start_[c + 1]; ++p) {
+            const std::uint32_t a = cell_members_[p];
+            for (std::size_t q = p + 1; q < cell_start_[c + 1]; ++q) {
+              examine(a, cell_members_[q]);
+            }
+            for (const auto& offset : half_stencil) {
+              const std::ptrdiff_t nx = static_cast<std::ptrdiff_t>(cx) + offset[0];
+              const std::ptrdiff_t ny = static_cast<std::ptrdiff_t>(cy) + offset[1];
+              const std::ptrdiff_t nz = static_cast<std::ptrdiff_t>(cz) + offset[2];
+              if (nx < 0 || ny < 0 || nz < 0 || nx >= static_cast<std::ptrdiff_t>(dims[0]) ||
+                  ny >= static_cast<std::ptrdiff_t>(dims[1]) || nz >= static_cast<std::ptrdiff_t>(dims[2])) {
+                continue;
+              }
+              const std::size_t d =
+                  (static_cast<std::size_t>(nz) * dims[1] + static_cast<std::size_t>(ny)) * dims[0] +
+                  static_cast<std::size_t>(nx);
+              for (std::size_t q = cell_start_[d]; q < cell_start_[d + 1]; ++q) {
+                examine(a, cell_members_[q]);
               }
             }
-          }
-          std::sort(partners.begin(), partners.end());
-          for (const auto& [partner, b] : partners) {
-            run.push_back({pair_key(id[a], partner), a, b});
           }
         }
       }
     }
-    std::size_t total = 0;
-    for (const std::vector<Entry>& run : runs_) {
-      total += run.size();
-    }
-    pairs_.resize(total);
-    keys_.resize(total);
-    std::size_t p = 0;
-    for (std::vector<Entry>& run : runs_) {
-      for (const Entry& e : run) {
-        pairs_[p] = {e.i, e.j};
-        keys_[p] = e.key;
-        ++p;
-      }
-      std::vector<Entry>().swap(run);  // build scratch: 16 bytes a pair not held between builds
-    }
+    std::sort(entries_.begin(), entries_.end(),
+              [](const Entry& l, const Entry& r) { return l.key < r.key; });
+    publish();
   }
 
   /// Largest displacement of any particle since the last build (m). The positions must be those of the
@@ -224,16 +190,39 @@ class VerletList {
     std::uint32_t j;
   };
 
+  static constexpr std::array<std::array<int, 3>, 13> half_stencil{{{1, 0, 0},
+                                                                    {-1, 1, 0},
+                                                                    {0, 1, 0},
+                                                                    {1, 1, 0},
+                                                                    {-1, -1, 1},
+                                                                    {0, -1, 1},
+                                                                    {1, -1, 1},
+                                                                    {-1, 0, 1},
+                                                                    {0, 0, 1},
+                                                                    {1, 0, 1},
+                                                                    {-1, 1, 1},
+                                                                    {0, 1, 1},
+                                                                    {1, 1, 1}}};
+
+  void publish() {
+    pairs_.resize(entries_.size());
+    keys_.resize(entries_.size());
+    for (std::size_t p = 0; p < entries_.size(); ++p) {
+      pairs_[p] = {entries_[p].i, entries_[p].j};
+      keys_[p] = entries_[p].key;
+    }
+    std::vector<Entry>().swap(entries_);  // build scratch: 16 bytes a pair not held between builds
+  }
+
   double skin_ = 1e-4;
   std::vector<Vec3> reference_;
+  std::vector<Entry> entries_;
   std::vector<PairIndex> pairs_;
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> cell_of_;
   std::vector<std::size_t> cell_start_;
   std::vector<std::size_t> fill_;
   std::vector<std::uint32_t> cell_members_;
-  std::vector<std::uint32_t> by_id_;      // storage indices in id order
-  std::vector<std::vector<Entry>> runs_;  // per thread: the pairs of its run of ids
   std::uint64_t build_count_ = 0;
 };
 
