@@ -11,9 +11,11 @@
 /// Liquids", sec. 5.3).
 ///
 /// Pairs are oriented by id (i has the lower id) and sorted by pair_key, so their order, and any sum
-/// taken over them in that order, depends only on ids and positions, not on the storage order.
+/// taken over them in that order, depends only on ids and positions, not on the storage order nor on
+/// the number of threads that build the list.
 
 #include "breccia/core/error.hpp"
+#include "breccia/core/parallel.hpp"
 #include "breccia/core/particles.hpp"
 #include "breccia/core/types.hpp"
 
@@ -117,18 +119,28 @@ class VerletList {
       cell_members_[fill_[cell_of_[a]]++] = static_cast<std::uint32_t>(a);
     }
 
-    // Half stencil: the cell itself (pairs after a) and 13 of its 26 neighbours.
-    const auto examine = [&](std::uint32_t a, std::uint32_t b) {
-      const double reach = radius[a] + radius[b] + skin_;
-      if ((x[b] - x[a]).squaredNorm() < reach * reach) {
-        const bool a_first = id[a] < id[b];
-        entries_.push_back({pair_key(id[a], id[b]), a_first ? a : b, a_first ? b : a});
-      }
-    };
-    for (std::size_t cz = 0; cz < dims[2]; ++cz) {
-      for (std::size_t cy = 0; cy < dims[1]; ++cy) {
-        for (std::size_t cx = 0; cx < dims[0]; ++cx) {
-          const std::size_t c = (cz * dims[1] + cy) * dims[0] + cx;
+    // Half stencil: the cell itself (pairs after a) and 13 of its 26 neighbours. The cells are shared
+    // among the threads in consecutive runs; each thread sorts its run's pairs by key, and the runs
+    // are merged. Every pair is found exactly once whatever the runs, and keys are unique, so the list
+    // is the same for any number of threads.
+    const std::size_t team = n > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    runs_.resize(team);
+    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
+    {
+      for (std::size_t t = team_member(); t < team; t += team_size()) {
+        std::vector<Entry>& run = runs_[t];
+        run.clear();
+        const auto examine = [&](std::uint32_t a, std::uint32_t b) {
+          const double reach = radius[a] + radius[b] + skin_;
+          if ((x[b] - x[a]).squaredNorm() < reach * reach) {
+            const bool a_first = id[a] < id[b];
+            run.push_back({pair_key(id[a], id[b]), a_first ? a : b, a_first ? b : a});
+          }
+        };
+        for (std::size_t c = cell_count * t / team; c < cell_count * (t + 1) / team; ++c) {
+          const std::size_t cx = c % dims[0];
+          const std::size_t cy = (c / dims[0]) % dims[1];
+          const std::size_t cz = c / (dims[0] * dims[1]);
           for (std::size_t p = cell_start_[c]; p < cell_start_[c + 1]; ++p) {
             const std::uint32_t a = cell_members_[p];
             for (std::size_t q = p + 1; q < cell_start_[c + 1]; ++q) {
@@ -151,10 +163,20 @@ class VerletList {
             }
           }
         }
+        std::sort(run.begin(), run.end(), [](const Entry& l, const Entry& r) { return l.key < r.key; });
       }
     }
-    std::sort(entries_.begin(), entries_.end(),
-              [](const Entry& l, const Entry& r) { return l.key < r.key; });
+    entries_.swap(runs_[0]);
+    std::vector<Entry> merged;
+    for (std::size_t t = 1; t < team; ++t) {
+      merged.resize(entries_.size() + runs_[t].size());
+      std::merge(entries_.begin(), entries_.end(), runs_[t].begin(), runs_[t].end(), merged.begin(),
+                 [](const Entry& l, const Entry& r) { return l.key < r.key; });
+      entries_.swap(merged);
+    }
+    for (std::vector<Entry>& run : runs_) {
+      std::vector<Entry>().swap(run);  // build scratch, not held between builds
+    }
     publish();
   }
 
@@ -223,6 +245,7 @@ class VerletList {
   std::vector<std::size_t> cell_start_;
   std::vector<std::size_t> fill_;
   std::vector<std::uint32_t> cell_members_;
+  std::vector<std::vector<Entry>> runs_;  // per thread: the pairs of its run of cells
   std::uint64_t build_count_ = 0;
 };
 
