@@ -525,8 +525,7 @@ class Simulation {
     forces_shape_ = in.forces_shape_;
     contact_count_ = in.contact_count_;
     bond_split_.clear();  // rebuilt from the bonds at the next bond loop
-    pair_split_.clear();
-    ++pair_version_;
+    ++pair_version_;      // the pair loop's split and active pairs likewise
   }
 
   // ---------------------------------------------------------------- diagnostics
