@@ -103,8 +103,9 @@ class HertzMindlin {
   /// three-vectors: Eigen splits a three-vector into a packet of two and one double, and GCC then joins
   /// scalar results into packets through memory, a stalled store-to-load forwarding on every pair
   /// (28 % of this function's time in the unbonded slab). The operations and their order are the same.
-  [[nodiscard]] ContactForces evaluate(const ContactKinematics& k, const pair_parameters& p, state_type& state,
-                                       double dt) const noexcept {
+  /// Inlined into the pair and wall loops for the same reason (core/types.hpp): 9 % off the unbonded step.
+  [[nodiscard]] BRECCIA_ALWAYS_INLINE ContactForces evaluate(const ContactKinematics& k, const pair_parameters& p,
+                                                             state_type& state, double dt) const noexcept {
     using V = lanes::Vec<double>;
     const auto v = [](const Vec3& a) { return V{a.x(), a.y(), a.z()}; };
     const auto back = [](const V& a) { return Vec3(a.x, a.y, a.z); };

@@ -9,6 +9,18 @@
 #include <cstdint>
 #include <limits>
 
+/// Asks the compiler to inline a function into its caller. For a contact law's evaluate(), called once
+/// per touching pair: out of line it returns its forces through the stack, written as single doubles and
+/// read back as pairs, a stalled store-to-load forwarding on every pair; inlined, the loads go straight
+/// to the caller's buffer. Inlining changes no result: the same operations run in the same order.
+#if defined(__GNUC__) || defined(__clang__)
+#define BRECCIA_ALWAYS_INLINE [[gnu::always_inline]] inline
+#elif defined(_MSC_VER)
+#define BRECCIA_ALWAYS_INLINE __forceinline
+#else
+#define BRECCIA_ALWAYS_INLINE inline
+#endif
+
 namespace breccia {
 
 using Vec3 = Eigen::Vector3d;

@@ -58,7 +58,16 @@ namespace detail {
   }
   const Vec3 axis = omega * (0.5 * dt * sinc);
   Quaternion out = Quaternion(cosine, axis.x(), axis.y(), axis.z()) * q;
-  out.normalize();
+  // The product of two unit quaternions is one to within a few roundings, |out|^2 = 1 + e with e near
+  // 1e-16. One Newton step for 1/sqrt(s) at s = 1, out *= (3 - s) / 2, leaves an error of order e^2,
+  // below the rounding of a double, with neither a square root nor a division (these two were a third
+  // of the integrator's time). A quaternion the caller set far from unit length is normalized exactly.
+  const double squared = out.squaredNorm();
+  if (std::abs(squared - 1.0) < 1e-8) {
+    out.coeffs() *= 0.5 * (3.0 - squared);
+  } else {
+    out.normalize();
+  }
   return out;
 }
 
@@ -92,7 +101,7 @@ struct MotionArrays {
 };
 
 /// The kick of one particle (see kick()).
-inline void kick_one(const MotionArrays& p, std::size_t a, double dt, double global_damping) noexcept {
+BRECCIA_ALWAYS_INLINE void kick_one(const MotionArrays& p, std::size_t a, double dt, double global_damping) noexcept {
   if (p.motion[a] == Motion::fixed || p.motion[a] == Motion::prescribed) {
     if (p.motion[a] == Motion::fixed) {
       p.velocity[a].setZero();
@@ -125,7 +134,7 @@ inline void kick_one(const MotionArrays& p, std::size_t a, double dt, double glo
 }
 
 /// The drift of one particle (see drift()).
-inline void drift_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
+BRECCIA_ALWAYS_INLINE void drift_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
   if (p.motion[a] == Motion::fixed) {
     return;
   }
