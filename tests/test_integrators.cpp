@@ -162,3 +162,17 @@ TEST_CASE("the orientation step exp(omega dt / 2) q equals the angle-axis rotati
   // No spin: unchanged.
   CHECK(integrate::detail::rotated(q, Vec3::Zero(), 1e-6).coeffs() == q.coeffs());
 }
+
+TEST_CASE("the orientation step brings a quaternion of any length back to unit length") {
+  // Near unit length one Newton step (3 - |q|^2)/2 does it, leaving an error of order (|q|^2 - 1)^2;
+  // a quaternion a caller set far from unit length is normalized exactly.
+  const Vec3 omega(3.0, -1.0, 2.0);
+  for (const double length : {1.0 + 1e-12, 1.0 - 3e-9, 2.0, 0.01}) {
+    const Quaternion q(Quaternion(Eigen::AngleAxisd(0.4, Vec3(0, 1, 1).normalized())).coeffs() * length);
+    const Quaternion step = integrate::detail::rotated(q, omega, 1e-4);
+    CHECK(std::abs(step.norm() - 1.0) < 4e-16);
+    // The turn is the same as for the unit quaternion.
+    const Quaternion unit = integrate::detail::rotated(q.normalized(), omega, 1e-4);
+    CHECK((step.coeffs() - unit.coeffs()).cwiseAbs().maxCoeff() < 1e-15);
+  }
+}
