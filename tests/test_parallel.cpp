@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <random>
 #include <cstring>
+#include <set>
 #include <vector>
 
 using namespace breccia;
@@ -21,6 +22,8 @@ namespace {
 
 struct Final {
   std::vector<Vec3> x, v, w, f;
+  std::vector<Vec3> wall_force;             // each wall's summed force, in the order of the walls
+  std::vector<std::uint32_t> wall_contacts;  // and its touching contacts
   std::vector<Quaternion> q;
   std::vector<BondBreak> breaks;
   std::size_t contacts = 0;
@@ -43,6 +46,10 @@ Final final_state(const Sim& sim) {
   out.q.assign(p.orientation().begin(), p.orientation().end());
   out.breaks.assign(sim.breaks().begin(), sim.breaks().end());
   out.contacts = sim.contact_count();
+  for (const PlaneWall& wall : sim.walls()) {
+    out.wall_force.push_back(wall.force());
+    out.wall_contacts.push_back(wall.contact_count());
+  }
   return out;
 }
 
@@ -53,6 +60,8 @@ void check_same(const Final& one, const Final& two) {
   CHECK(same_bits(one.f, two.f));
   CHECK(same_bits(one.q, two.q));
   CHECK(one.contacts == two.contacts);
+  CHECK(same_bits(one.wall_force, two.wall_force));
+  CHECK(one.wall_contacts == two.wall_contacts);
 }
 
 Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
@@ -80,6 +89,7 @@ Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
 // run is a real one.
 struct Settled {
   Final state;
+  std::vector<std::uint64_t> keys;  // the neighbour list's last build
   std::size_t pairs = 0, wall_contacts = 0;
   std::size_t crossing = 0;  // listed pairs whose two particles different threads own, for three threads
   std::uint64_t builds = 0;
@@ -111,6 +121,7 @@ Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int 
   });
   out.state = final_state(sim);
   out.pairs = sim.neighbor_list().size();
+  out.keys.assign(sim.neighbor_list().keys().begin(), sim.neighbor_list().keys().end());
   KeyOrderedSplit split;
   const auto keys = sim.neighbor_list().keys();
   split.build(keys.size(), 3, [&](std::size_t p) { return keys[p]; });
@@ -172,6 +183,55 @@ TEST_CASE("an unbonded box settling onto its walls ends in the same state to the
   check_same(one.state, three.state);
   CHECK(one.builds == two.builds);
   CHECK(one.builds == three.builds);
+  CHECK(one.keys == two.keys);
+  CHECK(one.keys == three.keys);
+  // Every wall took part; the two that the box rests on and presses against carry loads.
+  CHECK(one.state.wall_force.size() == 6);
+  CHECK(one.state.wall_force[4].z() < 0.0);  // the floor is pushed down
+}
+
+TEST_CASE("the neighbour list of a thin slab is the brute-force one on 1, 2, 3 and 5 threads") {
+  // Two or three cells thick: the runs of cells the threads search are cut by their candidate pairs,
+  // not by their number, and every cut must still find each pair exactly once.
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2600});
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  ParticleStore particles;
+  const Vec3 box(0.08, 0.06, 0.01);
+  for (std::size_t a = 0; a < 3000; ++a) {
+    particles.add({.position = Vec3(box.x() * unit(rng), box.y() * unit(rng), box.z() * unit(rng)),
+                   .radius = 0.5e-3 + 1.5e-3 * unit(rng)},
+                  table);
+  }
+  const double skin = 0.3e-3;
+  const auto expected = testing::brute_force_pairs(particles, skin);
+  const std::size_t threshold = parallel_threshold();
+  const int before = thread_count();
+  set_parallel_threshold(0);
+  std::vector<std::uint64_t> first;
+  for (const int threads : {1, 2, 3, 5}) {
+    set_thread_count(threads);
+    VerletList list(skin);
+    list.build(particles);
+    const std::set<std::uint64_t> found(list.keys().begin(), list.keys().end());
+    CHECK(found.size() == list.size());  // no pair twice
+    CHECK(found == expected);
+    CHECK(std::is_sorted(list.keys().begin(), list.keys().end()));
+    for (std::size_t p = 0; p < list.size(); ++p) {
+      CHECK(list.keys()[p] == pair_key(particles.id()[list.pairs()[p].i], particles.id()[list.pairs()[p].j]));
+      CHECK(particles.id()[list.pairs()[p].i] < particles.id()[list.pairs()[p].j]);
+    }
+    if (threads == 1) {
+      first.assign(list.keys().begin(), list.keys().end());
+    } else {
+      CHECK(std::vector<std::uint64_t>(list.keys().begin(), list.keys().end()) == first);
+    }
+  }
+  set_thread_count(before);
+  set_parallel_threshold(threshold);
+  MESSAGE(expected.size() << " pairs");
+  CHECK(expected.size() > 3000);
 }
 
 namespace {

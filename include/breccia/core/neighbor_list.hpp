@@ -58,9 +58,9 @@ class VerletList {
     const auto radius = particles.radius();
     const auto id = particles.id();
     reference_.assign(x.begin(), x.end());
-    entries_.clear();
     ++build_count_;
     if (n < 2) {
+      runs_.clear();
       publish();
       return;
     }
@@ -125,11 +125,52 @@ class VerletList {
     // is the same for any number of threads.
     const std::size_t team = n > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
     runs_.resize(team);
+    // The runs are cut so that each has about the same number of candidate pairs, not of cells: in a
+    // slab two or three cells thick, the bottom layer's cells see the layer above them and the top
+    // layer's see nothing above, and runs of equal length would leave one thread with most of the work.
+    run_start_.assign(team + 1, cell_count);
+    run_start_[0] = 0;
+    if (team > 1) {
+      const auto members = [&](std::size_t c) { return static_cast<double>(cell_start_[c + 1] - cell_start_[c]); };
+      const auto candidates = [&](std::size_t c) {
+        const std::size_t cx = c % dims[0];
+        const std::size_t cy = (c / dims[0]) % dims[1];
+        const std::size_t cz = c / (dims[0] * dims[1]);
+        double around = 0.5 * (members(c) - 1.0);
+        for (const auto& offset : half_stencil) {
+          const std::ptrdiff_t nx = static_cast<std::ptrdiff_t>(cx) + offset[0];
+          const std::ptrdiff_t ny = static_cast<std::ptrdiff_t>(cy) + offset[1];
+          const std::ptrdiff_t nz = static_cast<std::ptrdiff_t>(cz) + offset[2];
+          if (nx >= 0 && ny >= 0 && nz >= 0 && nx < static_cast<std::ptrdiff_t>(dims[0]) &&
+              ny < static_cast<std::ptrdiff_t>(dims[1]) && nz < static_cast<std::ptrdiff_t>(dims[2])) {
+            around += members((static_cast<std::size_t>(nz) * dims[1] + static_cast<std::size_t>(ny)) * dims[0] +
+                              static_cast<std::size_t>(nx));
+          }
+        }
+        return members(c) * around;
+      };
+      std::vector<double> work(cell_count);
+      double total = 0.0;
+      for (std::size_t c = 0; c < cell_count; ++c) {
+        work[c] = candidates(c);
+        total += work[c];
+      }
+      double done = 0.0;
+      std::size_t t = 1;
+      for (std::size_t c = 0; c < cell_count && t < team; ++c) {
+        done += work[c];
+        while (t < team && done >= total * static_cast<double>(t) / static_cast<double>(team)) {
+          run_start_[t++] = c + 1;
+        }
+      }
+    }
     BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
     {
       for (std::size_t t = team_member(); t < team; t += team_size()) {
-        std::vector<Entry>& run = runs_[t];
-        run.clear();
+        // A vector of this thread's own: the threads' vectors in runs_ share a cache line, and every
+        // push_back writes its vector's end.
+        std::vector<Entry> run;
+        run.reserve((pairs_.size() + pairs_.size() / 8) / team);  // the last list's share and some: no regrowth
         const auto examine = [&](std::uint32_t a, std::uint32_t b) {
           const double reach = radius[a] + radius[b] + skin_;
           if ((x[b] - x[a]).squaredNorm() < reach * reach) {
@@ -137,7 +178,7 @@ class VerletList {
             run.push_back({pair_key(id[a], id[b]), a_first ? a : b, a_first ? b : a});
           }
         };
-        for (std::size_t c = cell_count * t / team; c < cell_count * (t + 1) / team; ++c) {
+        for (std::size_t c = run_start_[t]; c < run_start_[t + 1]; ++c) {
           const std::size_t cx = c % dims[0];
           const std::size_t cy = (c / dims[0]) % dims[1];
           const std::size_t cz = c / (dims[0] * dims[1]);
@@ -164,18 +205,8 @@ class VerletList {
           }
         }
         std::sort(run.begin(), run.end(), [](const Entry& l, const Entry& r) { return l.key < r.key; });
+        runs_[t] = std::move(run);
       }
-    }
-    entries_.swap(runs_[0]);
-    std::vector<Entry> merged;
-    for (std::size_t t = 1; t < team; ++t) {
-      merged.resize(entries_.size() + runs_[t].size());
-      std::merge(entries_.begin(), entries_.end(), runs_[t].begin(), runs_[t].end(), merged.begin(),
-                 [](const Entry& l, const Entry& r) { return l.key < r.key; });
-      entries_.swap(merged);
-    }
-    for (std::vector<Entry>& run : runs_) {
-      std::vector<Entry>().swap(run);  // build scratch, not held between builds
     }
     publish();
   }
@@ -226,19 +257,35 @@ class VerletList {
                                                                     {0, 1, 1},
                                                                     {1, 1, 1}}};
 
+  /// The runs, each sorted by key, merged straight into pairs_ and keys_ (no merged copy: a fresh
+  /// buffer of 16 bytes a pair costs its page faults in every build); then the runs are freed, as
+  /// build scratch not held between builds.
   void publish() {
-    pairs_.resize(entries_.size());
-    keys_.resize(entries_.size());
-    for (std::size_t p = 0; p < entries_.size(); ++p) {
-      pairs_[p] = {entries_[p].i, entries_[p].j};
-      keys_[p] = entries_[p].key;
+    std::size_t total = 0;
+    for (const std::vector<Entry>& run : runs_) {
+      total += run.size();
     }
-    std::vector<Entry>().swap(entries_);  // build scratch: 16 bytes a pair not held between builds
+    pairs_.resize(total);
+    keys_.resize(total);
+    std::vector<std::size_t> head(runs_.size(), 0);
+    for (std::size_t p = 0; p < total; ++p) {
+      std::size_t from = runs_.size();
+      for (std::size_t t = 0; t < runs_.size(); ++t) {
+        if (head[t] < runs_[t].size() && (from == runs_.size() || runs_[t][head[t]].key < runs_[from][head[from]].key)) {
+          from = t;
+        }
+      }
+      const Entry& e = runs_[from][head[from]++];
+      pairs_[p] = {e.i, e.j};
+      keys_[p] = e.key;
+    }
+    for (std::vector<Entry>& run : runs_) {
+      std::vector<Entry>().swap(run);
+    }
   }
 
   double skin_ = 1e-4;
   std::vector<Vec3> reference_;
-  std::vector<Entry> entries_;
   std::vector<PairIndex> pairs_;
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> cell_of_;
@@ -246,6 +293,7 @@ class VerletList {
   std::vector<std::size_t> fill_;
   std::vector<std::uint32_t> cell_members_;
   std::vector<std::vector<Entry>> runs_;  // per thread: the pairs of its run of cells
+  std::vector<std::size_t> run_start_;   // the first cell of each run, and cell_count
   std::uint64_t build_count_ = 0;
 };
 

@@ -149,6 +149,7 @@ class Simulation {
     materials_.check_index("wall " + std::to_string(walls_.size()) + " material", wall.material());
     walls_.push_back(wall);
     wall_contacts_.emplace_back();
+    ++wall_list_version_;
     structure_dirty_ = true;
     forces_current_ = false;
     checked_version_ = ~std::uint64_t{0};  // the wall's material enters the contact-time limit
@@ -503,6 +504,7 @@ class Simulation {
     particles_ = std::move(in.particles_);
     walls_ = std::move(in.walls_);
     wall_contacts_ = std::move(in.wall_contacts_);
+    ++wall_list_version_;
     wall_reference_ = std::move(in.wall_reference_);
     bonds_ = std::move(in.bonds_);
     breaks_ = std::move(in.breaks_);
@@ -797,6 +799,7 @@ class Simulation {
       }
       wall_contacts_[wi] = std::move(fresh);
     }
+    ++wall_list_version_;
     built_version_ = particles_.structure_version();
   }
 
@@ -1128,51 +1131,149 @@ class Simulation {
     auto force = particles_.force();
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
-    // One wall after another. A wall lists each particle once, so its contacts are evaluated in parallel
-    // and each adds onto its own particle, in the order of the walls as one serial pass adds them; the
-    // wall's own sums are then made by one thread in the list's order.
+    // All walls in one parallel region. Thread t evaluates, wall after wall, the contacts of the particles
+    // whose storage index lies in its own range (the range the integrator's loop gives it too), so every
+    // particle gets its wall loads in the order of the walls, as one serial pass adds them, and no thread
+    // waits for another between walls. Then each wall's own sums are made by one thread in its list's
+    // order (the walls shared among the threads), starting from zero as one serial pass does; one thread
+    // alone makes them as it goes.
+    wall_offset_.resize(walls_.size() + 1);
+    wall_offset_[0] = 0;
     for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
-      PlaneWall& wall = walls_[wi];
-      std::vector<WallContact>& contacts = wall_contacts_[wi];
-      const std::size_t count = contacts.size();
-      wall_out_.resize(count);
-      wall_flag_.resize(std::max(wall_flag_.size(), count));
-      std::size_t first_overlap = count;
-      BRECCIA_OMP(parallel for schedule(static) reduction(min : first_overlap) if (count > parallel_threshold()))
-      for (std::size_t q = 0; q < count; ++q) {
-        WallContact& c = contacts[q];
-        const std::uint32_t a = c.index;
-        wall_flag_[q] = 0;
-        const double overlap = radius[a] - wall.distance(x[a]);
-        if (overlap <= 0.0) {
-          if constexpr (Advance) {
-            forget(c.state);
+      wall_offset_[wi + 1] = wall_offset_[wi] + wall_contacts_[wi].size();
+    }
+    const std::size_t total = wall_offset_.back();
+    if (total == 0) {
+      return;
+    }
+    const std::size_t team = total > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    if (team > 1 && (wall_owned_team_ != team || wall_owned_version_ != wall_list_version_ ||
+                     wall_owned_count_ != particles_.size())) {
+      // wall_owned_[wi * team + t]: positions in wall wi's list of the particles range t holds.
+      const std::size_t n = particles_.size();
+      wall_owned_.assign(walls_.size() * team, {});
+      for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+        const std::vector<WallContact>& contacts = wall_contacts_[wi];
+        for (std::size_t q = 0; q < contacts.size(); ++q) {
+          const std::size_t t = std::min(team - 1, static_cast<std::size_t>(contacts[q].index) * team / n);
+          wall_owned_[wi * team + t].push_back(static_cast<std::uint32_t>(q));
+        }
+      }
+      wall_owned_team_ = team;
+      wall_owned_version_ = wall_list_version_;
+      wall_owned_count_ = n;
+    }
+    if (team > 1) {
+      wall_out_.resize(total);
+      wall_flag_.resize(total);
+    }
+    wall_overlap_.assign(team, WallOverlap{});
+    // One contact: its loads onto the particle, and record(touching, forces) for the wall's sums; false
+    // when the particle overlaps the wall by more than its radius.
+    const auto evaluate = [&](const PlaneWall& wall, WallContact& c, auto&& record) {
+      const std::uint32_t a = c.index;
+      const double overlap = radius[a] - wall.distance(x[a]);
+      if (overlap <= 0.0) {
+        if constexpr (Advance) {
+          forget(c.state);
+        }
+        record(false, ContactForces{});
+        return true;
+      }
+      if (overlap > radius[a]) {
+        record(false, ContactForces{});
+        return false;
+      }
+      const ContactKinematics k = wall_kinematics(a, wall, overlap);
+      typename Contact::state_type scratch;
+      const ContactForces f =
+          contact_.evaluate(k, contact_.parameters(material[a], wall.material()), history<Advance>(c.state, scratch), dt_);
+      force[a] -= f.force;
+      torque[a] += f.torque_i;
+      rolling[a] += f.rolling_i;
+      record(true, f);
+      return true;
+    };
+    const auto note_overlap = [](WallOverlap& first, std::size_t wi, std::size_t q) {
+      if (wi < first.wall || (wi == first.wall && q < first.position)) {
+        first = {wi, q};
+      }
+    };
+    const auto sum_wall = [&](std::size_t wi) {
+      Vec3 sum = Vec3::Zero();
+      double stiffness = 0.0;
+      std::size_t count = 0;
+      for (std::size_t slot = wall_offset_[wi]; slot < wall_offset_[wi + 1]; ++slot) {
+        if (wall_flag_[slot] == 1) {
+          sum += wall_out_[slot].force;
+          stiffness += wall_out_[slot].normal_stiffness;
+          ++count;
+        }
+      }
+      walls_[wi].add_contacts(sum, stiffness, count);
+    };
+    if (team == 1) {
+      // One thread: the sums are made as the contacts are evaluated, in the list's order.
+      for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
+        const PlaneWall& wall = walls_[wi];
+        std::vector<WallContact>& contacts = wall_contacts_[wi];
+        Vec3 sum = Vec3::Zero();
+        double stiffness = 0.0;
+        std::size_t count = 0;
+        const auto record = [&](bool touching, const ContactForces& f) {
+          if (touching) {
+            sum += f.force;
+            stiffness += f.normal_stiffness;
+            ++count;
           }
-          continue;
+        };
+        for (std::size_t q = 0; q < contacts.size(); ++q) {
+          if (!evaluate(wall, contacts[q], record)) {
+            note_overlap(wall_overlap_[0], wi, q);
+          }
         }
-        if (overlap > radius[a]) {
-          first_overlap = std::min(first_overlap, q);
-          continue;
+        walls_[wi].add_contacts(sum, stiffness, count);
+      }
+    } else {
+      const std::size_t wall_count = walls_.size();
+      BRECCIA_OMP(parallel num_threads(static_cast<int>(team)))
+      {
+        // With fewer threads than asked, the ranges are shared round-robin; a range stays with one thread.
+        for (std::size_t t = team_member(); t < team; t += team_size()) {
+          WallOverlap first;
+          for (std::size_t wi = 0; wi < wall_count; ++wi) {
+            const PlaneWall& wall = walls_[wi];
+            std::vector<WallContact>& contacts = wall_contacts_[wi];
+            const std::size_t offset = wall_offset_[wi];
+            for (const std::uint32_t q : wall_owned_[wi * team + t]) {
+              const std::size_t slot = offset + q;
+              const auto record = [&](bool touching, const ContactForces& f) {
+                wall_flag_[slot] = touching ? 1 : 0;
+                if (touching) {
+                  wall_out_[slot] = {f.force, f.normal_stiffness};
+                }
+              };
+              if (!evaluate(wall, contacts[q], record)) {
+                note_overlap(first, wi, q);
+              }
+            }
+          }
+          wall_overlap_[t] = first;
         }
-        const ContactKinematics k = wall_kinematics(a, wall, overlap);
-        typename Contact::state_type scratch;
-        const ContactForces f =
-            contact_.evaluate(k, contact_.parameters(material[a], wall.material()), history<Advance>(c.state, scratch), dt_);
-        force[a] -= f.force;
-        torque[a] += f.torque_i;
-        rolling[a] += f.rolling_i;
-        wall_out_[q] = {f.force, f.normal_stiffness};
-        wall_flag_[q] = 1;
-      }
-      if (first_overlap < count) {
-        const std::uint32_t a = contacts[first_overlap].index;
-        fail_wall_overlap(a, wi, radius[a] - wall.distance(x[a]));
-      }
-      for (std::size_t q = 0; q < count; ++q) {
-        if (wall_flag_[q] == 1) {
-          wall.add_contact(wall_out_[q].force, wall_out_[q].normal_stiffness);
+        BRECCIA_OMP(barrier)
+        BRECCIA_OMP(for schedule(dynamic, 1))
+        for (std::size_t wi = 0; wi < wall_count; ++wi) {
+          sum_wall(wi);
         }
       }
+    }
+    WallOverlap first;
+    for (const WallOverlap& o : wall_overlap_) {
+      note_overlap(first, o.wall, o.position);
+    }
+    if (first.wall < walls_.size()) {
+      const std::uint32_t a = wall_contacts_[first.wall][first.position].index;
+      fail_wall_overlap(a, first.wall, radius[a] - walls_[first.wall].distance(x[a]));
     }
   }
 
@@ -1561,7 +1662,18 @@ class Simulation {
     Vec3 force;               // on the wall
     double normal_stiffness;  // of the contact
   };
-  std::vector<WallLoad> wall_out_;  // scratch of one wall's contacts
+  std::vector<WallLoad> wall_out_;       // wall_forces on threads: every wall's contacts, wall after wall
+  std::vector<std::size_t> wall_offset_;  // where wall wi's contacts begin in wall_out_ and wall_flag_
+  std::vector<std::vector<std::uint32_t>> wall_owned_;  // [wall * team + thread]: positions it evaluates
+  std::size_t wall_owned_team_ = 0;                       // the team and particle count wall_owned_
+  std::size_t wall_owned_count_ = 0;                      // was made for
+  std::uint64_t wall_list_version_ = 0;                   // counts changes of the walls' contact lists
+  std::uint64_t wall_owned_version_ = ~std::uint64_t{0};  // the wall_list_version_ wall_owned_ was made for
+  struct WallOverlap {
+    std::size_t wall = ~std::size_t{0};
+    std::size_t position = 0;
+  };
+  std::vector<WallOverlap> wall_overlap_;  // per thread range: its first contact overlapping too far
   std::vector<PointLoad> loads_;
   std::vector<std::uint32_t> load_index_;
 

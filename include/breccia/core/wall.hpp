@@ -112,10 +112,11 @@ class PlaneWall {
     stiffness_ = 0.0;
     contact_count_ = 0;
   }
-  void add_contact(const Vec3& force_on_wall, double normal_stiffness) noexcept {
+  /// Adds `count` contacts' forces on the wall and normal stiffnesses, summed by the caller.
+  void add_contacts(const Vec3& force_on_wall, double normal_stiffness, std::size_t count) noexcept {
     force_ += force_on_wall;
     stiffness_ += normal_stiffness;
-    ++contact_count_;
+    contact_count_ += count;
   }
   /// Sets a servo wall's velocity from the forces just summed.
   void update_servo(double dt) noexcept {
