@@ -170,7 +170,6 @@ class VerletList {
         // A vector of this thread's own: the threads' vectors in runs_ share a cache line, and every
         // push_back writes its vector's end.
         std::vector<Entry> run;
-        run.reserve((pairs_.size() + pairs_.size() / 8) / team);  // the last list's share and some: no regrowth
         const auto examine = [&](std::uint32_t a, std::uint32_t b) {
           const double reach = radius[a] + radius[b] + skin_;
           if ((x[b] - x[a]).squaredNorm() < reach * reach) {
