@@ -60,7 +60,7 @@ class VerletList {
     reference_.assign(x.begin(), x.end());
     ++build_count_;
     if (n < 2) {
-      runs_.clear();
+      runs_.assign(1, {});
       publish();
       return;
     }
@@ -256,25 +256,30 @@ class VerletList {
                                                                     {0, 1, 1},
                                                                     {1, 1, 1}}};
 
-  /// The runs, each sorted by key, merged straight into pairs_ and keys_ (no merged copy: a fresh
-  /// buffer of 16 bytes a pair costs its page faults in every build); then the runs are freed, as
-  /// build scratch not held between builds.
+  /// The runs, each sorted by key, merged into pairs_ and keys_: all but the first merged into one
+  /// run, which is then merged with the first straight into the list (one run: copied). The runs are
+  /// then freed, as build scratch not held between builds.
   void publish() {
-    std::size_t total = 0;
-    for (const std::vector<Entry>& run : runs_) {
-      total += run.size();
-    }
-    pairs_.resize(total);
-    keys_.resize(total);
-    std::vector<std::size_t> head(runs_.size(), 0);
-    for (std::size_t p = 0; p < total; ++p) {
-      std::size_t from = runs_.size();
-      for (std::size_t t = 0; t < runs_.size(); ++t) {
-        if (head[t] < runs_[t].size() && (from == runs_.size() || runs_[t][head[t]].key < runs_[from][head[from]].key)) {
-          from = t;
-        }
+    const auto by_key = [](const Entry& l, const Entry& r) { return l.key < r.key; };
+    std::vector<Entry> rest;
+    for (std::size_t t = 1; t < runs_.size(); ++t) {
+      if (rest.empty()) {
+        rest.swap(runs_[t]);
+      } else {
+        std::vector<Entry> merged(rest.size() + runs_[t].size());
+        std::merge(rest.begin(), rest.end(), runs_[t].begin(), runs_[t].end(), merged.begin(), by_key);
+        rest.swap(merged);
       }
-      const Entry& e = runs_[from][head[from]++];
+      std::vector<Entry>().swap(runs_[t]);
+    }
+    const std::vector<Entry>& first = runs_[0];  // build() leaves at least one run
+    pairs_.resize(first.size() + rest.size());
+    keys_.resize(pairs_.size());
+    std::size_t a = 0;
+    std::size_t b = 0;
+    for (std::size_t p = 0; p < pairs_.size(); ++p) {
+      const bool from_first = b == rest.size() || (a < first.size() && first[a].key < rest[b].key);
+      const Entry& e = from_first ? first[a++] : rest[b++];
       pairs_[p] = {e.i, e.j};
       keys_[p] = e.key;
     }
