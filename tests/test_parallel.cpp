@@ -296,6 +296,38 @@ TEST_CASE("KeyOrderedSplit cuts a key-sorted list where the lower id changes and
   }
 }
 
+TEST_CASE("KeyOrderedSplit with weights cuts segments of about equal weight, still where the lower id changes") {
+  // The last quarter of the entries weighs 7 each, the rest 1: by count, the first of two segments
+  // would carry 0.5 / (0.75 + 1.75) = 20 % of the weight; by weight, half, up to one particle's entries.
+  const ToyList l = toy_list(400, 5);
+  const std::size_t size = l.keys.size();
+  const auto weight = [&](std::size_t p) { return p >= 3 * size / 4 ? 7.0 : 1.0; };
+  double total = 0.0;
+  for (std::size_t p = 0; p < size; ++p) {
+    total += weight(p);
+  }
+  for (const std::size_t team : {2U, 3U, 5U}) {
+    KeyOrderedSplit split;
+    split.build(size, team, [&](std::size_t p) { return l.keys[p]; }, weight);
+    REQUIRE(split.team() == team);
+    CHECK(split.begin(0) == 0);
+    CHECK(split.end(team - 1) == size);
+    for (std::size_t t = 0; t < team; ++t) {
+      double w = 0.0;
+      for (std::size_t p = split.begin(t); p < split.end(t); ++p) {
+        w += weight(p);
+        CHECK(split.owner(static_cast<ParticleId>(l.keys[p] >> 32U)) == t);
+      }
+      // Each cut moves on to the next lower id: at most one particle's entries (3, of weight 7) at
+      // either end of a segment.
+      CHECK(std::abs(w - total / static_cast<double>(team)) <= 2 * 3 * 7.0);
+      if (t > 0 && split.begin(t) < size) {
+        CHECK((l.keys[split.begin(t)] >> 32U) != (l.keys[split.begin(t) - 1] >> 32U));
+      }
+    }
+  }
+}
+
 TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit, for any number of threads and segments") {
   const ParticleId n = 2000;
   const ToyList l = toy_list(n, 5);

@@ -95,9 +95,16 @@ inline void set_thread_count(int threads) noexcept {
 /// segment, which is what ordered_sums relies on.
 class KeyOrderedSplit {
  public:
-  /// key(p) for p in [0, size): the entries' pair keys, ascending.
+  /// key(p) for p in [0, size): the entries' pair keys, ascending. Segments of about equal length.
   template <class Key>
   void build(std::size_t size, std::size_t team, Key&& key) {
+    build(size, team, key, [](std::size_t) { return 1.0; });
+  }
+  /// The same with segments of about equal total weight(p) >= 0, the expected cost of entry p (the
+  /// pair loop weighs the pairs that touch as several that do not). The split decides only which
+  /// thread computes what, never a result.
+  template <class Key, class Weight>
+  void build(std::size_t size, std::size_t team, Key&& key, Weight&& weight) {
     team = std::max<std::size_t>(team, 1);
     size_ = size;
     begin_.assign(team + 1, size);
@@ -105,8 +112,20 @@ class KeyOrderedSplit {
     begin_[0] = 0;
     first_id_[0] = 0;
     const auto lower = [&key](std::size_t p) { return static_cast<ParticleId>(key(p) >> 32U); };
+    double total = 0.0;
+    if (team > 1) {
+      for (std::size_t p = 0; p < size; ++p) {
+        total += weight(p);
+      }
+    }
+    double done = 0.0;
+    std::size_t p = 0;  // entries [0, p) weigh `done`
     for (std::size_t t = 1; t < team; ++t) {
-      std::size_t cut = std::max(begin_[t - 1], size * t / team);
+      const double share = total * static_cast<double>(t) / static_cast<double>(team);
+      while (p < size && done + weight(p) <= share) {
+        done += weight(p++);
+      }
+      std::size_t cut = std::max(begin_[t - 1], p);
       while (cut > 0 && cut < size && lower(cut) == lower(cut - 1)) {
         ++cut;
       }

@@ -1057,8 +1057,14 @@ class Simulation {
     const std::size_t entries = Bond::enabled ? active_pairs_.size() : pairs.size();
     const std::size_t team = entries > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
     if (!pair_split_.fits(entries, team) || pair_split_version_ != pair_version_) {
+      // Segments of about equal work: a pair that touches now (and so most likely in the steps until
+      // the list changes) costs about four that do not (kinematics, contact law, loads added).
       const auto keys = neighbors_.keys();
-      pair_split_.build(entries, team, [&](std::size_t q) { return keys[listed(q)]; });
+      pair_split_.build(entries, team, [&](std::size_t q) { return keys[listed(q)]; },
+                        [&](std::size_t q) {
+                          const auto [i, j] = pairs[listed(q)];
+                          return touching(i, j) ? 4.0 : 1.0;
+                        });
       pair_split_version_ = pair_version_;
     }
     pair_crossing_.resize(team);
