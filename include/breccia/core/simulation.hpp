@@ -1138,7 +1138,7 @@ class Simulation {
     auto torque = particles_.torque();
     auto rolling = particles_.rolling_resistance();
     // All walls in one parallel region. Thread t evaluates, wall after wall, the contacts of the particles
-    // whose storage index lies in its own range (the range the integrator's loop gives it too), so every
+    // whose storage index lies in its own range (about the one the integrator's loop gives it), so every
     // particle gets its wall loads in the order of the walls, as one serial pass adds them, and no thread
     // waits for another between walls. Then each wall's own sums are made by one thread in its list's
     // order (the walls shared among the threads), starting from zero as one serial pass does; one thread
