@@ -1153,9 +1153,10 @@ class Simulation {
       return;
     }
     const std::size_t team = total > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
-    if (team > 1 && (wall_owned_team_ != team || wall_owned_version_ != wall_list_version_ ||
-                     wall_owned_count_ != particles_.size())) {
-      // wall_owned_[wi * team + t]: positions in wall wi's list of the particles range t holds.
+    if (team > 1 && (wall_owned_team_ != team || wall_owned_version_ != wall_list_version_)) {
+      // wall_owned_[wi * team + t]: positions in wall wi's list of the particles range t holds. The range
+      // is a function of the storage index alone, so a particle stays with one thread on every wall; the
+      // lists are remade with the walls' contact lists, which any change of the particles remakes.
       const std::size_t n = particles_.size();
       wall_owned_.assign(walls_.size() * team, {});
       for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
@@ -1167,7 +1168,6 @@ class Simulation {
       }
       wall_owned_team_ = team;
       wall_owned_version_ = wall_list_version_;
-      wall_owned_count_ = n;
     }
     if (team > 1) {
       wall_out_.resize(total);
@@ -1205,32 +1205,35 @@ class Simulation {
         first = {wi, q};
       }
     };
-    const auto sum_wall = [&](std::size_t wi) {
-      Vec3 sum = Vec3::Zero();
+    // A wall's sums over its touching contacts, in the order they are added.
+    struct WallSum {
+      Vec3 force = Vec3::Zero();
       double stiffness = 0.0;
       std::size_t count = 0;
+      void add(const Vec3& f, double k) {
+        force += f;
+        stiffness += k;
+        ++count;
+      }
+    };
+    const auto sum_wall = [&](std::size_t wi) {
+      WallSum sum;
       for (std::size_t slot = wall_offset_[wi]; slot < wall_offset_[wi + 1]; ++slot) {
         if (wall_flag_[slot] == 1) {
-          sum += wall_out_[slot].force;
-          stiffness += wall_out_[slot].normal_stiffness;
-          ++count;
+          sum.add(wall_out_[slot].force, wall_out_[slot].normal_stiffness);
         }
       }
-      walls_[wi].add_contacts(sum, stiffness, count);
+      walls_[wi].add_contacts(sum.force, sum.stiffness, sum.count);
     };
     if (team == 1) {
       // One thread: the sums are made as the contacts are evaluated, in the list's order.
       for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
         const PlaneWall& wall = walls_[wi];
         std::vector<WallContact>& contacts = wall_contacts_[wi];
-        Vec3 sum = Vec3::Zero();
-        double stiffness = 0.0;
-        std::size_t count = 0;
+        WallSum sum;
         const auto record = [&](bool touching, const ContactForces& f) {
           if (touching) {
-            sum += f.force;
-            stiffness += f.normal_stiffness;
-            ++count;
+            sum.add(f.force, f.normal_stiffness);
           }
         };
         for (std::size_t q = 0; q < contacts.size(); ++q) {
@@ -1238,7 +1241,7 @@ class Simulation {
             note_overlap(wall_overlap_[0], wi, q);
           }
         }
-        walls_[wi].add_contacts(sum, stiffness, count);
+        walls_[wi].add_contacts(sum.force, sum.stiffness, sum.count);
       }
     } else {
       const std::size_t wall_count = walls_.size();
@@ -1671,8 +1674,7 @@ class Simulation {
   std::vector<WallLoad> wall_out_;       // wall_forces on threads: every wall's contacts, wall after wall
   std::vector<std::size_t> wall_offset_;  // where wall wi's contacts begin in wall_out_ and wall_flag_
   std::vector<std::vector<std::uint32_t>> wall_owned_;  // [wall * team + thread]: positions it evaluates
-  std::size_t wall_owned_team_ = 0;                       // the team and particle count wall_owned_
-  std::size_t wall_owned_count_ = 0;                      // was made for
+  std::size_t wall_owned_team_ = 0;                       // the team wall_owned_ was made for
   std::uint64_t wall_list_version_ = 0;                   // counts changes of the walls' contact lists
   std::uint64_t wall_owned_version_ = ~std::uint64_t{0};  // the wall_list_version_ wall_owned_ was made for
   struct WallOverlap {
