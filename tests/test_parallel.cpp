@@ -9,6 +9,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -28,6 +29,7 @@ struct Final {
   std::vector<BondBreak> breaks;
   std::size_t contacts = 0;
   std::size_t crossing = 0;  // bonds whose two particles two threads own (KeyOrderedSplit for two)
+  std::uint64_t balance_changes = 0;  // the pair and bond loops split anew after measured times
 };
 
 template <class T>
@@ -64,9 +66,10 @@ void check_same(const Final& one, const Final& two) {
   CHECK(one.wall_contacts == two.wall_contacts);
 }
 
-Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
+Final pull(const std::vector<specimen::Sphere>& spheres, int threads, const LoadBalance& balance = {}) {
   set_thread_count(threads);
   lab::RockSimulation sim = lab::make_rock_simulation(spheres, lab::study_table2());
+  sim.set_load_balance(balance);
   for (std::size_t a = 0; a < sim.particles().size(); ++a) {
     const double x = sim.particles().position()[a].x();
     if (x < 0.004 || x > 0.026) {
@@ -80,6 +83,7 @@ Final pull(const std::vector<specimen::Sphere>& spheres, int threads) {
   KeyOrderedSplit split;
   split.build(sim.bonds().size(), 2, [&](std::size_t q) { return pair_key(sim.bonds()[q].id_i, sim.bonds()[q].id_j); });
   out.crossing = split.crossing_count();
+  out.balance_changes = sim.load_balance_changes();
   return out;
 }
 
@@ -95,12 +99,13 @@ struct Settled {
   std::uint64_t builds = 0;
 };
 
-Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int threads) {
+Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int threads, const LoadBalance& balance = {}) {
   set_thread_count(threads);
   MaterialTable table;
   table.add({.name = "rock", .youngs_modulus = 40e9, .poisson_ratio = 0.28, .density = 2650, .restitution = 0.5,
              .sliding_friction = 0.5, .rolling_friction = 0.5});
   Simulation<> sim(table);
+  sim.set_load_balance(balance);
   sim.reserve_particles(spheres.size());
   for (const auto& s : spheres) {
     sim.add_particle({.position = s.centre, .radius = 1.005 * s.radius});
@@ -127,6 +132,7 @@ Settled settle(const std::vector<testing::Sphere>& spheres, const Vec3& hi, int 
   split.build(keys.size(), 3, [&](std::size_t p) { return keys[p]; });
   out.crossing = split.crossing_count();
   out.builds = sim.neighbor_build_count();
+  out.state.balance_changes = sim.load_balance_changes();
   return out;
 }
 
@@ -188,6 +194,58 @@ TEST_CASE("an unbonded box settling onto its walls ends in the same state to the
   // Every wall took part; the two that the box rests on and presses against carry loads.
   CHECK(one.state.wall_force.size() == 6);
   CHECK(one.state.wall_force[4].z() < 0.0);  // the floor is pushed down
+}
+
+TEST_CASE("the pair and bond loops split anew after every step's measured thread times give the same results to the last bit") {
+  // window 1, gain 0: the shares follow every step's timings (which differ from step to step), so the
+  // lists are cut at other places again and again; the results must not notice.
+  const LoadBalance eager{.adaptive = true, .window = 1, .gain = 0.0};
+  const std::size_t threshold = parallel_threshold();
+  set_parallel_threshold(0);
+  const int before = thread_count();
+  const Vec3 hi(0.07, 0.07, 0.012);
+  const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
+  const Settled one = settle(spheres, hi, 1);
+  const Settled two = settle(spheres, hi, 2, eager);
+  const Settled three = settle(spheres, hi, 3, eager);
+  specimen::PackingParameters pp;
+  pp.porosity = 0.45;
+  pp.seed = 9;
+  const specimen::Packing packing = specimen::pack(specimen::Box(Vec3::Zero(), Vec3(0.03, 0.03, 0.01)), pp);
+  const Final pulled_one = pull(packing.spheres, 1);
+  const Final pulled_two = pull(packing.spheres, 2, eager);
+  set_thread_count(before);
+  set_parallel_threshold(threshold);
+  MESSAGE("splits anew: granular " << two.state.balance_changes << " on two threads, " << three.state.balance_changes
+                                   << " on three; bonded " << pulled_two.balance_changes << " on two");
+  CHECK(one.state.balance_changes == 0);  // one thread: nothing to share
+  if (has_openmp()) {
+    CHECK(two.state.balance_changes > 100);  // of 400 steps
+    CHECK(three.state.balance_changes > 100);
+    CHECK(pulled_two.balance_changes > 500);  // of 1,000 steps, pairs and bonds
+  }
+  check_same(one.state, two.state);
+  check_same(one.state, three.state);
+  CHECK(one.keys == two.keys);
+  CHECK(one.keys == three.keys);
+  check_same(pulled_one, pulled_two);
+  REQUIRE(pulled_one.breaks.size() == pulled_two.breaks.size());
+  for (std::size_t k = 0; k < pulled_one.breaks.size(); ++k) {
+    CHECK(pulled_one.breaks[k].step == pulled_two.breaks[k].step);
+    CHECK(pulled_one.breaks[k].id_i == pulled_two.breaks[k].id_i);
+    CHECK(pulled_one.breaks[k].id_j == pulled_two.breaks[k].id_j);
+  }
+}
+
+TEST_CASE("a simulation's load balance rejects a window of 0 and a gain below 0 or of 1 and more") {
+  MaterialTable table;
+  table.add({.name = "rock", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2600});
+  Simulation<> sim(table);
+  CHECK_THROWS_WITH_AS(sim.set_load_balance({.window = 0}), doctest::Contains("load balance window = 0"), InputError);
+  CHECK_THROWS_WITH_AS(sim.set_load_balance({.gain = 1.0}), doctest::Contains("load balance gain = 1"), InputError);
+  CHECK_THROWS_WITH_AS(sim.set_load_balance({.gain = -0.1}), doctest::Contains("[0, 1)"), InputError);
+  sim.set_load_balance({.adaptive = false});
+  CHECK_FALSE(sim.load_balance().adaptive);
 }
 
 TEST_CASE("the neighbour list of a thin slab is the brute-force one on 1, 2, 3 and 5 threads") {
@@ -343,7 +401,8 @@ TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit
       set_thread_count(threads);
       KeyOrderedSplit split;
       split.build(l.keys.size(), team, [&](std::size_t p) { return l.keys[p]; });
-      std::vector<std::vector<double>> crossing(team);
+      std::vector<std::vector<double>> crossing;
+      size_crossing(split, crossing);
       std::vector<double> sum(n, 0.0);
       std::vector<int> evaluated(l.keys.size(), 0);
       const auto evaluate = [&](std::size_t, const std::size_t* positions, std::size_t count, double* out) {
@@ -368,4 +427,113 @@ TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit
     }
   }
   set_thread_count(before);
+}
+
+TEST_CASE("KeyOrderedSplit with shares gives each segment its share of the weight, and walk_weight its part") {
+  const ToyList l = toy_list(600, 8);
+  const std::size_t size = l.keys.size();
+  const auto weight = [&](std::size_t p) { return p % 3 == 0 ? 4.0 : 1.0; };
+  double total = 0.0;
+  for (std::size_t p = 0; p < size; ++p) {
+    total += weight(p);
+  }
+  const std::vector<double> shares{0.5, 0.2, 0.3};
+  KeyOrderedSplit split;
+  split.build(size, 3, [&](std::size_t p) { return l.keys[p]; }, weight, shares);
+  REQUIRE(split.team() == 3);
+  for (std::size_t t = 0; t < 3; ++t) {
+    double w = 0.0, crossing = 0.0;
+    for (std::size_t p = split.begin(t); p < split.end(t); ++p) {
+      w += weight(p);
+      CHECK(split.owner(static_cast<ParticleId>(l.keys[p] >> 32U)) == t);
+    }
+    for (const std::size_t p : split.crossing(t)) {
+      crossing += weight(p);
+    }
+    // A cut moves on to the next lower id: at most one particle's entries (3 of weight <= 4) at each end.
+    CHECK(std::abs(w - shares[t] * total) <= 2 * 3 * 4.0);
+    CHECK(split.walk_weight(t) == doctest::Approx(w - crossing));
+  }
+  CHECK(split.crossing_count() > 0);
+}
+
+TEST_CASE("ordered_sums with uneven shares still adds each particle's terms in key order, to the last bit") {
+  const ParticleId n = 2000;
+  const ToyList l = toy_list(n, 6);
+  std::vector<double> serial(n, 0.0);
+  for (std::size_t p = 0; p < l.keys.size(); ++p) {
+    serial[l.keys[p] >> 32U] -= l.term[p];
+    serial[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+  }
+  const int before = thread_count();
+  for (const int threads : {1, 2, 3}) {
+    for (const std::vector<double>& shares : {std::vector<double>{0.9, 0.1}, std::vector<double>{0.1, 0.6, 0.3},
+                                              std::vector<double>{0.05, 0.05, 0.8, 0.1}}) {
+      set_thread_count(threads);
+      KeyOrderedSplit split;
+      split.build(l.keys.size(), shares.size(), [&](std::size_t p) { return l.keys[p]; }, [](std::size_t) { return 1.0; },
+                  shares);
+      std::vector<std::vector<double>> crossing;
+      size_crossing(split, crossing);
+      std::vector<double> sum(n, 0.0);
+      std::vector<int> evaluated(l.keys.size(), 0);
+      std::vector<double> walk(shares.size(), -1.0);
+      std::atomic<int> bad_slots{0};  // doctest's checks are not for threads
+      const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, double* out) {
+        bad_slots += slot < shares.size() ? 0 : 1;
+        for (std::size_t k = 0; k < count; ++k) {
+          out[k] = l.term[positions[k]];
+          ++evaluated[positions[k]];
+        }
+      };
+      const auto add_lower = [&](std::size_t p, double term) { sum[l.keys[p] >> 32U] -= term; };
+      const auto add_higher = [&](std::size_t p, double term) { sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * term; };
+      BRECCIA_OMP(parallel)
+      ordered_sums(split, crossing, evaluate, add_lower, add_higher, std::span<double>(walk));
+      CHECK(std::all_of(evaluated.begin(), evaluated.end(), [](int e) { return e == 1; }));
+      CHECK(std::memcmp(sum.data(), serial.data(), n * sizeof(double)) == 0);
+      CHECK(std::all_of(walk.begin(), walk.end(), [](double t) { return t >= 0.0; }));  // every walk timed
+      CHECK(bad_slots == 0);
+    }
+  }
+  set_thread_count(before);
+}
+
+TEST_CASE("WorkShares moves the shares to the measured speeds when that saves at least the gain") {
+  WorkShares shares(4, 0.05);
+  shares.reset(2);
+  REQUIRE(shares.shares().size() == 2);
+  CHECK(shares.shares()[0] == 0.5);
+  // Thread 0 takes twice as long as thread 1 for the same work: speeds 1 : 2, so shares 1/3 and 2/3,
+  // decided after the fourth pass (the window), not before.
+  const std::vector<double> work{50.0, 50.0};
+  const std::vector<double> slow_fast{2.0, 1.0};
+  for (int pass = 0; pass < 3; ++pass) {
+    CHECK_FALSE(shares.record(work, slow_fast));
+  }
+  CHECK(shares.record(work, slow_fast));
+  CHECK(shares.shares()[0] == doctest::Approx(1.0 / 3));
+  CHECK(shares.shares()[1] == doctest::Approx(2.0 / 3));
+  CHECK(shares.changes() == 1);
+  // Balanced now (work 1/3 and 2/3 in equal times), and a 4 % imbalance would save under 3 %: no change.
+  const std::vector<double> balanced_work{100.0 / 3, 200.0 / 3};
+  for (int pass = 0; pass < 4; ++pass) {
+    CHECK_FALSE(shares.record(balanced_work, std::vector<double>{1.0, 1.0}));
+  }
+  for (int pass = 0; pass < 4; ++pass) {
+    CHECK_FALSE(shares.record(balanced_work, std::vector<double>{1.04, 1.0}));
+  }
+  CHECK(shares.changes() == 1);
+  // A thread that all but stalled keeps a quarter of an equal share.
+  for (int pass = 0; pass < 4; ++pass) {
+    shares.record(balanced_work, std::vector<double>{1000.0, 1.0});
+  }
+  const double fast = (200.0 / 3) / ((100.0 / 3) / 1000 + 200.0 / 3);  // the fast thread's speed share
+  CHECK(shares.shares()[0] == doctest::Approx(0.125 / (0.125 + fast)));
+  CHECK(shares.changes() == 2);
+  // Nothing measured (no work or no time on a thread): no decision.
+  WorkShares idle(1, 0.0);
+  idle.reset(2);
+  CHECK_FALSE(idle.record(std::vector<double>{0.0, 10.0}, std::vector<double>{0.0, 1.0}));
+  CHECK(idle.shares()[0] == 0.5);
 }

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -88,7 +89,8 @@ inline void set_thread_count(int threads) noexcept {
 }
 
 /// A list of pair entries (bonds or contact pairs) sorted by pair key, cut into `team` consecutive
-/// segments of about equal length, each cut where the lower id changes. Segment t owns the particles
+/// segments of about equal length (or weight, or given shares of the weight), each cut where the lower
+/// id changes. Segment t owns the particles
 /// with ids in [first_id(t), first_id(t + 1)): every entry of segment t has its lower-id particle
 /// there, and its higher-id particle there or in a later segment (then the entry is "crossing").
 /// In key order, a particle's terms from earlier segments (all crossing) come before those of its own
@@ -105,25 +107,44 @@ class KeyOrderedSplit {
   /// thread computes what, never a result.
   template <class Key, class Weight>
   void build(std::size_t size, std::size_t team, Key&& key, Weight&& weight) {
+    build(size, team, key, weight, {});
+  }
+  /// The same with segment t carrying about the fraction shares[t] / sum(shares) of the total weight
+  /// (shares: `team` positive numbers, from WorkShares; empty: equal shares).
+  template <class Key, class Weight>
+  void build(std::size_t size, std::size_t team, Key&& key, Weight&& weight, std::span<const double> shares) {
     team = std::max<std::size_t>(team, 1);
     size_ = size;
     begin_.assign(team + 1, size);
     first_id_.assign(team + 1, no_id);
+    walk_weight_.assign(team, 0.0);
     begin_[0] = 0;
     first_id_[0] = 0;
     const auto lower = [&key](std::size_t p) { return static_cast<ParticleId>(key(p) >> 32U); };
+    const bool even = shares.size() != team;
     double total = 0.0;
+    double share_sum = 0.0;
     if (team > 1) {
       for (std::size_t p = 0; p < size; ++p) {
         total += weight(p);
       }
+      for (std::size_t t = 0; t < team; ++t) {
+        share_sum += even ? 1.0 : shares[t];
+      }
     }
     double done = 0.0;
+    double target = 0.0;
     std::size_t p = 0;  // entries [0, p) weigh `done`
     for (std::size_t t = 1; t < team; ++t) {
-      const double share = total * static_cast<double>(t) / static_cast<double>(team);
-      while (p < size && done + weight(p) <= share) {
-        done += weight(p++);
+      target += even ? 1.0 : shares[t - 1];
+      const double share = total * target / share_sum;
+      while (p < size) {
+        const double w = weight(p);
+        if (done + w > share) {
+          break;
+        }
+        done += w;
+        ++p;
       }
       std::size_t cut = std::max(begin_[t - 1], p);
       while (cut > 0 && cut < size && lower(cut) == lower(cut - 1)) {
@@ -134,12 +155,14 @@ class KeyOrderedSplit {
     }
     crossing_.assign(team, {});
     incoming_.assign(team, {});
-    for (std::size_t t = 0; t + 1 < team; ++t) {
+    for (std::size_t t = 0; t < team; ++t) {
       for (std::size_t p = begin_[t]; p < begin_[t + 1]; ++p) {
         const auto higher = static_cast<ParticleId>(key(p) & 0xFFFFFFFFU);
-        if (higher >= first_id_[t + 1]) {
+        if (t + 1 < team && higher >= first_id_[t + 1]) {
           incoming_[owner(higher)].push_back({t, crossing_[t].size()});
           crossing_[t].push_back(p);
+        } else if (team > 1) {
+          walk_weight_[t] += weight(p);
         }
       }
     }
@@ -167,6 +190,9 @@ class KeyOrderedSplit {
   [[nodiscard]] std::span<const std::pair<std::size_t, std::size_t>> incoming(std::size_t t) const noexcept {
     return incoming_[t];
   }
+  /// The weight of segment t's entries that are not crossing (those ordered_sums computes in its walk);
+  /// 0 on one segment.
+  [[nodiscard]] double walk_weight(std::size_t t) const noexcept { return walk_weight_[t]; }
   [[nodiscard]] std::size_t crossing_count() const noexcept {
     std::size_t n = 0;
     for (const auto& c : crossing_) {
@@ -180,6 +206,7 @@ class KeyOrderedSplit {
   std::size_t size_ = 0;
   std::vector<std::size_t> begin_;     // team + 1 positions
   std::vector<ParticleId> first_id_;   // team + 1 ids (the last: none)
+  std::vector<double> walk_weight_;    // team weights
   std::vector<std::vector<std::size_t>> crossing_;
   std::vector<std::vector<std::pair<std::size_t, std::size_t>>> incoming_;
 };
@@ -187,34 +214,68 @@ class KeyOrderedSplit {
 /// Entries per block of ordered_sums' walk: their results wait in a buffer small enough for L1.
 inline constexpr std::size_t ordered_block = 64;
 
+/// Seconds on a monotonic clock (OpenMP's wall clock when there is one): for measuring how long each
+/// thread took over its part of a loop.
+[[nodiscard]] inline double wall_seconds() noexcept {
+#ifdef _OPENMP
+  return omp_get_wtime();
+#else
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+#endif
+}
+
+/// Room for the results of every segment's crossing entries (see ordered_sums).
+template <class Result>
+void size_crossing(const KeyOrderedSplit& split, std::vector<std::vector<Result>>& crossing) {
+  crossing.resize(split.team());
+  for (std::size_t s = 0; s < split.team(); ++s) {
+    crossing[s].resize(split.crossing(s).size());
+  }
+}
+
 /// The loads of a key-sorted list summed onto its particles, each particle receiving its terms in key
 /// order for any number of threads. Call it inside a parallel region (or outside one: one thread);
 /// split.team() segments are shared among the region's threads.
-///  - evaluate(segment, positions, count, results): computes the entries at `positions` (ascending,
-///    all in `segment`) into results[0, count);
+///  - evaluate(slot, positions, count, results): computes the entries at `positions` (ascending) into
+///    results[0, count); `slot` (below split.team()) is one no other thread passes at the same time,
+///    for tallies kept per thread (their sums must not depend on which thread computed what);
 ///  - add_lower(p, result), add_higher(p, result): add entry p's loads to its lower-id or higher-id
 ///    particle (a result without loads adds nothing);
-///  - crossing[segment]: room for the results of split.crossing(segment).
-/// First every segment's crossing entries are computed; after a barrier each segment adds to its
-/// particles the crossing terms of earlier segments (they come first in key order) and then walks its
-/// own entries in key order, in blocks: computed, then added.
+///  - crossing[segment]: room for the results of split.crossing(segment), made by size_crossing before
+///    the parallel region;
+///  - walk_time: empty, or split.team() numbers that receive the seconds each segment's walk took
+///    (WorkShares balances the segments with them).
+/// First all segments' crossing entries are computed, shared evenly among the threads; after a barrier
+/// each segment adds to its particles the crossing terms of earlier segments (they come first in key
+/// order) and then walks its own entries in key order, in blocks: computed, then added.
 template <class Result, class Evaluate, class AddLower, class AddHigher>
 void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>& crossing, Evaluate&& evaluate,
-                  AddLower&& add_lower, AddHigher&& add_higher) {
+                  AddLower&& add_lower, AddHigher&& add_higher, std::span<double> walk_time = {}) {
   const std::size_t stride = team_size();
   const std::size_t first = team_member();
   const std::size_t segments = split.team();
-  for (std::size_t s = first; s < segments; s += stride) {
-    const auto cross = split.crossing(s);
-    crossing[s].resize(cross.size());
-    if (!cross.empty()) {
-      evaluate(s, cross.data(), cross.size(), crossing[s].data());
+  // The crossing entries of all segments, one after another, cut into equal parts, one per thread.
+  const std::size_t workers = std::min(stride, segments);
+  if (first < workers) {
+    const std::size_t total = split.crossing_count();
+    const std::size_t from = total * first / workers;
+    const std::size_t to = total * (first + 1) / workers;
+    std::size_t offset = 0;  // of segment s's crossing entries in the sequence
+    for (std::size_t s = 0; s < segments && offset < to; ++s) {
+      const auto cross = split.crossing(s);
+      const std::size_t lo = std::max(from, offset);
+      const std::size_t hi = std::min(to, offset + cross.size());
+      if (lo < hi) {
+        evaluate(first, cross.data() + (lo - offset), hi - lo, crossing[s].data() + (lo - offset));
+      }
+      offset += cross.size();
     }
   }
   BRECCIA_OMP(barrier)
   std::array<std::size_t, ordered_block> positions;
   std::array<Result, ordered_block> results;
   for (std::size_t s = first; s < segments; s += stride) {
+    const double start = walk_time.empty() ? 0.0 : wall_seconds();
     for (const auto& [from, k] : split.incoming(s)) {
       add_higher(split.crossing(from)[k], crossing[from][k]);
     }
@@ -246,8 +307,125 @@ void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>
         }
       }
     }
+    if (!walk_time.empty()) {
+      walk_time[s] = wall_seconds() - start;
+    }
   }
 }
+
+/// How a loop's work is shared among its threads, moved towards the share each thread gets through in
+/// the same time. The cores of one machine need not run equally fast (a virtual machine's cores, say,
+/// change speed for seconds at a time), and a split by expected cost then leaves the faster thread
+/// waiting for the slower. After every `window` passes, each thread's speed is its segment's work over
+/// the time it took; when shares proportional to these speeds would finish the pass at least `gain`
+/// (a fraction) sooner than the present ones, they are taken, and the caller splits its list anew.
+/// The shares decide only which thread computes what: ordered_sums' results do not depend on them.
+class WorkShares {
+ public:
+  static constexpr std::size_t default_window = 16;
+  static constexpr double default_gain = 0.03;
+
+  /// `window` >= 1 passes between decisions; `gain` in [0, 1).
+  explicit WorkShares(std::size_t window = default_window, double gain = default_gain)
+      : window_(std::max<std::size_t>(window, 1)), gain_(gain) {}
+
+  /// Equal shares for `team` threads, and nothing measured.
+  void reset(std::size_t team) {
+    shares_.assign(std::max<std::size_t>(team, 1), 1.0 / static_cast<double>(std::max<std::size_t>(team, 1)));
+    work_.assign(shares_.size(), 0.0);
+    time_.assign(shares_.size(), 0.0);
+    passes_ = 0;
+  }
+  [[nodiscard]] std::size_t team() const noexcept { return shares_.size(); }
+  /// Fractions of the work, one per thread, summing to 1.
+  [[nodiscard]] std::span<const double> shares() const noexcept { return shares_; }
+  /// How many times the shares changed.
+  [[nodiscard]] std::uint64_t changes() const noexcept { return changes_; }
+
+  /// One pass: work[t] (as weighed by the split) took seconds[t]. Returns true when the shares changed.
+  bool record(std::span<const double> work, std::span<const double> seconds) {
+    if (work.size() != shares_.size() || seconds.size() != shares_.size() || shares_.size() < 2) {
+      return false;
+    }
+    for (std::size_t t = 0; t < shares_.size(); ++t) {
+      work_[t] += work[t];
+      time_[t] += seconds[t];
+    }
+    return decide();
+  }
+  /// The same for one ordered_sums pass over `split`: segment t's walk, split.walk_weight(t), took
+  /// seconds[t] (ordered_sums' walk_time).
+  bool record(const KeyOrderedSplit& split, std::span<const double> seconds) {
+    if (split.team() != shares_.size() || seconds.size() != shares_.size() || shares_.size() < 2) {
+      return false;
+    }
+    for (std::size_t t = 0; t < shares_.size(); ++t) {
+      work_[t] += split.walk_weight(t);
+      time_[t] += seconds[t];
+    }
+    return decide();
+  }
+
+ private:
+  bool decide() {
+    if (++passes_ < window_) {
+      return false;
+    }
+    passes_ = 0;
+    double longest = 0.0;
+    double speed_sum = 0.0;
+    double work_sum = 0.0;
+    bool measured = true;
+    for (std::size_t t = 0; t < shares_.size(); ++t) {
+      measured = measured && work_[t] > 0.0 && time_[t] > 0.0;
+      longest = std::max(longest, time_[t]);
+      work_sum += work_[t];
+    }
+    std::vector<double> speed(shares_.size(), 0.0);
+    if (measured) {
+      for (std::size_t t = 0; t < shares_.size(); ++t) {
+        speed[t] = work_[t] / time_[t];
+        speed_sum += speed[t];
+      }
+    }
+    std::fill(work_.begin(), work_.end(), 0.0);
+    std::fill(time_.begin(), time_.end(), 0.0);
+    // The same work shared in proportion to the speeds takes work_sum / speed_sum.
+    if (!measured || !(work_sum / speed_sum < (1.0 - gain_) * longest)) {
+      return false;
+    }
+    // No share below a quarter of an equal one: a thread stalled for a moment keeps some work.
+    const double floor = 0.25 / static_cast<double>(shares_.size());
+    double sum = 0.0;
+    for (std::size_t t = 0; t < shares_.size(); ++t) {
+      shares_[t] = std::max(speed[t] / speed_sum, floor);
+      sum += shares_[t];
+    }
+    for (double& share : shares_) {
+      share /= sum;
+    }
+    ++changes_;
+    return true;
+  }
+
+  std::size_t window_;
+  double gain_;
+  std::vector<double> shares_{1.0};
+  std::vector<double> work_{0.0};
+  std::vector<double> time_{0.0};
+  std::size_t passes_ = 0;
+  std::uint64_t changes_ = 0;
+};
+
+/// How a simulation shares its pair and bond loops among its threads (Simulation::set_load_balance).
+/// The shares decide only which thread computes what; results are the same to the last bit either way.
+struct LoadBalance {
+  /// Move the shares towards the threads' measured speeds (WorkShares); false: shares by expected cost
+  /// alone (a touching pair weighs four that do not, a bond one).
+  bool adaptive = true;
+  std::size_t window = WorkShares::default_window;  ///< passes between decisions, >= 1
+  double gain = WorkShares::default_gain;           ///< least predicted saving, a fraction of a pass, [0, 1)
+};
 
 }  // namespace breccia
 

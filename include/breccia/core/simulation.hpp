@@ -190,6 +190,25 @@ class Simulation {
     structure_dirty_ = true;
   }
 
+  /// How the pair and bond loops share their work among the threads (see LoadBalance, core/parallel.hpp):
+  /// by default adaptively, towards each thread's measured speed. Results do not depend on it.
+  void set_load_balance(const LoadBalance& balance) {
+    if (balance.window < 1) {
+      throw InputError("breccia: load balance window = 0 is outside the allowed range [1, inf) (passes)");
+    }
+    require_in_range("load balance gain", balance.gain, 0.0, 1.0, true, false);
+    balance_ = balance;
+    pair_shares_ = WorkShares(balance.window, balance.gain);
+    bond_shares_ = WorkShares(balance.window, balance.gain);
+    pair_split_version_ = ~std::uint64_t{0};  // both loops split anew, in equal shares
+    bond_split_.clear();
+  }
+  [[nodiscard]] const LoadBalance& load_balance() const noexcept { return balance_; }
+  /// How many times the pair and bond loops were split anew after their threads' measured speeds.
+  [[nodiscard]] std::uint64_t load_balance_changes() const noexcept {
+    return pair_shares_.changes() + bond_shares_.changes();
+  }
+
   /// Bonds every pair whose gap is below search_gap and that the bond law accepts; returns the number
   /// of new bonds. Pairs already bonded are skipped.
   std::size_t create_bonds(double search_gap)
@@ -1056,21 +1075,34 @@ class Simulation {
     };
     const std::size_t entries = Bond::enabled ? active_pairs_.size() : pairs.size();
     const std::size_t team = entries > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    const auto keys = neighbors_.keys();
+    const auto split_pairs = [&] {
+      pair_split_.build(entries, team, [&](std::size_t q) { return keys[listed(q)]; },
+                        [&](std::size_t q) { return static_cast<double>(pair_weight_[q]); }, pair_shares_.shares());
+    };
     if (!pair_split_.fits(entries, team) || pair_split_version_ != pair_version_) {
       // Segments of about equal work: a pair that touches now (and so most likely in the steps until
-      // the list changes) costs about four that do not (kinematics, contact law, loads added).
-      const auto keys = neighbors_.keys();
-      pair_split_.build(entries, team, [&](std::size_t q) { return keys[listed(q)]; },
-                        [&](std::size_t q) {
-                          const auto [i, j] = pairs[listed(q)];
-                          return touching(i, j) ? 4.0 : 1.0;
-                        });
+      // the list changes) costs about four that do not (kinematics, contact law, loads added); each
+      // thread's share of it follows its measured speed (WorkShares), kept from list to list.
+      if (pair_shares_.team() != team) {
+        pair_shares_.reset(team);
+      }
+      pair_weight_.resize(team > 1 ? entries : 0);
+      for (std::size_t q = 0; q < pair_weight_.size(); ++q) {
+        const auto [i, j] = pairs[listed(q)];
+        pair_weight_[q] = touching(i, j) ? 4 : 1;
+      }
+      split_pairs();
       pair_split_version_ = pair_version_;
     }
-    pair_crossing_.resize(team);
+    size_crossing(pair_split_, pair_crossing_);
     pair_tally_.assign(team, PairTally{});
-    const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, PairLoads* out) {
-      PairTally tally = pair_tally_[segment];  // a local copy: the segments' tallies share cache lines
+    pair_walk_time_.assign(team, 0.0);
+    const bool measure = team > 1 && balance_.adaptive;
+    std::size_t ran_with = 1;
+    // `slot`: ordered_sums' slot, one per thread at a time (the tallies' sums do not depend on it).
+    const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, PairLoads* out) {
+      PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
       for (std::size_t k = 0; k < count; ++k) {
         const std::size_t p = listed(positions[k]);
         out[k].touching = false;
@@ -1095,7 +1127,7 @@ class Simulation {
         out[k].touching = true;
         ++tally.touching;
       }
-      pair_tally_[segment] = tally;
+      pair_tally_[slot] = tally;
     };
     const auto add_lower = [&](std::size_t q, const PairLoads& l) {
       if (l.touching) {
@@ -1114,7 +1146,16 @@ class Simulation {
       }
     };
     BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
-    ordered_sums(pair_split_, pair_crossing_, evaluate, add_lower, add_higher);
+    {
+      if (team_member() == 0) {
+        ran_with = team_size();
+      }
+      ordered_sums(pair_split_, pair_crossing_, evaluate, add_lower, add_higher,
+                   measure ? std::span<double>(pair_walk_time_) : std::span<double>());
+    }
+    if (measure && ran_with == team && pair_shares_.record(pair_split_, pair_walk_time_)) {
+      split_pairs();
+    }
     PairTally all;
     for (const PairTally& t : pair_tally_) {
       all.touching += t.touching;
@@ -1299,16 +1340,28 @@ class Simulation {
     // (ordered_sums); the few whose other particle another thread owns are computed first. Breaks are
     // recorded afterwards by one thread in key order (they are rare, and they change the contact list).
     const std::size_t team = bonds_.size() > parallel_threshold() ? static_cast<std::size_t>(thread_count()) : 1;
+    const auto split_bonds = [&] {
+      bond_split_.build(
+          bonds_.size(), team, [this](std::size_t q) { return pair_key(bonds_[q].id_i, bonds_[q].id_j); },
+          [](std::size_t) { return 1.0; }, bond_shares_.shares());
+    };
     if (!bond_split_.fits(bonds_.size(), team)) {
-      bond_split_.build(bonds_.size(), team, [this](std::size_t q) { return pair_key(bonds_[q].id_i, bonds_[q].id_j); });
+      if (bond_shares_.team() != team) {
+        bond_shares_.reset(team);
+      }
+      split_bonds();
     }
-    bond_crossing_.resize(team);
+    size_crossing(bond_split_, bond_crossing_);
     bond_broken_.resize(team);
+    bond_walk_time_.assign(team, 0.0);
+    const bool measure = team > 1 && balance_.adaptive;
+    std::size_t ran_with = 1;
     using State = typename Bond::state_type;
     constexpr std::size_t lanes = bond_batch();
     // The bonds at `positions` in batches of `lanes` intact bonds (the law's evaluate_batch, when it has
     // one; a short batch repeats its first bond in the other lanes).
-    const auto evaluate = [&](std::size_t segment, const std::size_t* positions, std::size_t count, BondForces* out) {
+    // `worker`: ordered_sums' slot, one per thread at a time (the breaks are sorted afterwards).
+    const auto evaluate = [&](std::size_t worker, const std::size_t* positions, std::size_t count, BondForces* out) {
       std::array<BondKinematics, lanes> kin;
       std::array<State*, lanes> state{};
       std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
@@ -1330,7 +1383,7 @@ class Simulation {
           out[slot[l]] = result[l];
           if constexpr (Advance) {
             if (result[l].broken) {
-              bond_broken_[segment].push_back({positions[slot[l]], result[l].failure_mode});
+              bond_broken_[worker].push_back({positions[slot[l]], result[l].failure_mode});
             }
           }
         }
@@ -1385,7 +1438,16 @@ class Simulation {
       }
     };
     BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
-    ordered_sums(bond_split_, bond_crossing_, evaluate, add_lower, add_higher);
+    {
+      if (team_member() == 0) {
+        ran_with = team_size();
+      }
+      ordered_sums(bond_split_, bond_crossing_, evaluate, add_lower, add_higher,
+                   measure ? std::span<double>(bond_walk_time_) : std::span<double>());
+    }
+    if (measure && ran_with == team && bond_shares_.record(bond_split_, bond_walk_time_)) {
+      split_bonds();
+    }
     if constexpr (Advance) {
       std::vector<std::pair<std::size_t, std::uint8_t>>& broken = bond_broken_[0];
       for (std::size_t t = 1; t < team; ++t) {
@@ -1649,7 +1711,10 @@ class Simulation {
   std::vector<BondBreak> breaks_;
   KeyOrderedSplit bond_split_;                           // the bonds among the threads (bond_forces)
   std::vector<std::vector<BondForces>> bond_crossing_;   // per segment: its crossing bonds' loads
-  std::vector<std::vector<std::pair<std::size_t, std::uint8_t>>> bond_broken_;  // per segment: new breaks
+  std::vector<double> bond_walk_time_;                   // per segment: seconds of its walk, last pass
+  WorkShares bond_shares_;                               // each thread's share of the bonds
+  LoadBalance balance_;
+  std::vector<std::vector<std::pair<std::size_t, std::uint8_t>>> bond_broken_;  // per ordered_sums slot: new breaks
   struct PairLoads {
     ContactForces forces;
     bool touching;  // forces holds its loads
@@ -1665,7 +1730,10 @@ class Simulation {
   std::vector<std::uint32_t> active_pairs_;              // with bonds: the listed pairs not excluded
   std::uint64_t active_version_ = ~std::uint64_t{0};     // the pair_version_ active_pairs_ was made for
   std::vector<std::vector<PairLoads>> pair_crossing_;    // per segment: its crossing pairs' loads
-  std::vector<PairTally> pair_tally_;                    // per segment
+  std::vector<PairTally> pair_tally_;                    // per ordered_sums slot
+  std::vector<std::uint8_t> pair_weight_;                // on threads: each walked pair's expected cost
+  std::vector<double> pair_walk_time_;                   // per segment: seconds of its walk, last pass
+  WorkShares pair_shares_;                               // each thread's share of the walked pairs
   std::vector<std::uint8_t> wall_flag_;                  // wall_forces: 1 where wall_out_ holds loads
   struct WallLoad {
     Vec3 force;               // on the wall
