@@ -136,6 +136,29 @@ void step_on_threads(benchmark::State& state, Make make) {
   state.counters["threads"] = static_cast<double>(state.range(1));
 }
 
+// One kept simulation on two threads, its pair and bond loops shared by measured speed (range(1) = 1,
+// LoadBalance::adaptive) or by expected cost alone (0); run in turn, the two see the same machine.
+template <class Sim, class Make>
+void step_with_balance(benchmark::State& state, Make make) {
+  static std::map<std::size_t, std::unique_ptr<Sim>> kept;
+  const auto count = static_cast<std::size_t>(state.range(0));
+  if (kept.count(count) == 0) {
+    kept[count] = std::make_unique<Sim>(make(count));
+  }
+  Sim& sim = *kept.at(count);
+  const int before = thread_count();
+  set_thread_count(2);
+  sim.set_load_balance({.adaptive = state.range(1) != 0});
+  const std::uint64_t changes = sim.load_balance_changes();
+  for (auto _ : state) {
+    sim.step();
+  }
+  state.counters["share_changes"] = static_cast<double>(sim.load_balance_changes() - changes);
+  set_thread_count(before);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
+  state.counters["adaptive"] = static_cast<double>(state.range(1));
+}
+
 // The ordered bonded slab on range(1) threads.
 void BM_BondedSlabStepThreads(benchmark::State& state) {
   step_on_threads<BondedSim>(state, [](std::size_t count) { return bench::bonded_slab<BondedSim>(count); });
@@ -183,6 +206,12 @@ void BM_GranularSlabStep(benchmark::State& state) {
 // The unbonded slab on range(1) threads.
 void BM_GranularSlabStepThreads(benchmark::State& state) { step_on_threads<Simulation<>>(state, granular_slab); }
 
+// Both slabs on two threads, the loops' shares adaptive or not (step_with_balance).
+void BM_BondedSlabStepBalance(benchmark::State& state) {
+  step_with_balance<BondedSim>(state, [](std::size_t count) { return bench::bonded_slab<BondedSim>(count); });
+}
+void BM_GranularSlabStepBalance(benchmark::State& state) { step_with_balance<Simulation<>>(state, granular_slab); }
+
 // The integrator alone (symplectic Euler: kick with the rolling limiter, drift) on the slab's particles.
 void BM_Integrator(benchmark::State& state) {
   BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
@@ -210,6 +239,12 @@ BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({4
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GranularSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
     ->Args({42162, 1})->Args({42162, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BondedSlabStepBalance)->Args({42162, 0})->Args({42162, 1})->Args({42162, 0})->Args({42162, 1})
+    ->Args({42162, 0})->Args({42162, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GranularSlabStepBalance)->Args({42162, 0})->Args({42162, 1})->Args({42162, 0})->Args({42162, 1})
+    ->Args({42162, 0})->Args({42162, 1})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
