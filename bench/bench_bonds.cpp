@@ -116,16 +116,22 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
 
-// Steps on range(1) OpenMP threads a simulation made by make(range(0)) once and kept between the rows:
-// separate simulations differ by where their memory lands (README), by more than the threads change.
+// One simulation of each type and size, made once and kept between the rows of the benchmarks that
+// step it: separate simulations differ by where their memory lands (README), by more than the threads
+// or the shares change.
 template <class Sim, class Make>
-void step_on_threads(benchmark::State& state, Make make) {
+Sim& kept_simulation(std::size_t count, Make make) {
   static std::map<std::size_t, std::unique_ptr<Sim>> kept;
-  const auto count = static_cast<std::size_t>(state.range(0));
   if (kept.count(count) == 0) {
     kept[count] = std::make_unique<Sim>(make(count));
   }
-  Sim& sim = *kept.at(count);
+  return *kept.at(count);
+}
+
+// Steps the kept simulation made by make(range(0)) on range(1) OpenMP threads.
+template <class Sim, class Make>
+void step_on_threads(benchmark::State& state, Make make) {
+  Sim& sim = kept_simulation<Sim>(static_cast<std::size_t>(state.range(0)), make);
   const int before = thread_count();
   set_thread_count(static_cast<int>(state.range(1)));
   for (auto _ : state) {
@@ -140,12 +146,7 @@ void step_on_threads(benchmark::State& state, Make make) {
 // LoadBalance::adaptive) or by expected cost alone (0); run in turn, the two see the same machine.
 template <class Sim, class Make>
 void step_with_balance(benchmark::State& state, Make make) {
-  static std::map<std::size_t, std::unique_ptr<Sim>> kept;
-  const auto count = static_cast<std::size_t>(state.range(0));
-  if (kept.count(count) == 0) {
-    kept[count] = std::make_unique<Sim>(make(count));
-  }
-  Sim& sim = *kept.at(count);
+  Sim& sim = kept_simulation<Sim>(static_cast<std::size_t>(state.range(0)), make);
   const int before = thread_count();
   set_thread_count(2);
   sim.set_load_balance({.adaptive = state.range(1) != 0});

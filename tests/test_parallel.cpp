@@ -66,6 +66,16 @@ void check_same(const Final& one, const Final& two) {
   CHECK(one.wall_contacts == two.wall_contacts);
 }
 
+// The same bonds broken at the same steps, in the same order.
+void check_same_breaks(const Final& one, const Final& two) {
+  REQUIRE(one.breaks.size() == two.breaks.size());
+  for (std::size_t k = 0; k < one.breaks.size(); ++k) {
+    CHECK(one.breaks[k].step == two.breaks[k].step);
+    CHECK(one.breaks[k].id_i == two.breaks[k].id_i);
+    CHECK(one.breaks[k].id_j == two.breaks[k].id_j);
+  }
+}
+
 Final pull(const std::vector<specimen::Sphere>& spheres, int threads, const LoadBalance& balance = {}) {
   set_thread_count(threads);
   lab::RockSimulation sim = lab::make_rock_simulation(spheres, lab::study_table2());
@@ -158,12 +168,7 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   CHECK(one.crossing > 10);        // and two threads share some bonds' particles
   CHECK(one.contacts > 0);
   check_same(one, two);
-  REQUIRE(one.breaks.size() == two.breaks.size());
-  for (std::size_t k = 0; k < one.breaks.size(); ++k) {
-    CHECK(one.breaks[k].step == two.breaks[k].step);
-    CHECK(one.breaks[k].id_i == two.breaks[k].id_i);
-    CHECK(one.breaks[k].id_j == two.breaks[k].id_j);
-  }
+  check_same_breaks(one, two);
 }
 
 TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {
@@ -229,12 +234,7 @@ TEST_CASE("the pair and bond loops split anew after every step's measured thread
   CHECK(one.keys == two.keys);
   CHECK(one.keys == three.keys);
   check_same(pulled_one, pulled_two);
-  REQUIRE(pulled_one.breaks.size() == pulled_two.breaks.size());
-  for (std::size_t k = 0; k < pulled_one.breaks.size(); ++k) {
-    CHECK(pulled_one.breaks[k].step == pulled_two.breaks[k].step);
-    CHECK(pulled_one.breaks[k].id_i == pulled_two.breaks[k].id_i);
-    CHECK(pulled_one.breaks[k].id_j == pulled_two.breaks[k].id_j);
-  }
+  check_same_breaks(pulled_one, pulled_two);
 }
 
 TEST_CASE("a simulation's load balance rejects a window of 0 and a gain below 0 or of 1 and more") {
@@ -386,47 +386,67 @@ TEST_CASE("KeyOrderedSplit with weights cuts segments of about equal weight, sti
   }
 }
 
+namespace {
+
+// One serial pass over the toy list in key order: the reference sums.
+std::vector<double> serial_sums(const ToyList& l, ParticleId n) {
+  std::vector<double> sum(n, 0.0);
+  for (std::size_t p = 0; p < l.keys.size(); ++p) {
+    sum[l.keys[p] >> 32U] -= l.term[p];
+    sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+  }
+  return sum;
+}
+
+// ordered_sums over `split` on the present threads: each entry computed once, in a valid slot, every
+// segment's walk timed, and the sums equal to `serial` to the last bit.
+void check_ordered_sums(const ToyList& l, const std::vector<double>& serial, const KeyOrderedSplit& split) {
+  std::vector<std::vector<double>> crossing;
+  size_crossing(split, crossing);
+  std::vector<double> sum(serial.size(), 0.0);
+  std::vector<int> evaluated(l.keys.size(), 0);
+  std::vector<double> walk(split.team(), -1.0);
+  std::atomic<int> bad_slots{0};  // doctest's checks are not for threads
+  const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, double* out) {
+    bad_slots += slot < split.team() ? 0 : 1;
+    for (std::size_t k = 0; k < count; ++k) {
+      out[k] = l.term[positions[k]];
+      ++evaluated[positions[k]];
+    }
+  };
+  const auto add_lower = [&](std::size_t p, double term) { sum[l.keys[p] >> 32U] -= term; };
+  const auto add_higher = [&](std::size_t p, double term) { sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * term; };
+  BRECCIA_OMP(parallel)
+  ordered_sums(split, crossing, evaluate, add_lower, add_higher, std::span<double>(walk));
+  CHECK(std::all_of(evaluated.begin(), evaluated.end(), [](int e) { return e == 1; }));  // each entry once
+  CHECK(bad_slots == 0);
+  CHECK(std::all_of(walk.begin(), walk.end(), [](double t) { return t >= 0.0; }));
+  CHECK(std::memcmp(sum.data(), serial.data(), serial.size() * sizeof(double)) == 0);
+}
+
+}  // namespace
+
 TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit, for any number of threads and segments") {
   const ParticleId n = 2000;
   const ToyList l = toy_list(n, 5);
-  // One serial pass in key order: the reference.
-  std::vector<double> serial(n, 0.0);
-  for (std::size_t p = 0; p < l.keys.size(); ++p) {
-    serial[l.keys[p] >> 32U] -= l.term[p];
-    serial[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
-  }
+  const std::vector<double> serial = serial_sums(l, n);
   const int before = thread_count();
   for (const int threads : {1, 2, 3}) {
     for (const std::size_t team : {1U, 2U, 3U, 5U}) {
       set_thread_count(threads);
       KeyOrderedSplit split;
       split.build(l.keys.size(), team, [&](std::size_t p) { return l.keys[p]; });
-      std::vector<std::vector<double>> crossing;
-      size_crossing(split, crossing);
-      std::vector<double> sum(n, 0.0);
-      std::vector<int> evaluated(l.keys.size(), 0);
-      const auto evaluate = [&](std::size_t, const std::size_t* positions, std::size_t count, double* out) {
-        for (std::size_t k = 0; k < count; ++k) {
-          out[k] = l.term[positions[k]];
-          ++evaluated[positions[k]];
-        }
-      };
-      const auto add_lower = [&](std::size_t p, double term) { sum[l.keys[p] >> 32U] -= term; };
-      const auto add_higher = [&](std::size_t p, double term) { sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * term; };
-      BRECCIA_OMP(parallel)
-      ordered_sums(split, crossing, evaluate, add_lower, add_higher);
-      CHECK(std::all_of(evaluated.begin(), evaluated.end(), [](int e) { return e == 1; }));  // each entry once
-      CHECK(std::memcmp(sum.data(), serial.data(), n * sizeof(double)) == 0);
-      // A sum in another order differs somewhere in the last bits: the comparison can fail.
-      std::vector<double> reversed(n, 0.0);
-      for (std::size_t p = l.keys.size(); p-- > 0;) {
-        reversed[l.keys[p] >> 32U] -= l.term[p];
-        reversed[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
-      }
-      CHECK(std::memcmp(reversed.data(), serial.data(), n * sizeof(double)) != 0);
+      check_ordered_sums(l, serial, split);
     }
   }
   set_thread_count(before);
+  // A sum in another order differs somewhere in the last bits: the comparison can fail.
+  std::vector<double> reversed(n, 0.0);
+  for (std::size_t p = l.keys.size(); p-- > 0;) {
+    reversed[l.keys[p] >> 32U] -= l.term[p];
+    reversed[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+  }
+  CHECK(std::memcmp(reversed.data(), serial.data(), n * sizeof(double)) != 0);
 }
 
 TEST_CASE("KeyOrderedSplit with shares gives each segment its share of the weight, and walk_weight its part") {
@@ -460,11 +480,7 @@ TEST_CASE("KeyOrderedSplit with shares gives each segment its share of the weigh
 TEST_CASE("ordered_sums with uneven shares still adds each particle's terms in key order, to the last bit") {
   const ParticleId n = 2000;
   const ToyList l = toy_list(n, 6);
-  std::vector<double> serial(n, 0.0);
-  for (std::size_t p = 0; p < l.keys.size(); ++p) {
-    serial[l.keys[p] >> 32U] -= l.term[p];
-    serial[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
-  }
+  const std::vector<double> serial = serial_sums(l, n);
   const int before = thread_count();
   for (const int threads : {1, 2, 3}) {
     for (const std::vector<double>& shares : {std::vector<double>{0.9, 0.1}, std::vector<double>{0.1, 0.6, 0.3},
@@ -473,27 +489,7 @@ TEST_CASE("ordered_sums with uneven shares still adds each particle's terms in k
       KeyOrderedSplit split;
       split.build(l.keys.size(), shares.size(), [&](std::size_t p) { return l.keys[p]; }, [](std::size_t) { return 1.0; },
                   shares);
-      std::vector<std::vector<double>> crossing;
-      size_crossing(split, crossing);
-      std::vector<double> sum(n, 0.0);
-      std::vector<int> evaluated(l.keys.size(), 0);
-      std::vector<double> walk(shares.size(), -1.0);
-      std::atomic<int> bad_slots{0};  // doctest's checks are not for threads
-      const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, double* out) {
-        bad_slots += slot < shares.size() ? 0 : 1;
-        for (std::size_t k = 0; k < count; ++k) {
-          out[k] = l.term[positions[k]];
-          ++evaluated[positions[k]];
-        }
-      };
-      const auto add_lower = [&](std::size_t p, double term) { sum[l.keys[p] >> 32U] -= term; };
-      const auto add_higher = [&](std::size_t p, double term) { sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * term; };
-      BRECCIA_OMP(parallel)
-      ordered_sums(split, crossing, evaluate, add_lower, add_higher, std::span<double>(walk));
-      CHECK(std::all_of(evaluated.begin(), evaluated.end(), [](int e) { return e == 1; }));
-      CHECK(std::memcmp(sum.data(), serial.data(), n * sizeof(double)) == 0);
-      CHECK(std::all_of(walk.begin(), walk.end(), [](double t) { return t >= 0.0; }));  // every walk timed
-      CHECK(bad_slots == 0);
+      check_ordered_sums(l, serial, split);
     }
   }
   set_thread_count(before);

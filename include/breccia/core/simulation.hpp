@@ -1095,11 +1095,7 @@ class Simulation {
       split_pairs();
       pair_split_version_ = pair_version_;
     }
-    size_crossing(pair_split_, pair_crossing_);
     pair_tally_.assign(team, PairTally{});
-    pair_walk_time_.assign(team, 0.0);
-    const bool measure = team > 1 && balance_.adaptive;
-    std::size_t ran_with = 1;
     // `slot`: ordered_sums' slot, one per thread at a time (the tallies' sums do not depend on it).
     const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, PairLoads* out) {
       PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
@@ -1145,15 +1141,8 @@ class Simulation {
         rolling[j] += l.forces.rolling_j;
       }
     };
-    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
-    {
-      if (team_member() == 0) {
-        ran_with = team_size();
-      }
-      ordered_sums(pair_split_, pair_crossing_, evaluate, add_lower, add_higher,
-                   measure ? std::span<double>(pair_walk_time_) : std::span<double>());
-    }
-    if (measure && ran_with == team && pair_shares_.record(pair_split_, pair_walk_time_)) {
+    if (sums_on_threads(team, pair_split_, pair_crossing_, pair_shares_, pair_walk_time_, evaluate, add_lower,
+                        add_higher)) {
       split_pairs();
     }
     PairTally all;
@@ -1351,11 +1340,7 @@ class Simulation {
       }
       split_bonds();
     }
-    size_crossing(bond_split_, bond_crossing_);
     bond_broken_.resize(team);
-    bond_walk_time_.assign(team, 0.0);
-    const bool measure = team > 1 && balance_.adaptive;
-    std::size_t ran_with = 1;
     using State = typename Bond::state_type;
     constexpr std::size_t lanes = bond_batch();
     // The bonds at `positions` in batches of `lanes` intact bonds (the law's evaluate_batch, when it has
@@ -1437,15 +1422,8 @@ class Simulation {
         torque[a] += f.torque_j;
       }
     };
-    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
-    {
-      if (team_member() == 0) {
-        ran_with = team_size();
-      }
-      ordered_sums(bond_split_, bond_crossing_, evaluate, add_lower, add_higher,
-                   measure ? std::span<double>(bond_walk_time_) : std::span<double>());
-    }
-    if (measure && ran_with == team && bond_shares_.record(bond_split_, bond_walk_time_)) {
+    if (sums_on_threads(team, bond_split_, bond_crossing_, bond_shares_, bond_walk_time_, evaluate, add_lower,
+                        add_higher)) {
       split_bonds();
     }
     if constexpr (Advance) {
@@ -1463,6 +1441,27 @@ class Simulation {
       }
       broken.clear();
     }
+  }
+
+  /// ordered_sums over `split` on `team` threads. With adaptive balance each segment's walk is timed and
+  /// handed to `shares`; true when the shares changed (the caller then cuts its list anew).
+  template <class Result, class Evaluate, class AddLower, class AddHigher>
+  bool sums_on_threads(std::size_t team, const KeyOrderedSplit& split, std::vector<std::vector<Result>>& crossing,
+                       WorkShares& shares, std::vector<double>& walk_time, Evaluate&& evaluate, AddLower&& add_lower,
+                       AddHigher&& add_higher) {
+    size_crossing(split, crossing);
+    const bool measure = team > 1 && balance_.adaptive;
+    walk_time.assign(team, 0.0);
+    std::size_t ran_with = 1;
+    BRECCIA_OMP(parallel num_threads(static_cast<int>(team)) if (team > 1))
+    {
+      if (team_member() == 0) {
+        ran_with = team_size();
+      }
+      ordered_sums(split, crossing, evaluate, add_lower, add_higher,
+                   measure ? std::span<double>(walk_time) : std::span<double>());
+    }
+    return measure && ran_with == team && shares.record(split, walk_time);
   }
 
   /// Bonds evaluated at once: the law's `batch` when it has evaluate_batch (TimoshenkoBeam: one per SIMD
