@@ -331,7 +331,8 @@ class WorkShares {
 
   /// Equal shares for `team` threads, and nothing measured.
   void reset(std::size_t team) {
-    shares_.assign(std::max<std::size_t>(team, 1), 1.0 / static_cast<double>(std::max<std::size_t>(team, 1)));
+    team = std::max<std::size_t>(team, 1);
+    shares_.assign(team, 1.0 / static_cast<double>(team));
     work_.assign(shares_.size(), 0.0);
     time_.assign(shares_.size(), 0.0);
     passes_ = 0;
@@ -344,29 +345,27 @@ class WorkShares {
 
   /// One pass: work[t] (as weighed by the split) took seconds[t]. Returns true when the shares changed.
   bool record(std::span<const double> work, std::span<const double> seconds) {
-    if (work.size() != shares_.size() || seconds.size() != shares_.size() || shares_.size() < 2) {
-      return false;
-    }
-    for (std::size_t t = 0; t < shares_.size(); ++t) {
-      work_[t] += work[t];
-      time_[t] += seconds[t];
-    }
-    return decide();
+    return add_pass(work.size(), [&](std::size_t t) { return work[t]; }, seconds);
   }
   /// The same for one ordered_sums pass over `split`: segment t's walk, split.walk_weight(t), took
   /// seconds[t] (ordered_sums' walk_time).
   bool record(const KeyOrderedSplit& split, std::span<const double> seconds) {
-    if (split.team() != shares_.size() || seconds.size() != shares_.size() || shares_.size() < 2) {
+    return add_pass(split.team(), [&](std::size_t t) { return split.walk_weight(t); }, seconds);
+  }
+
+ private:
+  template <class WorkOf>
+  bool add_pass(std::size_t team, WorkOf&& work_of, std::span<const double> seconds) {
+    if (team != shares_.size() || seconds.size() != team || team < 2) {
       return false;
     }
-    for (std::size_t t = 0; t < shares_.size(); ++t) {
-      work_[t] += split.walk_weight(t);
+    for (std::size_t t = 0; t < team; ++t) {
+      work_[t] += work_of(t);
       time_[t] += seconds[t];
     }
     return decide();
   }
 
- private:
   bool decide() {
     if (++passes_ < window_) {
       return false;
@@ -381,31 +380,30 @@ class WorkShares {
       longest = std::max(longest, time_[t]);
       work_sum += work_[t];
     }
-    std::vector<double> speed(shares_.size(), 0.0);
-    if (measured) {
+    // The speeds replace the work in place (no allocation in the step); the sums restart from zero.
+    std::span<double> speed(work_);
+    for (std::size_t t = 0; t < shares_.size(); ++t) {
+      speed[t] = measured ? work_[t] / time_[t] : 0.0;
+      speed_sum += speed[t];
+      time_[t] = 0.0;
+    }
+    // The same work shared in proportion to the speeds takes work_sum / speed_sum.
+    const bool better = measured && work_sum / speed_sum < (1.0 - gain_) * longest;
+    if (better) {
+      // No share below a quarter of an equal one: a thread stalled for a moment keeps some work.
+      const double floor = 0.25 / static_cast<double>(shares_.size());
+      double sum = 0.0;
       for (std::size_t t = 0; t < shares_.size(); ++t) {
-        speed[t] = work_[t] / time_[t];
-        speed_sum += speed[t];
+        shares_[t] = std::max(speed[t] / speed_sum, floor);
+        sum += shares_[t];
       }
+      for (double& share : shares_) {
+        share /= sum;
+      }
+      ++changes_;
     }
     std::fill(work_.begin(), work_.end(), 0.0);
-    std::fill(time_.begin(), time_.end(), 0.0);
-    // The same work shared in proportion to the speeds takes work_sum / speed_sum.
-    if (!measured || !(work_sum / speed_sum < (1.0 - gain_) * longest)) {
-      return false;
-    }
-    // No share below a quarter of an equal one: a thread stalled for a moment keeps some work.
-    const double floor = 0.25 / static_cast<double>(shares_.size());
-    double sum = 0.0;
-    for (std::size_t t = 0; t < shares_.size(); ++t) {
-      shares_[t] = std::max(speed[t] / speed_sum, floor);
-      sum += shares_[t];
-    }
-    for (double& share : shares_) {
-      share /= sum;
-    }
-    ++changes_;
-    return true;
+    return better;
   }
 
   std::size_t window_;
