@@ -213,4 +213,34 @@ TEST_CASE("an unstable run stops with the particle and the step") {
     sim.set_timestep(1e-8);
     expect_instability([&] { sim.step(); }, {"particle 0 overlaps wall 0", "at step 0"});
   }
+  SUBCASE("of many particles through two walls, the first wall's first one in its list is named") {
+    // 300 spheres in a row on the floor (wall 1), the wall loop's blocks of 64 five times over; three are
+    // pushed through walls: id 250 through wall 0 (x = 0), ids 70 and 200 through wall 1, each by more
+    // than its radius. The report names wall 0's, and without it the floor's lowest id, on any number
+    // of threads (every wall's list is in id order).
+    for (const bool through_wall_0 : {true, false}) {
+      for (const int threads : {1, 2}) {
+        const int before = thread_count();
+        const std::size_t threshold = parallel_threshold();
+        set_thread_count(threads);
+        set_parallel_threshold(16);
+        Simulation<> sim(table);
+        for (int k = 0; k < 300; ++k) {
+          const double z = k == 70 || k == 200 ? -0.3e-3 : 0.9e-3;
+          const double x = k == 250 && through_wall_0 ? -0.4e-3 : 3e-3 * (k + 1);
+          sim.add_particle({.position = Vec3(x, 0, z), .radius = 1e-3});
+        }
+        sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitX(), 0));
+        sim.add_wall(PlaneWall::fixed(Vec3::Zero(), Vec3::UnitZ(), 0));
+        sim.set_timestep(1e-8);
+        INFO("threads " << threads << ", through wall 0: " << through_wall_0);
+        const InstabilityError error = expect_instability(
+            [&] { sim.step(); }, {through_wall_0 ? "particle 250 overlaps wall 0" : "particle 70 overlaps wall 1",
+                                  "at step 0"});
+        CHECK(error.particle_id() == (through_wall_0 ? 250u : 70u));
+        set_thread_count(before);
+        set_parallel_threshold(threshold);
+      }
+    }
+  }
 }

@@ -1046,6 +1046,9 @@ class Simulation {
 
   template <bool Advance>
   void pair_forces() {
+    const auto x = particles_.position();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
     const auto radius = particles_.radius();
     auto force = particles_.force();
     auto torque = particles_.torque();
@@ -1100,6 +1103,13 @@ class Simulation {
     const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, PairLoads* out) {
       PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
       for (std::size_t k = 0; k < count; ++k) {
+        if (k + prefetch_distance < count) {  // the higher particle of a pair ahead: anywhere in the arrays
+          const std::uint32_t ahead = pairs[listed(positions[k + prefetch_distance])].j;
+          BRECCIA_PREFETCH(&x[ahead]);
+          BRECCIA_PREFETCH(&radius[ahead]);
+          BRECCIA_PREFETCH(&v[ahead]);
+          BRECCIA_PREFETCH(&w[ahead]);
+        }
         const std::size_t p = listed(positions[k]);
         out[k].touching = false;
         const auto [i, j] = pairs[p];
@@ -1162,6 +1172,9 @@ class Simulation {
   template <bool Advance>
   void wall_forces() {
     const auto x = particles_.position();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    const auto mass = particles_.mass();
     const auto radius = particles_.radius();
     const auto material = particles_.material();
     auto force = particles_.force();
@@ -1204,35 +1217,66 @@ class Simulation {
       wall_flag_.resize(total);
     }
     wall_overlap_.assign(team, WallOverlap{});
-    // One contact: its loads onto the particle, and record(touching, forces) for the wall's sums; false
-    // when the particle overlaps the wall by more than its radius.
-    const auto evaluate = [&](const PlaneWall& wall, WallContact& c, auto&& record) {
-      const std::uint32_t a = c.index;
-      const double overlap = radius[a] - wall.distance(x[a]);
-      if (overlap <= 0.0) {
-        if constexpr (Advance) {
-          forget(c.state);
-        }
-        record(false, ContactForces{});
-        return true;
-      }
-      if (overlap > radius[a]) {
-        record(false, ContactForces{});
-        return false;
-      }
-      const ContactKinematics k = wall_kinematics(a, wall, overlap);
-      typename Contact::state_type scratch;
-      const ContactForces f =
-          contact_.evaluate(k, contact_.parameters(material[a], wall.material()), history<Advance>(c.state, scratch), dt_);
-      force[a] -= f.force;
-      torque[a] += f.torque_i;
-      rolling[a] += f.rolling_i;
-      record(true, f);
-      return true;
-    };
     const auto note_overlap = [](WallOverlap& first, std::size_t wi, std::size_t q) {
       if (wi < first.wall || (wi == first.wall && q < first.position)) {
         first = {wi, q};
+      }
+    };
+    // Wall wi's contacts at positions at(0), ..., at(count - 1) of its list, in blocks: a block's contacts
+    // are evaluated into a buffer first, then their loads are added onto the particles and record(q,
+    // touching, forces) is called for each, in order (for the wall's sums); a particle that overlaps the
+    // wall by more than its radius adds nothing and is noted in `first`. (Added at once, the loads were
+    // read back as pairs of doubles right after the law had written them one by one, a stalled
+    // store-to-load forwarding on every contact: a quarter of the wall loop's time.)
+    const auto walk = [&](std::size_t wi, std::size_t count, const auto& at, const auto& record, WallOverlap& first) {
+      const PlaneWall& wall = walls_[wi];
+      std::vector<WallContact>& contacts = wall_contacts_[wi];
+      std::array<ContactForces, ordered_block> out;
+      std::array<std::uint8_t, ordered_block> touching;
+      for (std::size_t from = 0; from < count; from += ordered_block) {
+        const std::size_t to = std::min(count, from + ordered_block);
+        for (std::size_t k = from; k < to; ++k) {
+          touching[k - from] = 0;
+          if (k + prefetch_distance < count) {  // a wall's particles are spread through the arrays
+            const std::uint32_t ahead = contacts[at(k + prefetch_distance)].index;
+            BRECCIA_PREFETCH(&x[ahead]);
+            BRECCIA_PREFETCH(&radius[ahead]);
+            BRECCIA_PREFETCH(&v[ahead]);
+            BRECCIA_PREFETCH(&w[ahead]);
+            BRECCIA_PREFETCH(&mass[ahead]);
+          }
+          const std::size_t q = at(k);
+          WallContact& c = contacts[q];
+          const std::uint32_t a = c.index;
+          const double overlap = radius[a] - wall.distance(x[a]);
+          if (overlap <= 0.0) {
+            if constexpr (Advance) {
+              forget(c.state);
+            }
+            continue;
+          }
+          if (overlap > radius[a]) {
+            note_overlap(first, wi, q);
+            continue;
+          }
+          const ContactKinematics kin = wall_kinematics(a, wall, overlap);
+          typename Contact::state_type scratch;
+          out[k - from] = contact_.evaluate(kin, contact_.parameters(material[a], wall.material()),
+                                            history<Advance>(c.state, scratch), dt_);
+          touching[k - from] = 1;
+        }
+        for (std::size_t k = from; k < to; ++k) {
+          const std::size_t q = at(k);
+          const ContactForces& f = out[k - from];
+          const bool touches = touching[k - from] != 0;
+          if (touches) {
+            const std::uint32_t a = contacts[q].index;
+            force[a] -= f.force;
+            torque[a] += f.torque_i;
+            rolling[a] += f.rolling_i;
+          }
+          record(q, touches, f);
+        }
       }
     };
     // A wall's sums over its touching contacts, in the order they are added.
@@ -1258,19 +1302,15 @@ class Simulation {
     if (team == 1) {
       // One thread: the sums are made as the contacts are evaluated, in the list's order.
       for (std::size_t wi = 0; wi < walls_.size(); ++wi) {
-        const PlaneWall& wall = walls_[wi];
-        std::vector<WallContact>& contacts = wall_contacts_[wi];
         WallSum sum;
-        const auto record = [&](bool touching, const ContactForces& f) {
-          if (touching) {
-            sum.add(f.force, f.normal_stiffness);
-          }
-        };
-        for (std::size_t q = 0; q < contacts.size(); ++q) {
-          if (!evaluate(wall, contacts[q], record)) {
-            note_overlap(wall_overlap_[0], wi, q);
-          }
-        }
+        walk(
+            wi, wall_contacts_[wi].size(), [](std::size_t k) { return k; },
+            [&](std::size_t, bool touches, const ContactForces& f) {
+              if (touches) {
+                sum.add(f.force, f.normal_stiffness);
+              }
+            },
+            wall_overlap_[0]);
         walls_[wi].add_contacts(sum.force, sum.stiffness, sum.count);
       }
     } else {
@@ -1281,21 +1321,18 @@ class Simulation {
         for (std::size_t t = team_member(); t < team; t += team_size()) {
           WallOverlap first;
           for (std::size_t wi = 0; wi < wall_count; ++wi) {
-            const PlaneWall& wall = walls_[wi];
-            std::vector<WallContact>& contacts = wall_contacts_[wi];
             const std::size_t offset = wall_offset_[wi];
-            for (const std::uint32_t q : wall_owned_[wi * team + t]) {
-              const std::size_t slot = offset + q;
-              const auto record = [&](bool touching, const ContactForces& f) {
-                wall_flag_[slot] = touching ? 1 : 0;
-                if (touching) {
-                  wall_out_[slot] = {f.force, f.normal_stiffness};
-                }
-              };
-              if (!evaluate(wall, contacts[q], record)) {
-                note_overlap(first, wi, q);
-              }
-            }
+            const std::vector<std::uint32_t>& owned = wall_owned_[wi * team + t];
+            walk(
+                wi, owned.size(), [&](std::size_t k) { return static_cast<std::size_t>(owned[k]); },
+                [&](std::size_t q, bool touches, const ContactForces& f) {
+                  const std::size_t slot = offset + q;
+                  wall_flag_[slot] = touches ? 1 : 0;
+                  if (touches) {
+                    wall_out_[slot] = {f.force, f.normal_stiffness};
+                  }
+                },
+                first);
           }
           wall_overlap_[t] = first;
         }
@@ -1375,6 +1412,12 @@ class Simulation {
         filled = 0;
       };
       for (std::size_t k = 0; k < count; ++k) {
+        if (k + prefetch_distance < count) {  // the higher particle of a bond ahead: anywhere in the arrays
+          const std::uint32_t ahead = bonds_[positions[k + prefetch_distance]].j;
+          BRECCIA_PREFETCH(&x[ahead]);
+          BRECCIA_PREFETCH(&v[ahead]);
+          BRECCIA_PREFETCH(&w[ahead]);
+        }
         BondRecord& b = bonds_[positions[k]];
         if (!b.intact) {
           out[k] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)

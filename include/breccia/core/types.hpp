@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -21,7 +22,21 @@
 #define BRECCIA_ALWAYS_INLINE inline
 #endif
 
+/// Asks the processor to bring the cache line at `address` into its caches, ahead of its use; it changes
+/// nothing else. The pair, bond and wall loops reach the particles of the entry a few ahead of the one
+/// they evaluate (an entry's other particle lies anywhere in the arrays, where the processor's own
+/// prefetchers cannot guess it). Nothing where the compiler has no such builtin.
+#if defined(__GNUC__) || defined(__clang__)
+#define BRECCIA_PREFETCH(address) __builtin_prefetch(address)
+#else
+#define BRECCIA_PREFETCH(address) static_cast<void>(address)
+#endif
+
 namespace breccia {
+
+/// How many entries ahead of the one evaluated the loops ask for its particles' cache lines
+/// (BRECCIA_PREFETCH): about the entries the core works on while a line arrives from memory.
+inline constexpr std::size_t prefetch_distance = 8;
 
 using Vec3 = Eigen::Vector3d;
 using Quaternion = Eigen::Quaterniond;
