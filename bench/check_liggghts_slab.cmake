@@ -2,7 +2,7 @@
 # The LIGGGHTS case of the 2,000-sphere slab: one line per sphere inside the slab, of the rock's density
 # and the benchmark's radii (uniform over a range of 1 to 4, the packer scaling them together; solid
 # fraction 0.52 with radii x 1.005, recomputed here from the written diameters), six walls of the same
-# law, the requested steps; and a bad count refused with the option's name.
+# law, the requested steps; a bad count refused with the option's name, and a missing folder named.
 file(MAKE_DIRECTORY "${OUT}")
 execute_process(COMMAND "${EXPORTER}" --out "${OUT}" --count 2000 --steps 10 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
@@ -60,4 +60,8 @@ endforeach()
 execute_process(COMMAND "${EXPORTER}" --out "${OUT}" --count 0 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "--count = 0 is outside the allowed range")
   message(FATAL_ERROR "--count 0 gave exit ${rc} and '${err}'")
+endif()
+execute_process(COMMAND "${EXPORTER}" --out "${OUT}/no such folder" RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "cannot write .*no such folder/slab.data")
+  message(FATAL_ERROR "--out to a missing folder gave exit ${rc} and '${err}'")
 endif()

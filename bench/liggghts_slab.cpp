@@ -66,6 +66,16 @@ Options parse(int argc, char** argv) {
 }
 
 void write(const Options& o) {
+  const std::string data_path = o.out + "/slab.data";
+  std::ofstream data(data_path);
+  if (!data) {
+    throw std::runtime_error("cannot write " + data_path + " (--out must name a folder that exists)");
+  }
+  const std::string in_path = o.out + "/in.slab";
+  std::ofstream in(in_path);
+  if (!in) {
+    throw std::runtime_error("cannot write " + in_path + " (--out must name a folder that exists)");
+  }
   const auto& spheres = bench::slab_spheres(o.count);
   const MaterialTable table = bench::rock_table();
   const Material& rock = table[0];
@@ -76,15 +86,12 @@ void write(const Options& o) {
     sim.add_particle({.position = s.centre, .radius = 1.005 * s.radius});
   }
   const double dt = sim.timestep_limits().recommended();
-  double radius_sum = 0.0;
-  for (const double r : sim.particles().radius()) {
-    radius_sum += r;
-  }
-  const double skin = 0.3 * radius_sum / static_cast<double>(spheres.size());  // Simulation's default
+  sim.set_timestep(dt);
+  sim.evaluate_forces();  // builds the neighbour list, which sets the default skin
+  const double skin = sim.neighbor_list().skin();
   const double side = bench::slab_side(o.count);
   const double margin = 0.01 * side;  // the box holds the walls; nothing leaves it
 
-  std::ofstream data(o.out + "/slab.data");
   data.precision(17);
   data << "breccia benchmark slab: " << spheres.size() << " spheres, side " << side << " m\n\n"
        << spheres.size() << " atoms\n1 atom types\n\n"
@@ -97,7 +104,6 @@ void write(const Options& o) {
          << s.centre.y() << ' ' << s.centre.z() << '\n';
   }
 
-  std::ofstream in(o.out + "/in.slab");
   in.precision(17);
   const std::string model = "model hertz tangential history rolling_friction cdt";
   in << "# breccia's BM_GranularSlabStep specimen, written by liggghts_slab\n"
@@ -124,6 +130,11 @@ void write(const Options& o) {
      << "thermo_style custom step atoms ke\nthermo 500\n"
      << "run 500\n"
      << "run " << o.steps << '\n';
+  data.close();
+  in.close();
+  if (!data || !in) {
+    throw std::runtime_error("writing " + data_path + " or " + in_path + " failed");
+  }
   std::cout << "wrote " << o.out << "/slab.data and " << o.out << "/in.slab: " << spheres.size()
             << " spheres, time step " << dt << " s, skin " << skin << " m, " << o.steps << " timed steps\n";
 }
