@@ -7,6 +7,7 @@
 // The argument is the particle count (see slab.hpp).
 #include "breccia/breccia.hpp"
 #include "slab.hpp"
+#include "threads.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -132,12 +133,13 @@ Sim& kept_simulation(std::size_t count, Make make) {
 template <class Sim, class Make>
 void step_on_threads(benchmark::State& state, Make make) {
   Sim& sim = kept_simulation<Sim>(static_cast<std::size_t>(state.range(0)), make);
-  const int before = thread_count();
-  set_thread_count(static_cast<int>(state.range(1)));
-  for (auto _ : state) {
-    sim.step();
+  {
+    const testing::ThreadSettings settings;
+    set_thread_count(static_cast<int>(state.range(1)));
+    for (auto _ : state) {
+      sim.step();
+    }
   }
-  set_thread_count(before);
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
   state.counters["threads"] = static_cast<double>(state.range(1));
 }
@@ -147,15 +149,16 @@ void step_on_threads(benchmark::State& state, Make make) {
 template <class Sim, class Make>
 void step_with_balance(benchmark::State& state, Make make) {
   Sim& sim = kept_simulation<Sim>(static_cast<std::size_t>(state.range(0)), make);
-  const int before = thread_count();
-  set_thread_count(2);
-  sim.set_load_balance({.adaptive = state.range(1) != 0});
-  const std::uint64_t changes = sim.load_balance_changes();
-  for (auto _ : state) {
-    sim.step();
+  {
+    const testing::ThreadSettings settings;
+    set_thread_count(2);
+    sim.set_load_balance({.adaptive = state.range(1) != 0});
+    const std::uint64_t changes = sim.load_balance_changes();
+    for (auto _ : state) {
+      sim.step();
+    }
+    state.counters["share_changes"] = static_cast<double>(sim.load_balance_changes() - changes);
   }
-  state.counters["share_changes"] = static_cast<double>(sim.load_balance_changes() - changes);
-  set_thread_count(before);
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.particles().size()));
   state.counters["adaptive"] = static_cast<double>(state.range(1));
 }

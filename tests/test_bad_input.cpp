@@ -1,6 +1,7 @@
 // Bad input fails with a message that names the parameter, its value and the allowed range;
 // an unstable run stops with a message that names the particle and the step.
 #include "breccia/breccia.hpp"
+#include "support/threads.hpp"
 
 #include <doctest/doctest.h>
 
@@ -220,10 +221,8 @@ TEST_CASE("an unstable run stops with the particle and the step") {
     // of threads (every wall's list is in id order).
     for (const bool through_wall_0 : {true, false}) {
       for (const int threads : {1, 2}) {
-        const int before = thread_count();
-        const std::size_t threshold = parallel_threshold();
+        const testing::ThreadSettings settings(16);
         set_thread_count(threads);
-        set_parallel_threshold(16);
         Simulation<> sim(table);
         for (int k = 0; k < 300; ++k) {
           const double z = k == 70 || k == 200 ? -0.3e-3 : 0.9e-3;
@@ -238,8 +237,6 @@ TEST_CASE("an unstable run stops with the particle and the step") {
             [&] { sim.step(); }, {through_wall_0 ? "particle 250 overlaps wall 0" : "particle 70 overlaps wall 1",
                                   "at step 0"});
         CHECK(error.particle_id() == (through_wall_0 ? 250u : 70u));
-        set_thread_count(before);
-        set_parallel_threshold(threshold);
       }
     }
   }

@@ -5,6 +5,7 @@
 #include "breccia/lab/rock.hpp"
 #include "breccia/specimen/packing.hpp"
 #include "support/packing.hpp"
+#include "support/threads.hpp"
 
 #include <doctest/doctest.h>
 
@@ -153,13 +154,9 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   pp.porosity = 0.45;  // a small, thin box jams early
   pp.seed = 9;
   const specimen::Packing packing = specimen::pack(specimen::Box(Vec3::Zero(), Vec3(0.03, 0.03, 0.01)), pp);
-  const std::size_t threshold = parallel_threshold();
-  set_parallel_threshold(0);  // every loop parallel, however short
-  const int before = thread_count();
+  const testing::ThreadSettings settings(0);  // every loop parallel, however short
   const Final one = pull(packing.spheres, 1);
   const Final two = pull(packing.spheres, 2);
-  set_thread_count(before);
-  set_parallel_threshold(threshold);
   std::printf("parallel determinism (%s): %zu particles, %zu bonds broken, %zu contacts at the end, %zu bonds "
               "shared by the two threads\n",
               has_openmp() ? "OpenMP, 1 and 2 threads" : "built without OpenMP: both runs on one thread",
@@ -174,14 +171,10 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
 TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {
   const Vec3 hi(0.07, 0.07, 0.012);  // 3,000 spheres of radii 0.5-2 mm at a solid fraction of 0.55
   const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
-  const std::size_t threshold = parallel_threshold();
-  set_parallel_threshold(0);  // every loop parallel, however short
-  const int before = thread_count();
+  const testing::ThreadSettings settings(0);  // every loop parallel, however short
   const Settled one = settle(spheres, hi, 1);
   const Settled two = settle(spheres, hi, 2);
   const Settled three = settle(spheres, hi, 3);  // three owners of each chunk's particles in the pair sums
-  set_thread_count(before);
-  set_parallel_threshold(threshold);
   std::printf("parallel determinism, granular (%s): %zu particles, %zu listed pairs, %zu contacts, up to %zu wall "
               "contacts, %llu neighbour builds, %zu pairs shared by threads on three\n",
               has_openmp() ? "1, 2 and 3 threads" : "no OpenMP", one.state.x.size(), one.pairs, one.state.contacts,
@@ -205,9 +198,7 @@ TEST_CASE("the pair and bond loops split anew after every step's measured thread
   // window 1, gain 0: the shares follow every step's timings (which differ from step to step), so the
   // lists are cut at other places again and again; the results must not notice.
   const LoadBalance eager{.adaptive = true, .window = 1, .gain = 0.0};
-  const std::size_t threshold = parallel_threshold();
-  set_parallel_threshold(0);
-  const int before = thread_count();
+  const testing::ThreadSettings settings(0);  // every loop parallel, however short
   const Vec3 hi(0.07, 0.07, 0.012);
   const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
   const Settled one = settle(spheres, hi, 1);
@@ -219,8 +210,6 @@ TEST_CASE("the pair and bond loops split anew after every step's measured thread
   const specimen::Packing packing = specimen::pack(specimen::Box(Vec3::Zero(), Vec3(0.03, 0.03, 0.01)), pp);
   const Final pulled_one = pull(packing.spheres, 1);
   const Final pulled_two = pull(packing.spheres, 2, eager);
-  set_thread_count(before);
-  set_parallel_threshold(threshold);
   MESSAGE("splits anew: granular " << two.state.balance_changes << " on two threads, " << three.state.balance_changes
                                    << " on three; bonded " << pulled_two.balance_changes << " on two");
   CHECK(one.state.balance_changes == 0);  // one thread: nothing to share
@@ -264,9 +253,7 @@ TEST_CASE("the neighbour list of a thin slab is the brute-force one on 1, 2, 3 a
   }
   const double skin = 0.3e-3;
   const auto expected = testing::brute_force_pairs(particles, skin);
-  const std::size_t threshold = parallel_threshold();
-  const int before = thread_count();
-  set_parallel_threshold(0);
+  const testing::ThreadSettings settings(0);  // every loop parallel, however short
   std::vector<std::uint64_t> first;
   for (const int threads : {1, 2, 3, 5}) {
     set_thread_count(threads);
@@ -286,8 +273,6 @@ TEST_CASE("the neighbour list of a thin slab is the brute-force one on 1, 2, 3 a
       CHECK(std::vector<std::uint64_t>(list.keys().begin(), list.keys().end()) == first);
     }
   }
-  set_thread_count(before);
-  set_parallel_threshold(threshold);
   MESSAGE(expected.size() << " pairs");
   CHECK(expected.size() > 3000);
 }
@@ -430,7 +415,7 @@ TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit
   const ParticleId n = 2000;
   const ToyList l = toy_list(n, 5);
   const std::vector<double> serial = serial_sums(l, n);
-  const int before = thread_count();
+  const testing::ThreadSettings settings;
   for (const int threads : {1, 2, 3}) {
     for (const std::size_t team : {1U, 2U, 3U, 5U}) {
       set_thread_count(threads);
@@ -439,7 +424,6 @@ TEST_CASE("ordered_sums adds each particle's terms in key order, to the last bit
       check_ordered_sums(l, serial, split);
     }
   }
-  set_thread_count(before);
   // A sum in another order differs somewhere in the last bits: the comparison can fail.
   std::vector<double> reversed(n, 0.0);
   for (std::size_t p = l.keys.size(); p-- > 0;) {
@@ -481,7 +465,7 @@ TEST_CASE("ordered_sums with uneven shares still adds each particle's terms in k
   const ParticleId n = 2000;
   const ToyList l = toy_list(n, 6);
   const std::vector<double> serial = serial_sums(l, n);
-  const int before = thread_count();
+  const testing::ThreadSettings settings;
   for (const int threads : {1, 2, 3}) {
     for (const std::vector<double>& shares : {std::vector<double>{0.9, 0.1}, std::vector<double>{0.1, 0.6, 0.3},
                                               std::vector<double>{0.05, 0.05, 0.8, 0.1}}) {
@@ -492,7 +476,6 @@ TEST_CASE("ordered_sums with uneven shares still adds each particle's terms in k
       check_ordered_sums(l, serial, split);
     }
   }
-  set_thread_count(before);
 }
 
 TEST_CASE("WorkShares moves the shares to the measured speeds when that saves at least the gain") {

@@ -1104,11 +1104,7 @@ class Simulation {
       PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
       for (std::size_t k = 0; k < count; ++k) {
         if (k + prefetch_distance < count) {  // the higher particle of a pair ahead: anywhere in the arrays
-          const std::uint32_t ahead = pairs[listed(positions[k + prefetch_distance])].j;
-          BRECCIA_PREFETCH(&x[ahead]);
-          BRECCIA_PREFETCH(&radius[ahead]);
-          BRECCIA_PREFETCH(&v[ahead]);
-          BRECCIA_PREFETCH(&w[ahead]);
+          prefetch_element(pairs[listed(positions[k + prefetch_distance])].j, x, radius, v, w);
         }
         const std::size_t p = listed(positions[k]);
         out[k].touching = false;
@@ -1238,12 +1234,7 @@ class Simulation {
         for (std::size_t k = from; k < to; ++k) {
           touching[k - from] = 0;
           if (k + prefetch_distance < count) {  // a wall's particles are spread through the arrays
-            const std::uint32_t ahead = contacts[at(k + prefetch_distance)].index;
-            BRECCIA_PREFETCH(&x[ahead]);
-            BRECCIA_PREFETCH(&radius[ahead]);
-            BRECCIA_PREFETCH(&v[ahead]);
-            BRECCIA_PREFETCH(&w[ahead]);
-            BRECCIA_PREFETCH(&mass[ahead]);
+            prefetch_element(contacts[at(k + prefetch_distance)].index, x, radius, v, w, mass);
           }
           const std::size_t q = at(k);
           WallContact& c = contacts[q];
@@ -1413,10 +1404,7 @@ class Simulation {
       };
       for (std::size_t k = 0; k < count; ++k) {
         if (k + prefetch_distance < count) {  // the higher particle of a bond ahead: anywhere in the arrays
-          const std::uint32_t ahead = bonds_[positions[k + prefetch_distance]].j;
-          BRECCIA_PREFETCH(&x[ahead]);
-          BRECCIA_PREFETCH(&v[ahead]);
-          BRECCIA_PREFETCH(&w[ahead]);
+          prefetch_element(bonds_[positions[k + prefetch_distance]].j, x, v, w);
         }
         BondRecord& b = bonds_[positions[k]];
         if (!b.intact) {

@@ -38,6 +38,12 @@ namespace breccia {
 /// (BRECCIA_PREFETCH): about the entries the core works on while a line arrives from memory.
 inline constexpr std::size_t prefetch_distance = 8;
 
+/// Asks for the cache line of element `index` of each of `arrays` (BRECCIA_PREFETCH).
+template <class... Arrays>
+BRECCIA_ALWAYS_INLINE void prefetch_element(std::size_t index, const Arrays&... arrays) noexcept {
+  (BRECCIA_PREFETCH(&arrays[index]), ...);
+}
+
 using Vec3 = Eigen::Vector3d;
 using Quaternion = Eigen::Quaterniond;
 
