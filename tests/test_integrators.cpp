@@ -1,10 +1,13 @@
 // The integrators against exact solutions and their order of accuracy.
 #include "breccia/breccia.hpp"
+#include "support/threads.hpp"
 
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 
 using namespace breccia;
 
@@ -144,11 +147,14 @@ TEST_CASE("fixed particles stay put and prescribed ones keep their velocity, whi
 }
 
 TEST_CASE("the orientation step exp(omega dt / 2) q equals the angle-axis rotation for turns from 1e-9 to 1 rad") {
-  // The Taylor branch (half-angle below 0.01) and the sine branch against Eigen's AngleAxis, which
-  // evaluates sin and cos of the half-angle: the same unit quaternion to the rounding of a double.
+  // The three branches (half-angle below 1e-5: two terms; below 0.01: the Taylor series; above: sine
+  // and cosine) against Eigen's AngleAxis, which evaluates sin and cos of the half-angle: the same unit
+  // quaternion to the rounding of a double.
   const Quaternion q = Quaternion(Eigen::AngleAxisd(0.7, Vec3(1, -2, 0.5).normalized()));
   const Vec3 axis = Vec3(0.3, 0.4, -0.8).normalized();
   double worst = 0.0;
+  double worst_turn = 0.0;
+  double worst_cosine = 0.0;
   for (double angle = 1e-9; angle < 1.0; angle *= 1.37) {
     const double dt = 1e-6;
     const Vec3 omega = axis * (angle / dt);
@@ -156,9 +162,18 @@ TEST_CASE("the orientation step exp(omega dt / 2) q equals the angle-axis rotati
     Quaternion expected = Quaternion(Eigen::AngleAxisd(angle, axis)) * q;
     expected.normalize();
     worst = std::max(worst, (step.coeffs() - expected.coeffs()).cwiseAbs().maxCoeff());
+    // The turn alone, relative to its own size: a small turn's sin(h) axis is far below 1e-15, and
+    // only this shows that its series are right to the last bits.
+    const Quaternion turn = integrate::detail::rotated(Quaternion::Identity(), omega, dt);
+    const double half = 0.5 * angle;
+    worst_turn = std::max(worst_turn, (turn.vec() - axis * std::sin(half)).norm() / std::sin(half));
+    worst_cosine = std::max(worst_cosine, std::abs(turn.w() - std::cos(half)));
   }
-  MESSAGE("largest difference in a component: " << worst);
+  MESSAGE("largest difference in a component: " << worst << "; in a turn's axis part, relative: " << worst_turn
+                                                 << "; in its cosine: " << worst_cosine);
   CHECK(worst < 1e-15);
+  CHECK(worst_turn < 1e-15);
+  CHECK(worst_cosine < 3e-16);
   // No spin: unchanged.
   CHECK(integrate::detail::rotated(q, Vec3::Zero(), 1e-6).coeffs() == q.coeffs());
 }
@@ -174,5 +189,57 @@ TEST_CASE("the orientation step brings a quaternion of any length back to unit l
     // The turn is the same as for the unit quaternion.
     const Quaternion unit = integrate::detail::rotated(q.normalized(), omega, 1e-4);
     CHECK((step.coeffs() - unit.coeffs()).cwiseAbs().maxCoeff() < 1e-15);
+  }
+}
+
+TEST_CASE("kick_drift, in its two passes, equals a kick and then a drift to the last bit on 1 and 2 threads") {
+  // 300 particles of all four motions with random velocities, spins, loads and rolling resistances,
+  // spins from 1e-3 to 1e6 rad/s, so that a step of 2e-7 s takes all three branches of the turn.
+  MaterialTable table = soft_table();
+  ParticleStore start;
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const auto vector = [&](double scale) -> Vec3 { return Vec3(unit(random), unit(random), unit(random)) * scale; };
+  for (int k = 0; k < 300; ++k) {
+    const double spin = std::pow(10.0, 4.5 * (unit(random) + 1.0) - 3.0);
+    start.add({.position = vector(1.0), .radius = 1e-3 * (1.5 + unit(random)), .velocity = vector(0.5),
+               .angular_velocity = vector(1.0).normalized() * spin, .motion = static_cast<Motion>(k % 4)},
+              table);
+  }
+  for (std::size_t a = 0; a < start.size(); ++a) {
+    start.force()[a] = vector(1e-3);
+    start.torque()[a] = vector(1e-6);
+    start.rolling_resistance()[a] = a % 3 == 0 ? 0.0 : 1e-7 * (1.0 + unit(random));
+    start.orientation()[a] = Quaternion(Eigen::AngleAxisd(3.0 * unit(random), vector(1.0).normalized()));
+  }
+  const auto same = [](const auto& left, const auto& right) {
+    return left.size() == right.size() &&
+           std::memcmp(left.data(), right.data(), left.size() * sizeof(*left.data())) == 0;
+  };
+  const double dt = 2e-7;
+  for (const double damping : {0.0, 0.3}) {
+    ParticleStore apart = start;
+    integrate::kick(apart, 0.5 * dt, damping);
+    integrate::drift(apart, dt);
+    for (const int threads : {1, 2}) {
+      const testing::ThreadSettings settings(16);
+      set_thread_count(threads);
+      ParticleStore together = start;
+      integrate::kick_drift(together, 0.5 * dt, dt, damping);
+      CHECK(same(together.position(), apart.position()));
+      CHECK(same(together.velocity(), apart.velocity()));
+      CHECK(same(together.angular_velocity(), apart.angular_velocity()));
+      CHECK(same(together.orientation(), apart.orientation()));
+    }
+  }
+  // The motions: fixed ones at rest and unturned, pinned ones turned in place, the others moved.
+  ParticleStore moved = start;
+  integrate::kick_drift(moved, dt, dt, 0.0);
+  for (std::size_t a = 0; a < 4; ++a) {
+    const bool fixed = a == 1;
+    const bool pinned = a == 3;
+    CAPTURE(a);
+    CHECK((moved.position()[a] == start.position()[a]) == (fixed || pinned));
+    CHECK((moved.orientation()[a].coeffs() == start.orientation()[a].coeffs()) == fixed);
   }
 }

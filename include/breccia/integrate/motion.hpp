@@ -40,15 +40,23 @@ namespace detail {
 /// being (cos h, sin(h)/h omega dt/2) with h = |omega| dt / 2. Below h = 0.01 (a turn of 1.1 degrees in a
 /// step, far more than a stable step allows) cos h and sin(h)/h are their Taylor series to h^8 and h^6:
 /// the next terms, h^10/10! and h^8/9!, lie below 3e-22, under the rounding of a double, and the step
-/// needs neither a square root nor a sine.
-[[nodiscard]] inline Quaternion rotated(const Quaternion& q, const Vec3& omega, double dt) noexcept {
+/// needs neither a square root nor a sine. Below h = 1e-5 (a particle of the study's slab spinning at
+/// under 100 rad/s, the usual case) the series stop after h^2: the terms left out, h^4/4! and h^4/5!,
+/// lie below 5e-22 as well, and the longest chain of dependent operations is three steps of Horner's
+/// rule shorter.
+/// Always inlined: called, it returned its quaternion through memory, and the caller's next load of it
+/// waited (a sixth of the integrator's time).
+[[nodiscard]] BRECCIA_ALWAYS_INLINE Quaternion rotated(const Quaternion& q, const Vec3& omega, double dt) noexcept {
   const double h2 = 0.25 * dt * dt * omega.squaredNorm();
   if (h2 == 0.0) {
     return q;
   }
   double cosine = 0.0;
   double sinc = 0.0;  // sin(h) / h
-  if (h2 < 1e-4) {
+  if (h2 < 1e-10) {
+    cosine = 1.0 - 0.5 * h2;
+    sinc = 1.0 - h2 * (1.0 / 6);
+  } else if (h2 < 1e-4) {
     cosine = 1.0 - h2 * (1.0 / 2 - h2 * (1.0 / 24 - h2 * (1.0 / 720 - h2 * (1.0 / 40320))));
     sinc = 1.0 - h2 * (1.0 / 6 - h2 * (1.0 / 120 - h2 * (1.0 / 5040)));
   } else {
@@ -133,15 +141,18 @@ BRECCIA_ALWAYS_INLINE void kick_one(const MotionArrays& p, std::size_t a, double
   }
 }
 
-/// The drift of one particle (see drift()).
-BRECCIA_ALWAYS_INLINE void drift_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
-  if (p.motion[a] == Motion::fixed) {
-    return;
-  }
-  if (p.motion[a] != Motion::pinned) {
+/// The translation of one particle's drift (see drift()).
+BRECCIA_ALWAYS_INLINE void translate_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
+  if (p.motion[a] != Motion::fixed && p.motion[a] != Motion::pinned) {
     p.position[a] += p.velocity[a] * dt;
   }
-  p.orientation[a] = rotated(p.orientation[a], p.spin[a], dt);
+}
+
+/// The turn of one particle's drift (see drift()).
+BRECCIA_ALWAYS_INLINE void turn_one(const MotionArrays& p, std::size_t a, double dt) noexcept {
+  if (p.motion[a] != Motion::fixed) {
+    p.orientation[a] = rotated(p.orientation[a], p.spin[a], dt);
+  }
 }
 
 }  // namespace detail
@@ -159,26 +170,41 @@ inline void kick(ParticleStore& particles, double dt, double global_damping) noe
   }
 }
 
-/// x += v dt and q advanced by omega dt for every particle that is not fixed.
+/// x += v dt (pinned particles stay put) and q advanced by omega dt for every particle that is not fixed.
 inline void drift(ParticleStore& particles, double dt) noexcept {
   const std::size_t n = particles.size();
   const detail::MotionArrays p(particles);
   BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
   for (std::size_t a = 0; a < n; ++a) {
-    detail::drift_one(p, a, dt);
+    detail::translate_one(p, a, dt);
+    detail::turn_one(p, a, dt);
   }
 }
 
-/// kick(particles, kick_dt, global_damping) then drift(particles, drift_dt) in one pass over the
-/// particles: each particle's drift needs only its own new velocities, so the result is the same to the
-/// last bit, and the arrays are read once instead of twice (the step waits on memory).
+/// kick(particles, kick_dt, global_damping) then drift(particles, drift_dt), the same to the last bit
+/// (each particle's drift needs only its own new velocities), in two passes over the particles: the
+/// kicks with the translations, then the turns. A particle's kick and turn are each a long chain of
+/// dependent operations; in one loop the processor's out-of-order window holds the work of barely one
+/// particle, while each of the two shorter loops lets it overlap several particles' chains, and the
+/// second pass reads only the spins and orientations again. Measured on the settled unbonded slab of
+/// the benchmarks, one thread: the two passes, with rotated() inlined and its short series, take 0.70-0.75
+/// of the time of the one pass before, and the whole step 5 % less.
 inline void kick_drift(ParticleStore& particles, double kick_dt, double drift_dt, double global_damping) noexcept {
   const std::size_t n = particles.size();
   const detail::MotionArrays p(particles);
-  BRECCIA_OMP(parallel for schedule(static) if (n > parallel_threshold()))
-  for (std::size_t a = 0; a < n; ++a) {
-    detail::kick_one(p, a, kick_dt, global_damping);
-    detail::drift_one(p, a, drift_dt);
+  BRECCIA_OMP(parallel if (n > parallel_threshold()))
+  {
+    // Both loops have the same static schedule in one region, so OpenMP gives each thread the same
+    // particles in both: a thread turns the particles it kicked, and needs no barrier between them.
+    BRECCIA_OMP(for schedule(static) nowait)
+    for (std::size_t a = 0; a < n; ++a) {
+      detail::kick_one(p, a, kick_dt, global_damping);
+      detail::translate_one(p, a, drift_dt);
+    }
+    BRECCIA_OMP(for schedule(static))
+    for (std::size_t a = 0; a < n; ++a) {
+      detail::turn_one(p, a, drift_dt);
+    }
   }
 }
 
