@@ -516,3 +516,63 @@ TEST_CASE("WorkShares moves the shares to the measured speeds when that saves at
   CHECK_FALSE(idle.record(std::vector<double>{0.0, 10.0}, std::vector<double>{0.0, 1.0}));
   CHECK(idle.shares()[0] == 0.5);
 }
+
+namespace {
+
+// A toy result that may carry no loads (has_loads, found by argument-dependent lookup).
+struct MaybeTerm {
+  double term = 0.0;
+  bool loads = false;
+  friend bool has_loads(const MaybeTerm& m) noexcept { return m.loads; }
+};
+
+}  // namespace
+
+TEST_CASE("ordered_sums hands no result without loads to the adders, and adds the others in key order to the last bit") {
+  // Every third entry (and every entry of particles 100-199 as the lower one) has no loads: the sums
+  // must be those of one serial pass over the other entries, and no adder may see an entry without.
+  const ParticleId n = 2000;
+  const ToyList l = toy_list(n, 9);
+  const auto carries = [&](std::size_t p) {
+    const ParticleId lower = static_cast<ParticleId>(l.keys[p] >> 32U);
+    return p % 3 != 0 && (lower < 100 || lower >= 200);
+  };
+  std::vector<double> serial(n, 0.0);
+  for (std::size_t p = 0; p < l.keys.size(); ++p) {
+    if (carries(p)) {
+      serial[l.keys[p] >> 32U] -= l.term[p];
+      serial[l.keys[p] & 0xFFFFFFFFU] += 0.5 * l.term[p];
+    }
+  }
+  const testing::ThreadSettings settings;
+  for (const int threads : {1, 2, 3}) {
+    for (const std::size_t team : {1U, 2U, 5U}) {
+      CAPTURE(threads);
+      CAPTURE(team);
+      set_thread_count(threads);
+      KeyOrderedSplit split;
+      split.build(l.keys.size(), team, [&](std::size_t p) { return l.keys[p]; });
+      std::vector<std::vector<MaybeTerm>> crossing;
+      size_crossing(split, crossing);
+      std::vector<double> sum(n, 0.0);
+      std::atomic<int> empty_added{0};
+      const auto evaluate = [&](std::size_t, const std::size_t* positions, std::size_t count, MaybeTerm* out) {
+        for (std::size_t k = 0; k < count; ++k) {
+          out[k] = {l.term[positions[k]], carries(positions[k])};
+        }
+      };
+      const auto add_lower = [&](std::size_t p, const MaybeTerm& m) {
+        empty_added += m.loads ? 0 : 1;
+        sum[l.keys[p] >> 32U] -= m.term;
+      };
+      const auto add_higher = [&](std::size_t p, const MaybeTerm& m) {
+        empty_added += m.loads ? 0 : 1;
+        sum[l.keys[p] & 0xFFFFFFFFU] += 0.5 * m.term;
+      };
+      BRECCIA_OMP(parallel)
+      ordered_sums(split, crossing, evaluate, add_lower, add_higher);
+      CHECK(empty_added == 0);
+      CHECK(std::memcmp(sum.data(), serial.data(), n * sizeof(double)) == 0);
+    }
+  }
+}

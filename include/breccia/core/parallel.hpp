@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -213,6 +214,26 @@ class KeyOrderedSplit {
 
 /// Entries per block of ordered_sums' walk: their results wait in a buffer small enough for L1.
 inline constexpr std::size_t ordered_block = 64;
+static_assert(ordered_block <= 256, "ordered_sums lists a block's positions in bytes");
+
+/// A result type that says whether an entry adds anything: has_loads(result), found by argument-dependent
+/// lookup (a pair that does not touch, say). ordered_sums passes such a result without loads to neither
+/// adder, and lists the others of a block without a branch on it.
+template <class Result>
+concept SparseLoads = requires(const Result& result) {
+  { has_loads(result) } -> std::convertible_to<bool>;
+};
+
+namespace detail {
+template <class Result>
+[[nodiscard]] constexpr bool adds_loads(const Result& result) noexcept {
+  if constexpr (SparseLoads<Result>) {
+    return has_loads(result);
+  } else {
+    return true;
+  }
+}
+}  // namespace detail
 
 /// Seconds on a monotonic clock (OpenMP's wall clock when there is one): for measuring how long each
 /// thread took over its part of a loop.
@@ -240,7 +261,8 @@ void size_crossing(const KeyOrderedSplit& split, std::vector<std::vector<Result>
 ///    results[0, count); `slot` (below split.team()) is one no other thread passes at the same time,
 ///    for tallies kept per thread (their sums must not depend on which thread computed what);
 ///  - add_lower(p, result), add_higher(p, result): add entry p's loads to its lower-id or higher-id
-///    particle (a result without loads adds nothing);
+///    particle (a result without loads adds nothing; of a SparseLoads type, see above, it is not passed
+///    to them);
 ///  - crossing[segment]: room for the results of split.crossing(segment), made by size_crossing before
 ///    the parallel region;
 ///  - walk_time: empty, or split.team() numbers that receive the seconds each segment's walk took
@@ -274,12 +296,20 @@ void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>
   BRECCIA_OMP(barrier)
   std::array<std::size_t, ordered_block> positions;
   std::array<Result, ordered_block> results;
+  [[maybe_unused]] std::array<std::uint8_t, ordered_block> loaded;  // SparseLoads: positions in `results`
   for (std::size_t s = first; s < segments; s += stride) {
     const double start = walk_time.empty() ? 0.0 : wall_seconds();
     for (const auto& [from, k] : split.incoming(s)) {
-      add_higher(split.crossing(from)[k], crossing[from][k]);
+      if (detail::adds_loads(crossing[from][k])) {
+        add_higher(split.crossing(from)[k], crossing[from][k]);
+      }
     }
     const auto cross = split.crossing(s);
+    const auto add_crossing = [&](std::size_t c) {  // the lower particle's part of crossing entry c
+      if (detail::adds_loads(crossing[s][c])) {
+        add_lower(cross[c], crossing[s][c]);
+      }
+    };
     std::size_t next = 0;  // the next crossing entry of segment s
     for (std::size_t block = split.begin(s); block < split.end(s); block += ordered_block) {
       const std::size_t last = std::min(split.end(s), block + ordered_block);
@@ -295,15 +325,39 @@ void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>
       if (count > 0) {
         evaluate(s, positions.data(), count, results.data());
       }
-      std::size_t k = 0;
-      for (std::size_t p = block; p < last; ++p) {
-        if (next < cross.size() && cross[next] == p) {
-          add_lower(p, crossing[s][next]);
-          ++next;
-        } else {
+      if constexpr (SparseLoads<Result>) {
+        // The results with loads, listed without a branch: whether a pair touches is as good as random,
+        // and a branch on it in the adding loop was mispredicted about once per touching pair (callgrind's
+        // branch simulation on the unbonded slab: 56,000 a step for 52,000 contacts).
+        std::size_t loaded_count = 0;
+        for (std::size_t k = 0; k < count; ++k) {
+          loaded[loaded_count] = static_cast<std::uint8_t>(k);
+          loaded_count += has_loads(results[k]) ? 1 : 0;
+        }
+        // Those and the segment's crossing entries in the block, in key order.
+        for (std::size_t r = 0; r < loaded_count; ++r) {
+          const std::size_t k = loaded[r];
+          const std::size_t p = positions[k];
+          for (; next < cross.size() && cross[next] < p; ++next) {
+            add_crossing(next);
+          }
           add_lower(p, results[k]);
           add_higher(p, results[k]);
-          ++k;
+        }
+        for (; next < cross.size() && cross[next] < last; ++next) {
+          add_crossing(next);
+        }
+      } else {
+        std::size_t k = 0;
+        for (std::size_t p = block; p < last; ++p) {
+          if (next < cross.size() && cross[next] == p) {
+            add_lower(p, crossing[s][next]);
+            ++next;
+          } else {
+            add_lower(p, results[k]);
+            add_higher(p, results[k]);
+            ++k;
+          }
         }
       }
     }

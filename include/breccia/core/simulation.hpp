@@ -1210,7 +1210,7 @@ class Simulation {
     }
     if (team > 1) {
       wall_out_.resize(total);
-      wall_flag_.resize(total);
+      wall_flag_.assign(total, 0);  // set where a contact touches
     }
     wall_overlap_.assign(team, WallOverlap{});
     const auto note_overlap = [](WallOverlap& first, std::size_t wi, std::size_t q) {
@@ -1219,8 +1219,8 @@ class Simulation {
       }
     };
     // Wall wi's contacts at positions at(0), ..., at(count - 1) of its list, in blocks: a block's contacts
-    // are evaluated into a buffer first, then their loads are added onto the particles and record(q,
-    // touching, forces) is called for each, in order (for the wall's sums); a particle that overlaps the
+    // are evaluated into a buffer first, then the loads of those that touch are added onto the particles
+    // and record(q, forces) is called for each, in order (for the wall's sums); a particle that overlaps the
     // wall by more than its radius adds nothing and is noted in `first`. (Added at once, the loads were
     // read back as pairs of doubles right after the law had written them one by one, a stalled
     // store-to-load forwarding on every contact: a quarter of the wall loop's time.)
@@ -1229,6 +1229,7 @@ class Simulation {
       std::vector<WallContact>& contacts = wall_contacts_[wi];
       std::array<ContactForces, ordered_block> out;
       std::array<std::uint8_t, ordered_block> touching;
+      std::array<std::uint8_t, ordered_block> loaded;  // positions in `out`
       for (std::size_t from = 0; from < count; from += ordered_block) {
         const std::size_t to = std::min(count, from + ordered_block);
         for (std::size_t k = from; k < to; ++k) {
@@ -1256,17 +1257,21 @@ class Simulation {
                                             history<Advance>(c.state, scratch), dt_);
           touching[k - from] = 1;
         }
-        for (std::size_t k = from; k < to; ++k) {
-          const std::size_t q = at(k);
-          const ContactForces& f = out[k - from];
-          const bool touches = touching[k - from] != 0;
-          if (touches) {
-            const std::uint32_t a = contacts[q].index;
-            force[a] -= f.force;
-            torque[a] += f.torque_i;
-            rolling[a] += f.rolling_i;
-          }
-          record(q, touches, f);
+        // The touching contacts, listed without a branch (one on whether a contact touches was
+        // mispredicted often), then their loads added in order.
+        std::size_t loaded_count = 0;
+        for (std::size_t k = 0; k < to - from; ++k) {
+          loaded[loaded_count] = static_cast<std::uint8_t>(k);
+          loaded_count += touching[k];
+        }
+        for (std::size_t r = 0; r < loaded_count; ++r) {
+          const std::size_t q = at(from + loaded[r]);
+          const ContactForces& f = out[loaded[r]];
+          const std::uint32_t a = contacts[q].index;
+          force[a] -= f.force;
+          torque[a] += f.torque_i;
+          rolling[a] += f.rolling_i;
+          record(q, f);
         }
       }
     };
@@ -1296,11 +1301,7 @@ class Simulation {
         WallSum sum;
         walk(
             wi, wall_contacts_[wi].size(), [](std::size_t k) { return k; },
-            [&](std::size_t, bool touches, const ContactForces& f) {
-              if (touches) {
-                sum.add(f.force, f.normal_stiffness);
-              }
-            },
+            [&](std::size_t, const ContactForces& f) { sum.add(f.force, f.normal_stiffness); },
             wall_overlap_[0]);
         walls_[wi].add_contacts(sum.force, sum.stiffness, sum.count);
       }
@@ -1316,12 +1317,10 @@ class Simulation {
             const std::vector<std::uint32_t>& owned = wall_owned_[wi * team + t];
             walk(
                 wi, owned.size(), [&](std::size_t k) { return static_cast<std::size_t>(owned[k]); },
-                [&](std::size_t q, bool touches, const ContactForces& f) {
+                [&](std::size_t q, const ContactForces& f) {
                   const std::size_t slot = offset + q;
-                  wall_flag_[slot] = touches ? 1 : 0;
-                  if (touches) {
-                    wall_out_[slot] = {f.force, f.normal_stiffness};
-                  }
+                  wall_flag_[slot] = 1;
+                  wall_out_[slot] = {f.force, f.normal_stiffness};
                 },
                 first);
           }
@@ -1748,6 +1747,7 @@ class Simulation {
   struct PairLoads {
     ContactForces forces;
     bool touching;  // forces holds its loads
+    friend bool has_loads(const PairLoads& l) noexcept { return l.touching; }  // see ordered_sums
   };
   struct PairTally {
     std::size_t touching = 0;
