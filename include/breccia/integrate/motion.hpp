@@ -42,8 +42,8 @@ namespace detail {
 /// the next terms, h^10/10! and h^8/9!, lie below 3e-22, under the rounding of a double, and the step
 /// needs neither a square root nor a sine. Below h = 1e-5 (a particle of the study's slab spinning at
 /// under 100 rad/s, the usual case) the series stop after h^2: the terms left out, h^4/4! and h^4/5!,
-/// lie below 5e-22 as well, and the longest chain of dependent operations is three steps of Horner's
-/// rule shorter.
+/// lie below 5e-22 as well (they can still tip the rounding of a last bit), and the longest chain of
+/// dependent operations is three steps of Horner's rule shorter.
 /// Always inlined: called, it returned its quaternion through memory, and the caller's next load of it
 /// waited (a sixth of the integrator's time).
 [[nodiscard]] BRECCIA_ALWAYS_INLINE Quaternion rotated(const Quaternion& q, const Vec3& omega, double dt) noexcept {
