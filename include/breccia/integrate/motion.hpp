@@ -188,7 +188,7 @@ inline void drift(ParticleStore& particles, double dt) noexcept {
 /// particle, while each of the two shorter loops lets it overlap several particles' chains, and the
 /// second pass reads only the spins and orientations again. Measured on the settled unbonded slab of
 /// the benchmarks, one thread: the two passes, with rotated() inlined and its short series, take 0.70-0.75
-/// of the time of the one pass before, and the whole step 5 % less.
+/// of the time of the one pass before.
 inline void kick_drift(ParticleStore& particles, double kick_dt, double drift_dt, double global_damping) noexcept {
   const std::size_t n = particles.size();
   const detail::MotionArrays p(particles);
