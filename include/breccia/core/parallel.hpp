@@ -351,7 +351,7 @@ void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>
         std::size_t k = 0;
         for (std::size_t p = block; p < last; ++p) {
           if (next < cross.size() && cross[next] == p) {
-            add_lower(p, crossing[s][next]);
+            add_crossing(next);
             ++next;
           } else {
             add_lower(p, results[k]);
