@@ -66,16 +66,16 @@ Options parse(int argc, char** argv) {
 }
 
 void write(const Options& o) {
-  const std::string data_path = o.out + "/slab.data";
-  std::ofstream data(data_path);
-  if (!data) {
-    throw std::runtime_error("cannot write " + data_path + " (--out must name a folder that exists)");
-  }
-  const std::string in_path = o.out + "/in.slab";
-  std::ofstream in(in_path);
-  if (!in) {
-    throw std::runtime_error("cannot write " + in_path + " (--out must name a folder that exists)");
-  }
+  const auto open = [&](const std::string& name) {
+    const std::string path = o.out + "/" + name;
+    std::ofstream file(path);
+    if (!file) {
+      throw std::runtime_error("cannot write " + path + " (--out must name a folder that exists)");
+    }
+    return file;
+  };
+  std::ofstream data = open("slab.data");
+  std::ofstream in = open("in.slab");
   const auto& spheres = bench::slab_spheres(o.count);
   const MaterialTable table = bench::rock_table();
   const Material& rock = table[0];
@@ -133,7 +133,7 @@ void write(const Options& o) {
   data.close();
   in.close();
   if (!data || !in) {
-    throw std::runtime_error("writing " + data_path + " or " + in_path + " failed");
+    throw std::runtime_error("writing " + o.out + "/slab.data or " + o.out + "/in.slab failed");
   }
   std::cout << "wrote " << o.out << "/slab.data and " << o.out << "/in.slab: " << spheres.size()
             << " spheres, time step " << dt << " s, skin " << skin << " m, " << o.steps << " timed steps\n";

@@ -224,6 +224,20 @@ concept SparseLoads = requires(const Result& result) {
   { has_loads(result) } -> std::convertible_to<bool>;
 };
 
+/// The positions k < count (below 256: a block's) for which keep(k) holds, in order, written to `out`,
+/// which has room for `count`; returns how many. Without a branch on keep(k): whether a contact touches
+/// is as good as random, and a branch on it was mispredicted about once per touching contact (callgrind's
+/// branch simulation of the unbonded slab: 56,000 a step for 52,000 contacts in the pairs' adding loop).
+template <class Keep>
+[[nodiscard]] BRECCIA_ALWAYS_INLINE std::size_t list_where(std::size_t count, Keep&& keep, std::uint8_t* out) noexcept {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    out[kept] = static_cast<std::uint8_t>(k);
+    kept += keep(k) ? 1 : 0;
+  }
+  return kept;
+}
+
 namespace detail {
 template <class Result>
 [[nodiscard]] constexpr bool adds_loads(const Result& result) noexcept {
@@ -326,15 +340,9 @@ void ordered_sums(const KeyOrderedSplit& split, std::vector<std::vector<Result>>
         evaluate(s, positions.data(), count, results.data());
       }
       if constexpr (SparseLoads<Result>) {
-        // The results with loads, listed without a branch: whether a pair touches is as good as random,
-        // and a branch on it in the adding loop was mispredicted about once per touching pair (callgrind's
-        // branch simulation on the unbonded slab: 56,000 a step for 52,000 contacts).
-        std::size_t loaded_count = 0;
-        for (std::size_t k = 0; k < count; ++k) {
-          loaded[loaded_count] = static_cast<std::uint8_t>(k);
-          loaded_count += has_loads(results[k]) ? 1 : 0;
-        }
-        // Those and the segment's crossing entries in the block, in key order.
+        // The results with loads (list_where), and the segment's crossing entries in the block, in key order.
+        const std::size_t loaded_count =
+            list_where(count, [&](std::size_t k) { return has_loads(results[k]); }, loaded.data());
         for (std::size_t r = 0; r < loaded_count; ++r) {
           const std::size_t k = loaded[r];
           const std::size_t p = positions[k];

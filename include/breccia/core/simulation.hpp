@@ -1257,13 +1257,9 @@ class Simulation {
                                             history<Advance>(c.state, scratch), dt_);
           touching[k - from] = 1;
         }
-        // The touching contacts, listed without a branch (one on whether a contact touches was
-        // mispredicted often), then their loads added in order.
-        std::size_t loaded_count = 0;
-        for (std::size_t k = 0; k < to - from; ++k) {
-          loaded[loaded_count] = static_cast<std::uint8_t>(k);
-          loaded_count += touching[k];
-        }
+        // The touching contacts, listed without a branch (list_where), then their loads added in order.
+        const std::size_t loaded_count =
+            list_where(to - from, [&](std::size_t k) { return touching[k] != 0; }, loaded.data());
         for (std::size_t r = 0; r < loaded_count; ++r) {
           const std::size_t q = at(from + loaded[r]);
           const ContactForces& f = out[loaded[r]];
