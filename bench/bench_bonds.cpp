@@ -90,6 +90,19 @@ void BM_BondKernelBatch(benchmark::State& state) {
   state.counters["lanes"] = static_cast<double>(Law::batch);
 }
 
+// The same on the two-lane path (DoubleLanes), which processors without AVX-512 take: with
+// lanes::wide_lanes_allowed() cleared for the run, on the same machine.
+struct NarrowLanes {
+  NarrowLanes() { lanes::wide_lanes_allowed() = false; }
+  ~NarrowLanes() { lanes::wide_lanes_allowed() = true; }
+  NarrowLanes(const NarrowLanes&) = delete;
+  NarrowLanes& operator=(const NarrowLanes&) = delete;
+};
+void BM_BondKernelBatchNarrow(benchmark::State& state) {
+  const NarrowLanes narrow;
+  BM_BondKernelBatch(state);
+}
+
 // One full step of the bonded slab: neighbour upkeep, contacts between unbonded touching pairs, the
 // bond loop (kinematics gather, law, force scatter) and the integrator.
 template <bool SpatialOrder>
@@ -116,6 +129,11 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // The same slab in the order the test packer placed its spheres (random in space): what the spatial
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
+// The ordered slab with the bond law on the two-lane path (NarrowLanes).
+void BM_BondedSlabStepNarrow(benchmark::State& state) {
+  const NarrowLanes narrow;
+  bonded_slab_step<true>(state);
+}
 
 // One simulation of each type and size, made once and kept between the rows of the benchmarks that
 // step it: separate simulations differ by where their memory lands (README), by more than the threads
@@ -235,8 +253,10 @@ void BM_Integrator(benchmark::State& state) {
 BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelBatch)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BondKernelBatchNarrow)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BondedSlabStepNarrow)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
     ->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();

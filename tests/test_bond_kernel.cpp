@@ -324,62 +324,86 @@ void check_same(const Vec3& batch, const Vec3& scalar) {
 
 }  // namespace
 
-TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane") {
-  RandomBonds bonds(64 * Beam::batch, 7);
-  std::vector<Beam::state_type> scalar = bonds.states;
-  std::vector<Beam::state_type> batched = bonds.states;
-  std::size_t broken = 0;
-  for (std::size_t b = 0; b < bonds.states.size(); b += Beam::batch) {
-    std::array<Beam::state_type*, Beam::batch> pointers{};
-    for (std::size_t l = 0; l < Beam::batch; ++l) {
-      pointers[l] = &batched[b + l];
-    }
-    std::array<BondForces, Beam::batch> out;
-    bonds.law.evaluate_batch(&bonds.kinematics[b], pointers.data(), 1e-7, out.data());
-    for (std::size_t l = 0; l < Beam::batch; ++l) {
-      const BondForces one = bonds.law.evaluate(bonds.kinematics[b + l], scalar[b + l], 1e-7);
-      CHECK(out[l].broken == one.broken);
-      CHECK(out[l].failure_mode == one.failure_mode);
-      broken += one.broken ? 1 : 0;
-      check_same(out[l].force, one.force);
-      check_same(out[l].torque_i, one.torque_i);
-      check_same(out[l].torque_j, one.torque_j);
-      check_same(batched[b + l].force, scalar[b + l].force);
-      check_same(batched[b + l].moment_i, scalar[b + l].moment_i);
-      check_same(batched[b + l].moment_j, scalar[b + l].moment_j);
-      for (int c = 0; c < 4; ++c) {
-        check_same(batched[b + l].frame.coeffs()[c], scalar[b + l].frame.coeffs()[c]);
+// Both paths of evaluate_batch: eight bonds on one AVX-512 register where the processor has it
+// (lanes::wide_lanes()), and DoubleLanes at a time (two with SSE2), which wide_lanes_allowed() = false
+// forces on the same machine.
+TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane, on wide and on narrow lanes") {
+  for (const bool wide : {true, false}) {
+    lanes::wide_lanes_allowed() = wide;
+    CAPTURE(wide);
+    MESSAGE("wide lanes " << (lanes::wide_lanes() ? "in use (AVX-512)" : "not in use"));
+    RandomBonds bonds(64 * Beam::batch, 7);
+    std::vector<Beam::state_type> scalar = bonds.states;
+    std::vector<Beam::state_type> batched = bonds.states;
+    std::size_t broken = 0;
+    for (std::size_t b = 0; b < bonds.states.size(); b += Beam::batch) {
+      std::array<Beam::state_type*, Beam::batch> pointers{};
+      for (std::size_t l = 0; l < Beam::batch; ++l) {
+        pointers[l] = &batched[b + l];
+      }
+      std::array<BondForces, Beam::batch> out;
+      bonds.law.evaluate_batch(&bonds.kinematics[b], pointers.data(), 1e-7, out.data());
+      for (std::size_t l = 0; l < Beam::batch; ++l) {
+        const BondForces one = bonds.law.evaluate(bonds.kinematics[b + l], scalar[b + l], 1e-7);
+        CHECK(out[l].broken == one.broken);
+        CHECK(out[l].failure_mode == one.failure_mode);
+        broken += one.broken ? 1 : 0;
+        check_same(out[l].force, one.force);
+        check_same(out[l].torque_i, one.torque_i);
+        check_same(out[l].torque_j, one.torque_j);
+        check_same(batched[b + l].force, scalar[b + l].force);
+        check_same(batched[b + l].moment_i, scalar[b + l].moment_i);
+        check_same(batched[b + l].moment_j, scalar[b + l].moment_j);
+        for (int c = 0; c < 4; ++c) {
+          check_same(batched[b + l].frame.coeffs()[c], scalar[b + l].frame.coeffs()[c]);
+        }
       }
     }
+    MESSAGE(Beam::batch << " lanes; " << broken << " of " << bonds.states.size() << " bonds broke");
+    CHECK(broken > 0);                     // the failure lanes were exercised
+    CHECK(broken < bonds.states.size());  // and the load lanes
   }
-  MESSAGE(Beam::batch << " lanes; " << broken << " of " << bonds.states.size() << " bonds broke");
-  CHECK(broken > 0);                     // the failure lanes were exercised
-  CHECK(broken < bonds.states.size());  // and the load lanes
+  lanes::wide_lanes_allowed() = true;
 }
 
-TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for all its lanes") {
-  RandomBonds bonds(Beam::batch, 11);
-  // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
-  BondKinematics& k = bonds.kinematics[0];
-  std::swap(k.position_i, k.position_j);
-  std::vector<Beam::state_type> scalar = bonds.states;
-  std::vector<Beam::state_type> batched = bonds.states;
-  std::array<Beam::state_type*, Beam::batch> pointers{};
-  for (std::size_t l = 0; l < Beam::batch; ++l) {
-    pointers[l] = &batched[l];
+// On both paths of evaluate_batch (see above).
+TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for its lanes, on wide and on narrow lanes") {
+  for (const bool wide : {true, false}) {
+    lanes::wide_lanes_allowed() = wide;
+    CAPTURE(wide);
+    RandomBonds bonds(Beam::batch, 11);
+    // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
+    BondKinematics& k = bonds.kinematics[0];
+    std::swap(k.position_i, k.position_j);
+    std::vector<Beam::state_type> scalar = bonds.states;
+    std::vector<Beam::state_type> batched = bonds.states;
+    std::array<Beam::state_type*, Beam::batch> pointers{};
+    for (std::size_t l = 0; l < Beam::batch; ++l) {
+      pointers[l] = &batched[l];
+    }
+    std::array<BondForces, Beam::batch> out;
+    bonds.law.evaluate_batch(bonds.kinematics.data(), pointers.data(), 1e-7, out.data());
+    for (std::size_t l = 0; l < Beam::batch; ++l) {
+      const BondForces one = bonds.law.evaluate(bonds.kinematics[l], scalar[l], 1e-7);
+      CHECK(out[l].broken == one.broken);
+      // The lanes evaluated with the reversed one (all eight on the wide path, the first DoubleLanes on
+      // the narrow one) ran the same scalar code: equal in any build. The others ran on lanes.
+      if (l < (lanes::wide_lanes() ? Beam::batch : lanes::width)) {
+        CHECK(out[l].force == one.force);
+        CHECK(batched[l].frame.coeffs() == scalar[l].frame.coeffs());
+      } else {
+        check_same(out[l].force, one.force);
+        for (int c = 0; c < 4; ++c) {
+          check_same(batched[l].frame.coeffs()[c], scalar[l].frame.coeffs()[c]);
+        }
+      }
+    }
+    // The reversed frame's x' axis lies along the new axis, from i to j.
+    const Vec3 axis = scalar[0].frame.toRotationMatrix().col(0);
+    const Vec3 n = (k.position_j - k.position_i).normalized();
+    CHECK(axis.dot(n) == doctest::Approx(1.0).epsilon(1e-12));
   }
-  std::array<BondForces, Beam::batch> out;
-  bonds.law.evaluate_batch(bonds.kinematics.data(), pointers.data(), 1e-7, out.data());
-  for (std::size_t l = 0; l < Beam::batch; ++l) {
-    const BondForces one = bonds.law.evaluate(bonds.kinematics[l], scalar[l], 1e-7);
-    CHECK(out[l].broken == one.broken);
-    CHECK(out[l].force == one.force);  // the same scalar code: equal in any build
-    CHECK(batched[l].frame.coeffs() == scalar[l].frame.coeffs());
-  }
-  // The reversed frame's x' axis lies along the new axis, from i to j.
-  const Vec3 axis = scalar[0].frame.toRotationMatrix().col(0);
-  const Vec3 n = (k.position_j - k.position_i).normalized();
-  CHECK(axis.dot(n) == doctest::Approx(1.0).epsilon(1e-12));
+  lanes::wide_lanes_allowed() = true;
 }
 
 TEST_CASE("the kernel's division-free failure criteria agree with the bond stresses") {

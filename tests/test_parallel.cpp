@@ -168,6 +168,28 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   check_same_breaks(one, two);
 }
 
+// The bond law's two paths (core/lanes.hpp): eight bonds on one AVX-512 register, where the processor
+// has it, and two SSE2 lanes at a time; the choice must change no bit of the run.
+TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit on wide and on narrow bond lanes") {
+  specimen::PackingParameters pp;
+  pp.porosity = 0.45;
+  pp.seed = 9;
+  const specimen::Packing packing = specimen::pack(specimen::Box(Vec3::Zero(), Vec3(0.03, 0.03, 0.01)), pp);
+  const testing::ThreadSettings settings(0);
+  const bool available = lanes::wide_lanes();
+  const Final wide = pull(packing.spheres, 1);
+  lanes::wide_lanes_allowed() = false;
+  const Final narrow = pull(packing.spheres, 1);
+  lanes::wide_lanes_allowed() = true;
+  std::printf("bond lanes: %s; %zu bonds broken\n",
+              available ? "AVX-512 (8 lanes) against SSE2 (2 lanes)"
+                        : "this processor has no AVX-512 (or the build targets it already): both runs narrow",
+              wide.breaks.size());
+  CHECK(wide.breaks.size() > 20);
+  check_same(wide, narrow);
+  check_same_breaks(wide, narrow);
+}
+
 TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {
   const Vec3 hi(0.07, 0.07, 0.012);  // 3,000 spheres of radii 0.5-2 mm at a solid fraction of 0.55
   const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);

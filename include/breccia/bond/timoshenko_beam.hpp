@@ -253,38 +253,27 @@ class TimoshenkoBeam {
   /// CheckFailure = false skips step 4 (for benchmarks and purely elastic studies).
   template <bool CheckFailure = true>
   [[nodiscard]] BondForces evaluate(const BondKinematics& kin, state_type& s, double dt) const noexcept {
-    Lanes<double> l;
-    load(l, kin, s, 0);
-    const LaneResult<double> r = update<CheckFailure>(l, dt);
-    store(l, s, 0);
-    return forces(r, 0);
+    return evaluate_one<CheckFailure>(kin, s, dt);
   }
 
   /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, in fewer cycles
   /// (the kernel is a chain of dependent square roots and divisions; lanes run several chains at once).
+  /// Where the processor has AVX-512 and the build targets less (a default x86-64 build), the batch is
+  /// eight bonds on one AVX-512 register (lanes::Wide), else it is taken DoubleLanes at a time.
   /// Each lane's result is evaluate()'s to the last bit where the compiler fuses no multiply with an add
-  /// (the default x86-64 target); with fused multiply-adds the two paths may round differently.
-  static constexpr std::size_t batch = lanes::width;
+  /// (the default x86-64 target, and the AVX-512 path); with fused multiply-adds (-march=native, say)
+  /// the two paths may round differently.
+  static constexpr std::size_t batch = lanes::wide_width;
   template <bool CheckFailure = true>
   void evaluate_batch(const BondKinematics* kin, state_type* const* s, double dt, BondForces* out) const noexcept {
-    if constexpr (batch == 1) {
-      out[0] = evaluate<CheckFailure>(kin[0], *s[0], dt);
-    } else {
-      Lanes<lanes::DoubleLanes> l;
-      for (std::size_t k = 0; k < batch; ++k) {
-        load(l, kin[k], *s[k], k);
-      }
-      const LaneResult<lanes::DoubleLanes> r = update<CheckFailure>(l, dt);
-      if (lanes::any(r.flipped)) {  // an axis that reversed within the step: the scalar path's rotation
-        for (std::size_t k = 0; k < batch; ++k) {
-          out[k] = evaluate<CheckFailure>(kin[k], *s[k], dt);
-        }
-        return;
-      }
-      for (std::size_t k = 0; k < batch; ++k) {
-        store(l, *s[k], k);
-        out[k] = forces(r, k);
-      }
+#if BRECCIA_HAS_WIDE_LANES
+    if (lanes::wide_lanes()) {
+      evaluate_wide<CheckFailure>(kin, s, dt, out);
+      return;
+    }
+#endif
+    for (std::size_t k = 0; k < batch; k += lanes::width) {
+      evaluate_lanes<CheckFailure, lanes::DoubleLanes>(kin + k, s + k, dt, out + k);
     }
   }
 
@@ -392,42 +381,107 @@ class TimoshenkoBeam {
     Mask<T> flipped;                          // the axis reversed (lanes only; the scalar path handles it)
   };
 
-  template <class T>
-  static void put(T& to, std::size_t k, double v) noexcept {
-    if constexpr (std::is_same_v<T, double>) {
-      (void)k;
-      to = v;
+  /// evaluate_batch on the lanes of T (DoubleLanes, lanes::Wide or double).
+  template <bool CheckFailure, class T>
+  [[gnu::always_inline]] static void evaluate_lanes(const BondKinematics* kin, state_type* const* s, double dt,
+                                                    BondForces* out) noexcept {
+    constexpr std::size_t width = lane_count<T>();
+    if constexpr (width == 1) {
+      out[0] = evaluate_one<CheckFailure>(kin[0], *s[0], dt);
     } else {
-      to[k] = v;
+      Lanes<T> l;
+      load_all(l, kin, s);
+      const LaneResult<T> r = update<CheckFailure>(l, dt);
+      if (lanes::any(r.flipped)) {  // an axis that reversed within the step: the scalar path's rotation
+        for (std::size_t k = 0; k < width; ++k) {
+          out[k] = evaluate_one<CheckFailure>(kin[k], *s[k], dt);
+        }
+        return;
+      }
+      for (std::size_t k = 0; k < width; ++k) {
+        store(l, *s[k], k);
+        out[k] = forces(r, k);
+      }
     }
   }
-  template <class T>
-  static void put(lanes::Vec<T>& to, std::size_t k, const Vec3& v) noexcept {
-    put(to.x, k, v.x()), put(to.y, k, v.y()), put(to.z, k, v.z());
+#if BRECCIA_HAS_WIDE_LANES
+  /// evaluate_lanes on eight bonds, compiled for AVX-512F: called only where lanes::wide_lanes() holds.
+  template <bool CheckFailure>
+  BRECCIA_WIDE_TARGET static void evaluate_wide(const BondKinematics* kin, state_type* const* s, double dt,
+                                                BondForces* out) noexcept {
+    evaluate_lanes<CheckFailure, lanes::Wide>(kin, s, dt, out);
   }
+#endif
   template <class T>
-  [[nodiscard]] static Vec3 get(const lanes::Vec<T>& v, std::size_t k) noexcept {
+  static constexpr std::size_t lane_count() noexcept {
+    if constexpr (std::is_same_v<T, double>) {
+      return 1;
+    } else {
+      return T::size();
+    }
+  }
+  /// evaluate() without the instance (the law's parameters play no part in a step).
+  template <bool CheckFailure>
+  [[nodiscard]] static BondForces evaluate_one(const BondKinematics& kin, state_type& s, double dt) noexcept {
+    Lanes<double> l;
+    const state_type* state = &s;
+    load_all(l, &kin, &state);
+    const LaneResult<double> r = update<CheckFailure>(l, dt);
+    store(l, s, 0);
+    return forces(r, 0);
+  }
+
+  template <class T>
+  [[nodiscard, gnu::always_inline]] static Vec3 get(const lanes::Vec<T>& v, std::size_t k) noexcept {
     return {lanes::lane(v.x, k), lanes::lane(v.y, k), lanes::lane(v.z, k)};
   }
+  /// Every lane of l at once: lane k from kin[k] and *s[k] (lanes::make builds each field).
   template <class T>
-  static void load(Lanes<T>& l, const BondKinematics& kin, const state_type& s, std::size_t k) noexcept {
-    put(l.xi, k, kin.position_i), put(l.xj, k, kin.position_j), put(l.vi, k, kin.velocity_i);
-    put(l.vj, k, kin.velocity_j), put(l.wi, k, kin.angular_velocity_i), put(l.wj, k, kin.angular_velocity_j);
-    put(l.qw, k, s.frame.w()), put(l.qx, k, s.frame.x()), put(l.qy, k, s.frame.y()), put(l.qz, k, s.frame.z());
-    put(l.force, k, s.force), put(l.mi, k, s.moment_i), put(l.mj, k, s.moment_j);
-    put(l.ka, k, s.k.a), put(l.kt, k, s.k.t), put(l.kb, k, s.k.b), put(l.kd, k, s.k.d);
-    put(l.length, k, s.length), put(l.radius, k, s.radius), put(l.tensile, k, s.tensile_strength);
-    put(l.compressive, k, s.compressive_strength), put(l.shear, k, s.shear_strength), put(l.damping, k, s.damping_time);
+  [[gnu::always_inline]] static void load_all(Lanes<T>& l, const BondKinematics* kin,
+                                              const state_type* const* s) noexcept {
+    using K = const BondKinematics&;
+    using S = const state_type&;
+    const auto one = [&](auto field) BRECCIA_LAMBDA_INLINE {
+      return lanes::make<T>([&](std::size_t k) BRECCIA_LAMBDA_INLINE { return field(kin[k], *s[k]); });
+    };
+    const auto three = [&](auto field) BRECCIA_LAMBDA_INLINE {
+      return lanes::Vec<T>{one([&](K a, S b) { return field(a, b).x(); }),
+                           one([&](K a, S b) { return field(a, b).y(); }),
+                           one([&](K a, S b) { return field(a, b).z(); })};
+    };
+    l.xi = three([](K a, S) -> const Vec3& { return a.position_i; });
+    l.xj = three([](K a, S) -> const Vec3& { return a.position_j; });
+    l.vi = three([](K a, S) -> const Vec3& { return a.velocity_i; });
+    l.vj = three([](K a, S) -> const Vec3& { return a.velocity_j; });
+    l.wi = three([](K a, S) -> const Vec3& { return a.angular_velocity_i; });
+    l.wj = three([](K a, S) -> const Vec3& { return a.angular_velocity_j; });
+    l.qw = one([](K, S b) { return b.frame.w(); });
+    l.qx = one([](K, S b) { return b.frame.x(); });
+    l.qy = one([](K, S b) { return b.frame.y(); });
+    l.qz = one([](K, S b) { return b.frame.z(); });
+    l.force = three([](K, S b) -> const Vec3& { return b.force; });
+    l.mi = three([](K, S b) -> const Vec3& { return b.moment_i; });
+    l.mj = three([](K, S b) -> const Vec3& { return b.moment_j; });
+    l.ka = one([](K, S b) { return b.k.a; });
+    l.kt = one([](K, S b) { return b.k.t; });
+    l.kb = one([](K, S b) { return b.k.b; });
+    l.kd = one([](K, S b) { return b.k.d; });
+    l.length = one([](K, S b) { return b.length; });
+    l.radius = one([](K, S b) { return b.radius; });
+    l.tensile = one([](K, S b) { return b.tensile_strength; });
+    l.compressive = one([](K, S b) { return b.compressive_strength; });
+    l.shear = one([](K, S b) { return b.shear_strength; });
+    l.damping = one([](K, S b) { return b.damping_time; });
   }
   template <class T>
-  static void store(const Lanes<T>& l, state_type& s, std::size_t k) noexcept {
+  [[gnu::always_inline]] static void store(const Lanes<T>& l, state_type& s, std::size_t k) noexcept {
     s.frame = Frame(lanes::lane(l.qw, k), lanes::lane(l.qx, k), lanes::lane(l.qy, k), lanes::lane(l.qz, k));
     s.force = get(l.force, k);
     s.moment_i = get(l.mi, k);
     s.moment_j = get(l.mj, k);
   }
   template <class T>
-  [[nodiscard]] static BondForces forces(const LaneResult<T>& r, std::size_t k) noexcept {
+  [[nodiscard, gnu::always_inline]] static BondForces forces(const LaneResult<T>& r, std::size_t k) noexcept {
     BondForces out;
     const BeamFailure mode = lanes::lane(r.tension, k)       ? BeamFailure::tension
                              : lanes::lane(r.compression, k) ? BeamFailure::compression
@@ -451,9 +505,10 @@ class TimoshenkoBeam {
   };
   /// increment(), lane by lane: the kernel's K du.
   template <class T>
-  [[nodiscard]] static LaneIncrement<T> increment_lanes(const T& kt, const T& kb, const T& kc, const T& kd, const T& ke,
-                                                        const T& du_y, const T& du_z, const lanes::Vec<T>& th_i,
-                                                        const lanes::Vec<T>& th_j) noexcept {
+  [[nodiscard, gnu::always_inline]] static LaneIncrement<T> increment_lanes(const T& kt, const T& kb, const T& kc,
+                                                                          const T& kd, const T& ke, const T& du_y,
+                                                                          const T& du_z, const lanes::Vec<T>& th_i,
+                                                                          const lanes::Vec<T>& th_j) noexcept {
     const T sum_y = th_i.y + th_j.y;
     const T sum_z = th_i.z + th_j.z;
     const T twist = kt * (th_i.x - th_j.x);
@@ -465,8 +520,9 @@ class TimoshenkoBeam {
 
   /// The failure criteria of failure(), lane by lane.
   template <class T>
-  static void criteria(const lanes::Vec<T>& force, const lanes::Vec<T>& mi, const lanes::Vec<T>& mj, const T& r,
-                       const T& tensile, const T& compressive, const T& shear, LaneResult<T>& out) noexcept {
+  [[gnu::always_inline]] static void criteria(const lanes::Vec<T>& force, const lanes::Vec<T>& mi,
+                                              const lanes::Vec<T>& mj, const T& r, const T& tensile,
+                                              const T& compressive, const T& shear, LaneResult<T>& out) noexcept {
     const T area_radius = T(pi) * r * r * r;  // A r_b
     const T axial = r * force.x;
     const T bending = T(4.0) * lanes::sqrt(lanes::max(mi.y * mi.y + mi.z * mi.z, mj.y * mj.y + mj.z * mj.z));
@@ -479,7 +535,7 @@ class TimoshenkoBeam {
 
   /// Steps 1-5 of the header comment on the bonds in l's lanes; l's frame and loads are updated.
   template <bool CheckFailure, class T>
-  [[nodiscard]] static LaneResult<T> update(Lanes<T>& l, double dt_value) noexcept {
+  [[nodiscard, gnu::always_inline]] static LaneResult<T> update(Lanes<T>& l, double dt_value) noexcept {
     using V = lanes::Vec<T>;
     const T dt(dt_value);
     const T one(1.0), two(2.0);

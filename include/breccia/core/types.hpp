@@ -22,6 +22,15 @@
 #define BRECCIA_ALWAYS_INLINE inline
 #endif
 
+/// The same for a lambda's call operator (written after its parameter list). The bond law's lane loads
+/// build their lanes through lambdas; out of line, a lambda returning AVX-512 lanes would be compiled for
+/// the plain target (core/lanes.hpp, wide lanes).
+#if defined(__GNUC__) || defined(__clang__)
+#define BRECCIA_LAMBDA_INLINE __attribute__((always_inline))
+#else
+#define BRECCIA_LAMBDA_INLINE
+#endif
+
 /// Asks the processor to bring the cache line at `address` into its caches, ahead of its use; it changes
 /// nothing else. The pair, bond and wall loops reach the particles of the entry a few ahead of the one
 /// they evaluate (an entry's other particle lies anywhere in the arrays, where the processor's own
