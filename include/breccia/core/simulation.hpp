@@ -1398,6 +1398,9 @@ class Simulation {
         filled = 0;
       };
       for (std::size_t k = 0; k < count; ++k) {
+        if (k + 2 * prefetch_distance < count) {  // the record of the bond twice as far ahead, all of it
+          prefetch_record(bonds_[positions[k + 2 * prefetch_distance]]);
+        }
         if (k + prefetch_distance < count) {  // the higher particle of a bond ahead: anywhere in the arrays
           prefetch_element(bonds_[positions[k + prefetch_distance]].j, x, v, w);
         }
