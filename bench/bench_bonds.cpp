@@ -92,14 +92,8 @@ void BM_BondKernelBatch(benchmark::State& state) {
 
 // The same on the two-lane path (DoubleLanes), which processors without AVX-512 take: with
 // lanes::wide_lanes_allowed() cleared for the run, on the same machine.
-struct NarrowLanes {
-  NarrowLanes() { lanes::wide_lanes_allowed() = false; }
-  ~NarrowLanes() { lanes::wide_lanes_allowed() = true; }
-  NarrowLanes(const NarrowLanes&) = delete;
-  NarrowLanes& operator=(const NarrowLanes&) = delete;
-};
 void BM_BondKernelBatchNarrow(benchmark::State& state) {
-  const NarrowLanes narrow;
+  const lanes::WideLanesSetting narrow(false);
   BM_BondKernelBatch(state);
 }
 
@@ -129,9 +123,9 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // The same slab in the order the test packer placed its spheres (random in space): what the spatial
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
-// The ordered slab with the bond law on the two-lane path (NarrowLanes).
+// The ordered slab with the bond law on the two-lane path (see BM_BondKernelBatchNarrow).
 void BM_BondedSlabStepNarrow(benchmark::State& state) {
-  const NarrowLanes narrow;
+  const lanes::WideLanesSetting narrow(false);
   bonded_slab_step<true>(state);
 }
 

@@ -329,7 +329,7 @@ void check_same(const Vec3& batch, const Vec3& scalar) {
 // forces on the same machine.
 TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane, on wide and on narrow lanes") {
   for (const bool wide : {true, false}) {
-    lanes::wide_lanes_allowed() = wide;
+    const lanes::WideLanesSetting setting(wide);
     CAPTURE(wide);
     MESSAGE("wide lanes " << (lanes::wide_lanes() ? "in use (AVX-512)" : "not in use"));
     RandomBonds bonds(64 * Beam::batch, 7);
@@ -363,13 +363,12 @@ TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane
     CHECK(broken > 0);                     // the failure lanes were exercised
     CHECK(broken < bonds.states.size());  // and the load lanes
   }
-  lanes::wide_lanes_allowed() = true;
 }
 
 // On both paths of evaluate_batch (see above).
 TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for its lanes, on wide and on narrow lanes") {
   for (const bool wide : {true, false}) {
-    lanes::wide_lanes_allowed() = wide;
+    const lanes::WideLanesSetting setting(wide);
     CAPTURE(wide);
     RandomBonds bonds(Beam::batch, 11);
     // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
@@ -403,7 +402,6 @@ TEST_CASE("a batch holding a bond whose axis reversed within the step takes the 
     const Vec3 n = (k.position_j - k.position_i).normalized();
     CHECK(axis.dot(n) == doctest::Approx(1.0).epsilon(1e-12));
   }
-  lanes::wide_lanes_allowed() = true;
 }
 
 TEST_CASE("the kernel's division-free failure criteria agree with the bond stresses") {

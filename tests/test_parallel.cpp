@@ -178,9 +178,10 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   const testing::ThreadSettings settings(0);
   const bool available = lanes::wide_lanes();
   const Final wide = pull(packing.spheres, 1);
-  lanes::wide_lanes_allowed() = false;
-  const Final narrow = pull(packing.spheres, 1);
-  lanes::wide_lanes_allowed() = true;
+  const Final narrow = [&] {
+    const lanes::WideLanesSetting setting(false);
+    return pull(packing.spheres, 1);
+  }();
   std::printf("bond lanes: %s; %zu bonds broken\n",
               available ? "AVX-512 (8 lanes) against SSE2 (2 lanes)"
                         : "this processor has no AVX-512 (or the build targets it already): both runs narrow",

@@ -112,6 +112,17 @@ inline bool& wide_lanes_allowed() noexcept {
   static bool allowed = true;
   return allowed;
 }
+/// Sets wide_lanes_allowed() for its lifetime, then restores what it was.
+class WideLanesSetting {
+ public:
+  explicit WideLanesSetting(bool allowed) noexcept : before_(wide_lanes_allowed()) { wide_lanes_allowed() = allowed; }
+  ~WideLanesSetting() { wide_lanes_allowed() = before_; }
+  WideLanesSetting(const WideLanesSetting&) = delete;
+  WideLanesSetting& operator=(const WideLanesSetting&) = delete;
+
+ private:
+  bool before_;
+};
 
 #if BRECCIA_HAS_WIDE_LANES
 namespace detail {
