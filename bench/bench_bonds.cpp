@@ -90,10 +90,15 @@ void BM_BondKernelBatch(benchmark::State& state) {
   state.counters["lanes"] = static_cast<double>(Law::batch);
 }
 
-// The same on the two-lane path (DoubleLanes), which processors without AVX-512 take: with
-// lanes::wide_lanes_allowed() cleared for the run, on the same machine.
+// The same on the four-lane AVX2 path, which processors with AVX2 but not AVX-512 take, and on the
+// two-lane path (DoubleLanes) of processors without either: lanes::LaneLimit for the run, on the same
+// machine.
+void BM_BondKernelBatchAvx2(benchmark::State& state) {
+  const lanes::LaneLimit four(4);
+  BM_BondKernelBatch(state);
+}
 void BM_BondKernelBatchNarrow(benchmark::State& state) {
-  const lanes::WideLanesSetting narrow(false);
+  const lanes::LaneLimit two(2);
   BM_BondKernelBatch(state);
 }
 
@@ -123,9 +128,13 @@ void BM_BondedSlabStep(benchmark::State& state) { bonded_slab_step<true>(state);
 // The same slab in the order the test packer placed its spheres (random in space): what the spatial
 // order gains.
 void BM_BondedSlabStepUnordered(benchmark::State& state) { bonded_slab_step<false>(state); }
-// The ordered slab with the bond law on the two-lane path (see BM_BondKernelBatchNarrow).
+// The ordered slab with the bond law on the four- and two-lane paths (see BM_BondKernelBatchAvx2).
+void BM_BondedSlabStepAvx2(benchmark::State& state) {
+  const lanes::LaneLimit four(4);
+  bonded_slab_step<true>(state);
+}
 void BM_BondedSlabStepNarrow(benchmark::State& state) {
-  const lanes::WideLanesSetting narrow(false);
+  const lanes::LaneLimit two(2);
   bonded_slab_step<true>(state);
 }
 
@@ -247,9 +256,11 @@ void BM_Integrator(benchmark::State& state) {
 BENCHMARK(BM_BondKernel)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelNoFailureCheck)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelBatch)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BondKernelBatchAvx2)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondKernelBatchNarrow)->Arg(42162)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BondedSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepUnordered)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BondedSlabStepAvx2)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepNarrow)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
     ->Args({42162, 1})->Args({42162, 2})

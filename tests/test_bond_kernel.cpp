@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -324,14 +325,23 @@ void check_same(const Vec3& batch, const Vec3& scalar) {
 
 }  // namespace
 
-// Both paths of evaluate_batch: eight bonds on one AVX-512 register where the processor has it
-// (lanes::wide_lanes()), and DoubleLanes at a time (two with SSE2), which wide_lanes_allowed() = false
-// forces on the same machine.
-TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane, on wide and on narrow lanes") {
-  for (const bool wide : {true, false}) {
-    const lanes::WideLanesSetting setting(wide);
-    CAPTURE(wide);
-    MESSAGE("wide lanes " << (lanes::wide_lanes() ? "in use (AVX-512)" : "not in use"));
+// The paths of evaluate_batch: eight bonds on one AVX-512 register where the processor has it
+// (lanes::wide_lanes()), two registers of four with AVX2 (lanes::avx2_lanes()), and DoubleLanes at a
+// time (two with SSE2); lanes::LaneLimit(4) and (2) force the narrower ones on the same machine.
+namespace {
+std::string lane_path() {
+  return lanes::wide_lanes() ? "AVX-512, 8 lanes" : lanes::avx2_lanes() ? "AVX2, 4 lanes" : "DoubleLanes";
+}
+std::size_t lanes_in_use() {
+  return lanes::wide_lanes() ? 8 : lanes::avx2_lanes() ? 4 : lanes::width;
+}
+}  // namespace
+
+TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane, on every lane path") {
+  for (const std::size_t limit : {8, 4, 2}) {
+    const lanes::LaneLimit setting(limit);
+    CAPTURE(limit);
+    MESSAGE("lane limit " << limit << ": " << lane_path());
     RandomBonds bonds(64 * Beam::batch, 7);
     std::vector<Beam::state_type> scalar = bonds.states;
     std::vector<Beam::state_type> batched = bonds.states;
@@ -365,11 +375,11 @@ TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane
   }
 }
 
-// On both paths of evaluate_batch (see above).
-TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for its lanes, on wide and on narrow lanes") {
-  for (const bool wide : {true, false}) {
-    const lanes::WideLanesSetting setting(wide);
-    CAPTURE(wide);
+// On every path of evaluate_batch (see above).
+TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for its lanes, on every lane path") {
+  for (const std::size_t limit : {8, 4, 2}) {
+    const lanes::LaneLimit setting(limit);
+    CAPTURE(limit);
     RandomBonds bonds(Beam::batch, 11);
     // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
     BondKinematics& k = bonds.kinematics[0];
@@ -385,9 +395,9 @@ TEST_CASE("a batch holding a bond whose axis reversed within the step takes the 
     for (std::size_t l = 0; l < Beam::batch; ++l) {
       const BondForces one = bonds.law.evaluate(bonds.kinematics[l], scalar[l], 1e-7);
       CHECK(out[l].broken == one.broken);
-      // The lanes evaluated with the reversed one (all eight on the wide path, the first DoubleLanes on
-      // the narrow one) ran the same scalar code: equal in any build. The others ran on lanes.
-      if (l < (lanes::wide_lanes() ? Beam::batch : lanes::width)) {
+      // The lanes evaluated with the reversed one (the first 8, 4 or DoubleLanes, by the path) ran the
+      // same scalar code: equal in any build. The others ran on lanes.
+      if (l < lanes_in_use()) {
         CHECK(out[l].force == one.force);
         CHECK(batched[l].frame.coeffs() == scalar[l].frame.coeffs());
       } else {

@@ -168,27 +168,30 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   check_same_breaks(one, two);
 }
 
-// The bond law's two paths (core/lanes.hpp): eight bonds on one AVX-512 register, where the processor
-// has it, and two SSE2 lanes at a time; the choice must change no bit of the run.
-TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit on wide and on narrow bond lanes") {
+// The bond law's lane paths (core/lanes.hpp): eight bonds on one AVX-512 register, two registers of
+// four with AVX2, and two SSE2 lanes at a time, where the processor has them; the path must change no
+// bit of the run.
+TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit on every bond lane path") {
   specimen::PackingParameters pp;
   pp.porosity = 0.45;
   pp.seed = 9;
   const specimen::Packing packing = specimen::pack(specimen::Box(Vec3::Zero(), Vec3(0.03, 0.03, 0.01)), pp);
   const testing::ThreadSettings settings(0);
-  const bool available = lanes::wide_lanes();
-  const Final wide = pull(packing.spheres, 1);
-  const Final narrow = [&] {
-    const lanes::WideLanesSetting setting(false);
+  const auto pulled = [&](std::size_t limit, const char* name) {
+    const lanes::LaneLimit setting(limit);
+    const bool available = limit == 8 ? lanes::wide_lanes() : limit == 4 ? lanes::avx2_lanes() : true;
+    std::printf("bond lanes, limit %zu: %s\n", limit,
+                available ? name : "not on this processor (or the build targets it already): a narrower path");
     return pull(packing.spheres, 1);
-  }();
-  std::printf("bond lanes: %s; %zu bonds broken\n",
-              available ? "AVX-512 (8 lanes) against SSE2 (2 lanes)"
-                        : "this processor has no AVX-512 (or the build targets it already): both runs narrow",
-              wide.breaks.size());
+  };
+  const Final wide = pulled(8, "AVX-512 (8 lanes)");
   CHECK(wide.breaks.size() > 20);
-  check_same(wide, narrow);
-  check_same_breaks(wide, narrow);
+  for (const std::size_t limit : {4, 2}) {
+    CAPTURE(limit);
+    const Final narrower = pulled(limit, limit == 4 ? "AVX2 (4 lanes)" : "DoubleLanes");
+    check_same(wide, narrower);
+    check_same_breaks(wide, narrower);
+  }
 }
 
 TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {

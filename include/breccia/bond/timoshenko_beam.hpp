@@ -259,7 +259,8 @@ class TimoshenkoBeam {
   /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, in fewer cycles
   /// (the kernel is a chain of dependent square roots and divisions; lanes run several chains at once).
   /// Where the processor has AVX-512 and the build targets less (a default x86-64 build), the batch is
-  /// eight bonds on one AVX-512 register (lanes::Wide), else it is taken DoubleLanes at a time.
+  /// eight bonds on one AVX-512 register (lanes::Wide); with AVX2 but not AVX-512, two registers of four
+  /// (lanes::Wide4); else it is taken DoubleLanes at a time.
   /// Each lane's result is evaluate()'s to the last bit where the compiler fuses no multiply with an add
   /// (the default x86-64 target, and the AVX-512 path); with fused multiply-adds (-march=native, say)
   /// the two paths may round differently.
@@ -269,6 +270,12 @@ class TimoshenkoBeam {
 #if BRECCIA_HAS_WIDE_LANES
     if (lanes::wide_lanes()) {
       evaluate_wide<CheckFailure>(kin, s, dt, out);
+      return;
+    }
+#endif
+#if BRECCIA_HAS_AVX2_LANES
+    if (lanes::avx2_lanes()) {
+      evaluate_avx2<CheckFailure>(kin, s, dt, out);
       return;
     }
 #endif
@@ -410,6 +417,15 @@ class TimoshenkoBeam {
   BRECCIA_WIDE_TARGET static void evaluate_wide(const BondKinematics* kin, state_type* const* s, double dt,
                                                 BondForces* out) noexcept {
     evaluate_lanes<CheckFailure, lanes::Wide>(kin, s, dt, out);
+  }
+#endif
+#if BRECCIA_HAS_AVX2_LANES
+  /// The same eight bonds as two batches of four, compiled for AVX2: where lanes::avx2_lanes() holds.
+  template <bool CheckFailure>
+  BRECCIA_AVX2_TARGET static void evaluate_avx2(const BondKinematics* kin, state_type* const* s, double dt,
+                                                BondForces* out) noexcept {
+    evaluate_lanes<CheckFailure, lanes::Wide4>(kin, s, dt, out);
+    evaluate_lanes<CheckFailure, lanes::Wide4>(kin + 4, s + 4, dt, out + 4);
   }
 #endif
   template <class T>

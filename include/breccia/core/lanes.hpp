@@ -102,72 +102,113 @@ template <class Abi>
     !defined(BRECCIA_NO_WIDE_LANES) && !defined(__AVX512F__)
 #define BRECCIA_HAS_WIDE_LANES 1
 #define BRECCIA_WIDE_TARGET [[gnu::target("avx512f"), gnu::optimize("fp-contract=off")]]
+#if !defined(__AVX2__)
+// The same kernel on four lanes for processors with AVX2 but not AVX-512 (AVX2 brings no FMA in GCC's
+// target options; fp-contract=off all the same, for the same bits).
+#define BRECCIA_HAS_AVX2_LANES 1
+#define BRECCIA_AVX2_TARGET [[gnu::target("avx2"), gnu::optimize("fp-contract=off")]]
+#else
+#define BRECCIA_HAS_AVX2_LANES 0
+#endif
 #else
 #define BRECCIA_HAS_WIDE_LANES 0
+#define BRECCIA_HAS_AVX2_LANES 0
 #endif
 
-/// Whether kernels may take the wide path: set by default; tests and benchmarks clear it to run the
-/// narrow path on the same machine (not while another thread runs a kernel).
-inline bool& wide_lanes_allowed() noexcept {
-  static bool allowed = true;
-  return allowed;
+/// The most lanes a kernel may take where the processor has them: 8 by default. Tests and benchmarks
+/// lower it (to 4 or to 2) to run the narrower paths on the same machine (not while another thread runs
+/// a kernel); every path gives the same bits.
+inline std::size_t& lane_limit() noexcept {
+  static std::size_t limit = 8;
+  return limit;
 }
-/// Sets wide_lanes_allowed() for its lifetime, then restores what it was.
-class WideLanesSetting {
+/// Sets lane_limit() for its lifetime, then restores what it was.
+class LaneLimit {
  public:
-  explicit WideLanesSetting(bool allowed) noexcept : before_(wide_lanes_allowed()) { wide_lanes_allowed() = allowed; }
-  ~WideLanesSetting() { wide_lanes_allowed() = before_; }
-  WideLanesSetting(const WideLanesSetting&) = delete;
-  WideLanesSetting& operator=(const WideLanesSetting&) = delete;
+  explicit LaneLimit(std::size_t limit) noexcept : before_(lane_limit()) { lane_limit() = limit; }
+  ~LaneLimit() { lane_limit() = before_; }
+  LaneLimit(const LaneLimit&) = delete;
+  LaneLimit& operator=(const LaneLimit&) = delete;
 
  private:
-  bool before_;
+  std::size_t before_;
 };
 
 #if BRECCIA_HAS_WIDE_LANES
 namespace detail {
-typedef double wide_double __attribute__((vector_size(64)));
-typedef long long wide_mask __attribute__((vector_size(64)));
+template <std::size_t N>
+struct VectorTypes {
+  typedef double values __attribute__((vector_size(8 * N)));
+  typedef long long mask __attribute__((vector_size(8 * N)));
+};
 typedef double sse_double __attribute__((vector_size(16)));
 }  // namespace detail
 
-/// Eight booleans, as all-ones or all-zeros 64-bit lanes (what a vector comparison gives).
-struct WideMask {
-  detail::wide_mask m;
-  WideMask() = default;
-  [[gnu::always_inline]] explicit WideMask(bool b) : m(detail::wide_mask{} - static_cast<long long>(b)) {}
-  [[gnu::always_inline]] explicit WideMask(const detail::wide_mask& bits) : m(bits) {}
-  [[nodiscard, gnu::always_inline]] WideMask operator!() const { return WideMask(m == 0); }
+/// N booleans, as all-ones or all-zeros 64-bit lanes (what a vector comparison gives).
+template <std::size_t N>
+struct VectorMask {
+  using bits_type = typename detail::VectorTypes<N>::mask;
+  bits_type m;
+  VectorMask() = default;
+  [[gnu::always_inline]] explicit VectorMask(bool b) : m(bits_type{} - static_cast<long long>(b)) {}
+  [[gnu::always_inline]] explicit VectorMask(const bits_type& bits) : m(bits) {}
+  [[nodiscard, gnu::always_inline]] VectorMask operator!() const { return VectorMask(m == 0); }
 };
 
-/// Eight doubles.
-struct Wide {
-  [[nodiscard]] static constexpr std::size_t size() noexcept { return 8; }
-  detail::wide_double v;
-  Wide() = default;
-  [[gnu::always_inline]] Wide(double s) : v(detail::wide_double{} + s) {}  // NOLINT: broadcast, as simd's
-  [[gnu::always_inline]] explicit Wide(const detail::wide_double& values) : v(values) {}
+/// N doubles (N = 4 or 8).
+template <std::size_t N>
+struct VectorLanes {
+  using values_type = typename detail::VectorTypes<N>::values;
+  [[nodiscard]] static constexpr std::size_t size() noexcept { return N; }
+  values_type v;
+  VectorLanes() = default;
+  [[gnu::always_inline]] VectorLanes(double s) : v(values_type{} + s) {}  // NOLINT: broadcast, as simd's
+  [[gnu::always_inline]] explicit VectorLanes(const values_type& values) : v(values) {}
 };
-[[nodiscard, gnu::always_inline]] inline Wide operator+(const Wide& a, const Wide& b) { return Wide(a.v + b.v); }
-[[nodiscard, gnu::always_inline]] inline Wide operator-(const Wide& a, const Wide& b) { return Wide(a.v - b.v); }
-[[nodiscard, gnu::always_inline]] inline Wide operator*(const Wide& a, const Wide& b) { return Wide(a.v * b.v); }
-[[nodiscard, gnu::always_inline]] inline Wide operator/(const Wide& a, const Wide& b) { return Wide(a.v / b.v); }
-[[nodiscard, gnu::always_inline]] inline Wide operator-(const Wide& a) { return Wide(-a.v); }
-[[nodiscard, gnu::always_inline]] inline WideMask operator<(const Wide& a, const Wide& b) {
-  return WideMask(a.v < b.v);
+/// Eight lanes for AVX-512, four for AVX2.
+using Wide = VectorLanes<8>;
+using Wide4 = VectorLanes<4>;
+using WideMask = VectorMask<8>;
+
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> operator+(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorLanes<N>(a.v + b.v);
 }
-[[nodiscard, gnu::always_inline]] inline WideMask operator>(const Wide& a, const Wide& b) {
-  return WideMask(a.v > b.v);
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> operator-(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorLanes<N>(a.v - b.v);
 }
-[[nodiscard, gnu::always_inline]] inline WideMask operator>=(const Wide& a, const Wide& b) {
-  return WideMask(a.v >= b.v);
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> operator*(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorLanes<N>(a.v * b.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> operator/(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorLanes<N>(a.v / b.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> operator-(const VectorLanes<N>& a) {
+  return VectorLanes<N>(-a.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorMask<N> operator<(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorMask<N>(a.v < b.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorMask<N> operator>(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorMask<N>(a.v > b.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorMask<N> operator>=(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorMask<N>(a.v >= b.v);
 }
 /// Correctly rounded, lane by lane, in two-lane pieces: SSE2's square root is the one builtin every
-/// x86-64 target declares (the vector extensions have no square root). Compiled for AVX-512F they are
-/// vsqrtpd on the lower halves of the wide registers.
-[[nodiscard, gnu::always_inline]] inline Wide sqrt(const Wide& a) {
-  Wide r;
-  for (std::size_t k = 0; k < Wide::size(); k += 2) {
+/// x86-64 target declares (the vector extensions have no square root). Compiled for AVX2 or AVX-512F
+/// they are vsqrtpd on the lower halves of the wide registers.
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> sqrt(const VectorLanes<N>& a) {
+  VectorLanes<N> r;
+  for (std::size_t k = 0; k < N; k += 2) {
     const detail::sse_double half = __builtin_ia32_sqrtpd(detail::sse_double{a.v[k], a.v[k + 1]});
     r.v[k] = half[0];
     r.v[k + 1] = half[1];
@@ -175,54 +216,83 @@ struct Wide {
   return r;
 }
 /// |a|: the sign bit cleared, as std::abs does.
-[[nodiscard, gnu::always_inline]] inline Wide abs(const Wide& a) {
-  return Wide(reinterpret_cast<detail::wide_double>(reinterpret_cast<detail::wide_mask>(a.v) & 0x7fffffffffffffffLL));
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> abs(const VectorLanes<N>& a) {
+  using Types = detail::VectorTypes<N>;
+  return VectorLanes<N>(reinterpret_cast<typename Types::values>(reinterpret_cast<typename Types::mask>(a.v) &
+                                                                 0x7fffffffffffffffLL));
 }
-[[nodiscard, gnu::always_inline]] inline Wide max(const Wide& a, const Wide& b) { return Wide(a.v < b.v ? b.v : a.v); }
-[[nodiscard, gnu::always_inline]] inline Wide select(const WideMask& take_a, const Wide& a, const Wide& b) {
-  return Wide(take_a.m ? a.v : b.v);
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> max(const VectorLanes<N>& a, const VectorLanes<N>& b) {
+  return VectorLanes<N>(a.v < b.v ? b.v : a.v);
 }
-[[nodiscard, gnu::always_inline]] inline bool any(const WideMask& m) {
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> select(const VectorMask<N>& take_a, const VectorLanes<N>& a,
+                                                               const VectorLanes<N>& b) {
+  return VectorLanes<N>(take_a.m ? a.v : b.v);
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline bool any(const VectorMask<N>& m) {
   long long bits = 0;
-  for (std::size_t k = 0; k < Wide::size(); ++k) {
+  for (std::size_t k = 0; k < N; ++k) {
     bits |= m.m[k];
   }
   return bits != 0;
 }
-[[nodiscard, gnu::always_inline]] inline bool lane(const WideMask& m, std::size_t k) { return m.m[k] != 0; }
-[[nodiscard, gnu::always_inline]] inline double lane(const Wide& v, std::size_t k) { return v.v[k]; }
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline bool lane(const VectorMask<N>& m, std::size_t k) {
+  return m.m[k] != 0;
+}
+template <std::size_t N>
+[[nodiscard, gnu::always_inline]] inline double lane(const VectorLanes<N>& v, std::size_t k) {
+  return v.v[k];
+}
 
-/// The Wide whose lane k is get(k): the values stored in turn, then loaded as one register (measured
-/// faster than inserting them into the register one by one, which GCC makes a chain of masked moves).
-template <class Get>
-[[nodiscard, gnu::always_inline]] inline Wide make_wide(Get&& get) {
-  alignas(64) double values[Wide::size()];
-  for (std::size_t k = 0; k < Wide::size(); ++k) {
+/// The VectorLanes whose lane k is get(k): the values stored in turn, then loaded as one register
+/// (measured faster than inserting them into the register one by one, which GCC makes a chain of masked
+/// moves).
+template <std::size_t N, class Get>
+[[nodiscard, gnu::always_inline]] inline VectorLanes<N> make_vector(Get&& get) {
+  alignas(8 * N) double values[N];
+  for (std::size_t k = 0; k < N; ++k) {
     values[k] = get(k);
   }
-  Wide w;
+  VectorLanes<N> w;
   __builtin_memcpy(&w.v, values, sizeof(values));
   return w;
 }
+template <class T>
+inline constexpr bool is_vector_lanes = false;
+template <std::size_t N>
+inline constexpr bool is_vector_lanes<VectorLanes<N>> = true;
 
-/// Whether a kernel takes the Wide path here: the processor has AVX-512F (and the operating system saves
-/// its registers; libgcc checks both) and wide_lanes_allowed() is set.
-[[nodiscard]] inline bool wide_lanes() noexcept { return wide_lanes_allowed() && __builtin_cpu_supports("avx512f"); }
-/// Items a batched kernel takes at once: eight, on one Wide or on DoubleLanes in turn.
+/// Whether a kernel takes the eight-lane path here: the processor has AVX-512F (and the operating system
+/// saves its registers; libgcc checks both) and lane_limit() allows 8.
+[[nodiscard]] inline bool wide_lanes() noexcept { return lane_limit() >= 8 && __builtin_cpu_supports("avx512f"); }
+/// Whether it takes the four-lane path (where it takes no wider one): AVX2, and lane_limit() allows 4.
+[[nodiscard]] inline bool avx2_lanes() noexcept {
+#if BRECCIA_HAS_AVX2_LANES
+  return lane_limit() >= 4 && __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+/// Items a batched kernel takes at once: eight, on one Wide, on two Wide4 or on DoubleLanes in turn.
 inline constexpr std::size_t wide_width = Wide::size();
 #else
 [[nodiscard]] inline bool wide_lanes() noexcept { return false; }
+[[nodiscard]] inline bool avx2_lanes() noexcept { return false; }
 inline constexpr std::size_t wide_width = width;
 #endif
 
-/// The T (double, DoubleLanes or Wide) whose lane k is get(k).
+/// The T (double, DoubleLanes, Wide or Wide4) whose lane k is get(k).
 template <class T, class Get>
 [[nodiscard, gnu::always_inline]] inline T make(Get&& get) {
   if constexpr (std::is_same_v<T, double>) {
     return get(std::size_t{0});
 #if BRECCIA_HAS_WIDE_LANES
-  } else if constexpr (std::is_same_v<T, Wide>) {
-    return make_wide(get);
+  } else if constexpr (is_vector_lanes<T>) {
+    return make_vector<T::size()>(get);
 #endif
   } else {
     return T([&](auto k) { return get(static_cast<std::size_t>(k)); });  // simd's generator constructor
