@@ -299,33 +299,35 @@ template <class T, class Get>
   }
 }
 
-/// Three components of type T.
+/// Three components of type T. Its operations are always inlined: out of line, one on Vec<Wide> would be
+/// compiled for the plain target and return its lanes by another convention than the AVX-512 caller
+/// expects (a build without optimisation then computed wrong bond loads).
 template <class T>
 struct Vec {
   T x, y, z;
 };
 template <class T>
-[[nodiscard]] inline Vec<T> operator+(const Vec<T>& a, const Vec<T>& b) noexcept {
+[[nodiscard, gnu::always_inline]] inline Vec<T> operator+(const Vec<T>& a, const Vec<T>& b) noexcept {
   return {a.x + b.x, a.y + b.y, a.z + b.z};
 }
 template <class T>
-[[nodiscard]] inline Vec<T> operator-(const Vec<T>& a, const Vec<T>& b) noexcept {
+[[nodiscard, gnu::always_inline]] inline Vec<T> operator-(const Vec<T>& a, const Vec<T>& b) noexcept {
   return {a.x - b.x, a.y - b.y, a.z - b.z};
 }
 template <class T>
-[[nodiscard]] inline Vec<T> operator-(const Vec<T>& a) noexcept {
+[[nodiscard, gnu::always_inline]] inline Vec<T> operator-(const Vec<T>& a) noexcept {
   return {-a.x, -a.y, -a.z};
 }
 template <class T>
-[[nodiscard]] inline Vec<T> operator*(const Vec<T>& a, const T& s) noexcept {
+[[nodiscard, gnu::always_inline]] inline Vec<T> operator*(const Vec<T>& a, const T& s) noexcept {
   return {a.x * s, a.y * s, a.z * s};
 }
 template <class T>
-[[nodiscard]] inline T dot(const Vec<T>& a, const Vec<T>& b) noexcept {
+[[nodiscard, gnu::always_inline]] inline T dot(const Vec<T>& a, const Vec<T>& b) noexcept {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 template <class T>
-[[nodiscard]] inline Vec<T> cross(const Vec<T>& a, const Vec<T>& b) noexcept {
+[[nodiscard, gnu::always_inline]] inline Vec<T> cross(const Vec<T>& a, const Vec<T>& b) noexcept {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
