@@ -632,7 +632,9 @@ class TimoshenkoBeam {
       mj = V{lanes::select(damped, mj.x + g * dmj.x, mj.x), lanes::select(damped, mj.y + g * dmj.y, mj.y),
              lanes::select(damped, mj.z + g * dmj.z, mj.z)};
     }
-    const auto turned = [&](const V& local) BRECCIA_LAMBDA_INLINE { return e1 * local.x + e2 * local.y + e3 * local.z; };
+    const auto turned = [&](const V& local) BRECCIA_LAMBDA_INLINE {
+      return e1 * local.x + e2 * local.y + e3 * local.z;
+    };
     r.force = -turned(f);
     r.torque_i = -turned(mi);
     r.torque_j = -turned(mj);
