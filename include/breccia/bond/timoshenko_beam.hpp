@@ -262,7 +262,7 @@ class TimoshenkoBeam {
   /// eight bonds on one AVX-512 register (lanes::Wide); with AVX2 but not AVX-512, two registers of four
   /// (lanes::Wide4); else it is taken DoubleLanes at a time.
   /// Each lane's result is evaluate()'s to the last bit where the compiler fuses no multiply with an add
-  /// (the default x86-64 target, and the AVX-512 path); with fused multiply-adds (-march=native, say)
+  /// (the default x86-64 target, and the AVX2 and AVX-512 paths); with fused multiply-adds (-march=native, say)
   /// the two paths may round differently.
   static constexpr std::size_t batch = lanes::wide_width;
   template <bool CheckFailure = true>
@@ -388,7 +388,7 @@ class TimoshenkoBeam {
     Mask<T> flipped;                          // the axis reversed (lanes only; the scalar path handles it)
   };
 
-  /// evaluate_batch on the lanes of T (DoubleLanes, lanes::Wide or double).
+  /// evaluate_batch on the lanes of T (DoubleLanes, lanes::Wide, lanes::Wide4 or double).
   template <bool CheckFailure, class T>
   [[gnu::always_inline]] static void evaluate_lanes(const BondKinematics* kin, state_type* const* s, double dt,
                                                     BondForces* out) noexcept {

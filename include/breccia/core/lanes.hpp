@@ -10,6 +10,8 @@
 /// libstdc++ since GCC 11): two lanes with SSE2, four with AVX2, eight with AVX-512, as the compiler's
 /// target allows. Without libstdc++'s header (libc++'s lacks the math functions), or with
 /// BRECCIA_NO_SIMD defined, it is one double, and the batched kernels take one item at a time.
+/// A default x86-64 build with GCC also has VectorLanes<N> (Wide: 8, Wide4: 4) for kernels compiled for
+/// AVX-512F or AVX2 and chosen at run time (see "wide lanes" below).
 
 #include <algorithm>
 #include <cmath>
@@ -85,16 +87,17 @@ template <class Abi>
 // ---------------------------------------------------------------- wide lanes, chosen at run time
 //
 // A default x86-64 build targets SSE2: DoubleLanes holds two doubles. Many x86-64 processors (Intel since
-// Skylake-SP, AMD since Zen 4) also have AVX-512, whose registers hold eight. Wide is an eight-double type
-// written with GCC's vector extensions, which name no instruction set. A kernel instantiated on Wide
-// inside a function marked BRECCIA_WIDE_TARGET is compiled for AVX-512F and runs on its registers, while
-// the rest of the program stays plain x86-64; the caller calls that function only where wide_lanes()
-// holds (the processor has AVX-512F, checked at run time).
+// Skylake-SP, AMD since Zen 4) also have AVX-512, whose registers hold eight, and most have AVX2, whose
+// registers hold four. VectorLanes<N> (Wide = 8, Wide4 = 4) is written with GCC's vector extensions,
+// which name no instruction set. A kernel instantiated on Wide inside a function marked
+// BRECCIA_WIDE_TARGET is compiled for AVX-512F and runs on its registers (on Wide4 inside one marked
+// BRECCIA_AVX2_TARGET, for AVX2), while the rest of the program stays plain x86-64; the caller calls that
+// function only where wide_lanes() (avx2_lanes()) holds, checked at run time.
 // Each lane performs the scalar kernel's IEEE operations in the same order: add, subtract, multiply,
 // divide and square root are correctly rounded at every width, and the target forbids fusing a multiply
-// with an add (fp-contract=off; AVX-512F brings FMA instructions with it). So the Wide results are the
+// with an add (fp-contract=off; AVX-512F brings FMA instructions with it). So the wide results are the
 // scalar and two-lane results to the last bit, and the choice changes the speed, never a number.
-// Every operation on Wide is always inlined: a Wide passed by value between functions of different
+// Every operation on them is always inlined: wide lanes passed by value between functions of different
 // targets would change the calling convention (GCC's -Wpsabi).
 // GCC only (Clang has no optimize attribute for fp-contract), on x86-64, and only where the build's own
 // target is narrower (with -march=native on an AVX-512 machine DoubleLanes is eight wide already).
