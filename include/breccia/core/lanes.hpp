@@ -47,23 +47,23 @@ inline constexpr std::size_t width = 1;
 
 #if BRECCIA_HAS_SIMD
 template <class Abi>
-[[nodiscard]] inline stdx::simd<double, Abi> sqrt(const stdx::simd<double, Abi>& v) noexcept {
+[[nodiscard, gnu::always_inline]] inline stdx::simd<double, Abi> sqrt(const stdx::simd<double, Abi>& v) noexcept {
   return stdx::sqrt(v);
 }
 template <class Abi>
-[[nodiscard]] inline stdx::simd<double, Abi> abs(const stdx::simd<double, Abi>& v) noexcept {
+[[nodiscard, gnu::always_inline]] inline stdx::simd<double, Abi> abs(const stdx::simd<double, Abi>& v) noexcept {
   return stdx::abs(v);
 }
 /// max(a, b) lane by lane as std::max takes it: b where a < b, else a.
 template <class Abi>
-[[nodiscard]] inline stdx::simd<double, Abi> max(const stdx::simd<double, Abi>& a,
+[[nodiscard, gnu::always_inline]] inline stdx::simd<double, Abi> max(const stdx::simd<double, Abi>& a,
                                                  const stdx::simd<double, Abi>& b) noexcept {
   stdx::simd<double, Abi> r = a;
   stdx::where(a < b, r) = b;
   return r;
 }
 template <class Abi>
-[[nodiscard]] inline stdx::simd<double, Abi> select(const stdx::simd_mask<double, Abi>& take_a,
+[[nodiscard, gnu::always_inline]] inline stdx::simd<double, Abi> select(const stdx::simd_mask<double, Abi>& take_a,
                                                     const stdx::simd<double, Abi>& a,
                                                     const stdx::simd<double, Abi>& b) noexcept {
   stdx::simd<double, Abi> r = b;
@@ -71,15 +71,15 @@ template <class Abi>
   return r;
 }
 template <class Abi>
-[[nodiscard]] inline bool any(const stdx::simd_mask<double, Abi>& m) noexcept {
+[[nodiscard, gnu::always_inline]] inline bool any(const stdx::simd_mask<double, Abi>& m) noexcept {
   return stdx::any_of(m);
 }
 template <class Abi>
-[[nodiscard]] inline bool lane(const stdx::simd_mask<double, Abi>& m, std::size_t k) noexcept {
+[[nodiscard, gnu::always_inline]] inline bool lane(const stdx::simd_mask<double, Abi>& m, std::size_t k) noexcept {
   return m[k];
 }
 template <class Abi>
-[[nodiscard]] inline double lane(const stdx::simd<double, Abi>& v, std::size_t k) noexcept {
+[[nodiscard, gnu::always_inline]] inline double lane(const stdx::simd<double, Abi>& v, std::size_t k) noexcept {
   return v[k];
 }
 #endif
@@ -218,6 +218,18 @@ template <std::size_t N>
   }
   return r;
 }
+/// The same on one whole register, for the kernels compiled for AVX-512F (Wide) and AVX2 (Wide4), where
+/// alone these types appear: in two-lane pieces each square root cost extractions and insertions besides
+/// its four instructions. Marked with their instruction set (the builtins need it) and so not forced
+/// inline: GCC will not force a function of a wider target into the generic kernel before that kernel
+/// has reached the function of the same target; there it inlines them (objdump: no calls), and unoptimised
+/// builds call them from that function, both sides of one target.
+[[nodiscard, gnu::target("avx512f")]] inline VectorLanes<8> sqrt(const VectorLanes<8>& a) {
+  return VectorLanes<8>(__builtin_ia32_sqrtpd512_mask(a.v, a.v, static_cast<unsigned char>(0xff), 4));  // 4: as MXCSR rounds
+}
+[[nodiscard, gnu::target("avx")]] inline VectorLanes<4> sqrt(const VectorLanes<4>& a) {
+  return VectorLanes<4>(__builtin_ia32_sqrtpd256(a.v));
+}
 /// |a|: the sign bit cleared, as std::abs does.
 template <std::size_t N>
 [[nodiscard, gnu::always_inline]] inline VectorLanes<N> abs(const VectorLanes<N>& a) {
@@ -241,6 +253,13 @@ template <std::size_t N>
     bits |= m.m[k];
   }
   return bits != 0;
+}
+/// The same as one test of the register (an OR of its lanes took seven instructions); as sqrt above.
+[[nodiscard, gnu::target("avx512f")]] inline bool any(const VectorMask<8>& m) {
+  return __builtin_ia32_ptestmq512(m.m, m.m, static_cast<unsigned char>(0xff)) != 0;
+}
+[[nodiscard, gnu::target("avx")]] inline bool any(const VectorMask<4>& m) {
+  return __builtin_ia32_ptestz256(m.m, m.m) == 0;
 }
 template <std::size_t N>
 [[nodiscard, gnu::always_inline]] inline bool lane(const VectorMask<N>& m, std::size_t k) {
@@ -332,6 +351,14 @@ template <class T>
 template <class T>
 [[nodiscard, gnu::always_inline]] inline Vec<T> cross(const Vec<T>& a, const Vec<T>& b) noexcept {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+/// The mask type of T's comparisons: bool for one double.
+template <class T>
+using Mask = decltype(T{} < T{});
+/// a where take_a holds, else b, component by component.
+template <class T>
+[[nodiscard, gnu::always_inline]] inline Vec<T> select(const Mask<T>& take_a, const Vec<T>& a, const Vec<T>& b) noexcept {
+  return {select(take_a, a.x, b.x), select(take_a, a.y, b.y), select(take_a, a.z, b.z)};
 }
 
 }  // namespace breccia::lanes
