@@ -211,8 +211,9 @@ Simulation<> granular_slab(std::size_t count) {
   return sim;
 }
 
-// One full step of the unbonded slab.
-void BM_GranularSlabStep(benchmark::State& state) {
+// One full step of the unbonded slab (its touching pairs in batches on AVX-512 lanes where the processor
+// has them; the Avx2 and Narrow rows force the four-lane path and the one-contact-at-a-time path).
+void granular_slab_step(benchmark::State& state) {
   const auto count = static_cast<std::size_t>(state.range(0));
   (void)bench::slab_spheres(count);  // packed before the heap is counted
   const std::size_t before = bench::heap_bytes();
@@ -226,6 +227,15 @@ void BM_GranularSlabStep(benchmark::State& state) {
   state.counters["contacts"] = static_cast<double>(sim.contact_count());
   state.counters["rebuilds"] = static_cast<double>(sim.neighbor_build_count() - builds);
   state.counters["bytes_per_particle"] = bytes / static_cast<double>(sim.particles().size());
+}
+void BM_GranularSlabStep(benchmark::State& state) { granular_slab_step(state); }
+void BM_GranularSlabStepAvx2(benchmark::State& state) {
+  const lanes::LaneLimit four(4);
+  granular_slab_step(state);
+}
+void BM_GranularSlabStepNarrow(benchmark::State& state) {
+  const lanes::LaneLimit two(2);
+  granular_slab_step(state);
 }
 
 // The unbonded slab on range(1) threads.
@@ -266,6 +276,8 @@ BENCHMARK(BM_BondedSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({4
     ->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GranularSlabStep)->Arg(2000)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GranularSlabStepAvx2)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GranularSlabStepNarrow)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GranularSlabStepThreads)->Args({42162, 1})->Args({42162, 2})->Args({42162, 1})->Args({42162, 2})
     ->Args({42162, 1})->Args({42162, 2})
     ->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -10,6 +10,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <random>
@@ -53,9 +54,8 @@ Simulation<> dense_packing(std::size_t count) {
   return sim;
 }
 
-// The Hertz-Mindlin law alone, on the kinematics of every touching pair of the packing.
-void BM_HertzMindlinLaw(benchmark::State& state) {
-  Simulation<> sim = dense_packing(static_cast<std::size_t>(state.range(0)));
+// The kinematics of every touching pair of the packing.
+std::vector<ContactKinematics> touching_kinematics(const Simulation<>& sim) {
   const ParticleStore& p = sim.particles();
   std::vector<ContactKinematics> contacts;
   for (const PairIndex& pair : sim.neighbor_list().pairs()) {
@@ -71,6 +71,13 @@ void BM_HertzMindlinLaw(benchmark::State& state) {
                           p.angular_velocity()[pair.j]});
     }
   }
+  return contacts;
+}
+
+// The Hertz-Mindlin law alone, on the kinematics of every touching pair of the packing.
+void BM_HertzMindlinLaw(benchmark::State& state) {
+  Simulation<> sim = dense_packing(static_cast<std::size_t>(state.range(0)));
+  std::vector<ContactKinematics> contacts = touching_kinematics(sim);
   std::vector<contact::HertzMindlin::state_type> history(contacts.size());
   const contact::HertzMindlin& law = sim.contact_law();
   const auto& parameters = law.parameters(0, 0);
@@ -78,6 +85,39 @@ void BM_HertzMindlinLaw(benchmark::State& state) {
     Vec3 sum = Vec3::Zero();
     for (std::size_t c = 0; c < contacts.size(); ++c) {
       sum += law.evaluate(contacts[c], parameters, history[c], sim.timestep()).force;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(contacts.size()));
+  state.counters["contacts"] = static_cast<double>(contacts.size());
+}
+
+// The same contacts through evaluate_batch, `batch` at a time, on the lanes range(1) allows (8: AVX-512
+// where the processor has it, 4: AVX2, 2: DoubleLanes), as the pair loop takes them where batched() holds.
+void BM_HertzMindlinLawBatch(benchmark::State& state) {
+  Simulation<> sim = dense_packing(static_cast<std::size_t>(state.range(0)));
+  const lanes::LaneLimit limit(static_cast<std::size_t>(state.range(1)));
+  using Law = contact::HertzMindlin;
+  constexpr std::size_t batch = Law::batch;
+  std::vector<ContactKinematics> contacts = touching_kinematics(sim);
+  contacts.resize(contacts.size() / batch * batch);
+  std::vector<Law::state_type> history(contacts.size());
+  std::vector<Law::state_type*> history_of(history.size());
+  for (std::size_t c = 0; c < history.size(); ++c) {
+    history_of[c] = &history[c];
+  }
+  const Law& law = sim.contact_law();
+  const std::array<const Law::pair_parameters*, batch> parameters = [&] {
+    std::array<const Law::pair_parameters*, batch> all;
+    all.fill(&law.parameters(0, 0));
+    return all;
+  }();
+  std::array<ContactForces, batch> out;
+  for (auto _ : state) {
+    Vec3 sum = Vec3::Zero();
+    for (std::size_t c = 0; c < contacts.size(); c += batch) {
+      law.evaluate_batch(contacts.data() + c, parameters.data(), history_of.data() + c, sim.timestep(), out.data());
+      sum += out[0].force;
     }
     benchmark::DoNotOptimize(sum);
   }
@@ -122,6 +162,7 @@ void BM_FullStep(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_HertzMindlinLaw)->Arg(2000)->Arg(20000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_HertzMindlinLawBatch)->Args({20000, 8})->Args({20000, 4})->Args({20000, 2})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ContactForces)->Arg(2000)->Arg(20000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_NeighborBuild)->Arg(2000)->Arg(20000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FullStep)->Arg(2000)->Arg(20000)->Unit(benchmark::kMicrosecond);

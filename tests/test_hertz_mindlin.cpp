@@ -3,8 +3,11 @@
 
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <vector>
 
 using namespace breccia;
 
@@ -136,4 +139,114 @@ TEST_CASE("torques follow from the tangential force at the contact point, rollin
   CHECK((f.torque_i - (k.lever_i * k.normal).cross(-f.force)).norm() < 1e-15);
   CHECK(f.rolling_i == doctest::Approx(0.1 * f.normal_force * k.lever_i).epsilon(1e-14));
   CHECK(f.rolling_j == doctest::Approx(0.1 * f.normal_force * k.lever_j).epsilon(1e-14));
+}
+
+namespace {
+
+// Contact k of a sample that takes every branch of the law: fresh springs, springs out of the tangent
+// plane, springs along the normal (nothing left in the plane), sliding contacts, sticking ones whose damping
+// pushes them over the limit, and pairs separating fast enough that the normal force is clamped.
+struct Sample {
+  ContactKinematics kin;
+  contact::HertzMindlin::state_type state;
+};
+std::vector<Sample> branch_sample(std::size_t count) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto vec = [&] { return Vec3(gauss(rng), gauss(rng), gauss(rng)); };
+  std::vector<Sample> out(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const Vec3 n = vec().normalized();
+    Sample& s = out[k];
+    s.kin = at_rest(n, 1e-6 * (0.01 + unit(rng)), 0.5e-3 + 1.5e-3 * unit(rng), 0.5e-3 + 1.5e-3 * unit(rng),
+                    1e-5 * (0.5 + unit(rng)), 1e-5 * (0.5 + unit(rng)));
+    const double speed = std::pow(10.0, -4.0 + 4.0 * unit(rng));  // 1e-4 to 1 m/s
+    s.kin.velocity_i = speed * vec();
+    s.kin.velocity_j = speed * vec();
+    s.kin.angular_velocity_i = speed * 1e3 * vec();
+    s.kin.angular_velocity_j = speed * 1e3 * vec();
+    switch (k % 5) {
+      case 0: break;                                                              // fresh
+      case 1: s.state.tangential_displacement = 1e-9 * vec(); break;              // small: sticks
+      case 2: s.state.tangential_displacement = 1e-6 * vec(); break;              // large: slides
+      case 3: s.state.tangential_displacement = 1e-8 * unit(rng) * n; break;      // along n: none in the plane
+      default: s.kin.velocity_j = s.kin.velocity_i + 10.0 * n; break;              // separating: clamped
+    }
+  }
+  return out;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+bool same_bits(const Vec3& a, const Vec3& b) {
+  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
+}
+
+}  // namespace
+
+TEST_CASE("evaluate_batch gives evaluate's forces and springs to the last bit, lane by lane, on every lane path") {
+  // The pair loop takes the batches where batched() holds: eight lanes with AVX-512, two registers of four
+  // with AVX2 (lanes::LaneLimit(4) forces them on an AVX-512 machine). evaluate_batch on two lanes (SSE2,
+  // LaneLimit(2)) is not used by the loop there, but it is the law all the same and is checked too.
+  const MaterialTable table = two_materials(0.3, 0.4);
+  using Law = contact::HertzMindlin;
+  constexpr std::size_t batch = Law::batch;
+  const std::vector<Sample> sample = branch_sample(batch * 500);
+  for (const bool attraction : {false, true}) {
+    Law law(contact::HertzMindlinOptions{.allow_attraction = attraction});
+    law.bind(table);
+    std::vector<ContactForces> expected(sample.size());
+    std::vector<Law::state_type> expected_state(sample.size());
+    std::size_t sliding = 0, clamped = 0, fresh = 0, capped = 0;
+    for (std::size_t k = 0; k < sample.size(); ++k) {
+      expected_state[k] = sample[k].state;
+      const Law::pair_parameters& p = law.parameters(static_cast<MaterialIndex>(k % 2), 1);
+      expected[k] = law.evaluate(sample[k].kin, p, expected_state[k], 1e-7);
+      const Vec3 tangential = expected[k].force - expected[k].force.dot(sample[k].kin.normal) * sample[k].kin.normal;
+      const double limit = p.sliding_friction * std::abs(expected[k].normal_force);
+      const double spring = 8.0 * p.effective_shear * std::sqrt(sample[k].kin.effective_radius * sample[k].kin.overlap) *
+                            expected_state[k].tangential_displacement.norm();
+      sliding += spring > 0.0 && spring == doctest::Approx(limit).epsilon(1e-12) ? 1 : 0;
+      capped += spring < limit * (1 - 1e-9) && tangential.norm() == doctest::Approx(limit).epsilon(1e-12) ? 1 : 0;
+      clamped += expected[k].normal_force == 0.0 ? 1 : 0;
+      fresh += sample[k].state.tangential_displacement.squaredNorm() == 0.0 ? 1 : 0;
+    }
+    MESSAGE("attraction " << attraction << ": " << sliding << " sliding, " << capped << " capped by damping, "
+                          << clamped << " clamped, " << fresh << " fresh of " << sample.size());
+    CHECK(sliding > 100);
+    CHECK(capped > 10);
+    CHECK(fresh > 100);
+    CHECK((clamped > 100) == !attraction);
+    for (const std::size_t limit : {8, 4, 2}) {
+      const lanes::LaneLimit setting(limit);
+      CAPTURE(limit);
+      CAPTURE(attraction);
+      std::size_t differing = 0;
+      for (std::size_t first = 0; first < sample.size(); first += batch) {
+        std::array<ContactKinematics, batch> kin;
+        std::array<Law::state_type, batch> state;
+        std::array<Law::state_type*, batch> state_of;
+        std::array<const Law::pair_parameters*, batch> parameters;
+        for (std::size_t l = 0; l < batch; ++l) {
+          kin[l] = sample[first + l].kin;
+          state[l] = sample[first + l].state;
+          state_of[l] = &state[l];
+          parameters[l] = &law.parameters(static_cast<MaterialIndex>((first + l) % 2), 1);
+        }
+        std::array<ContactForces, batch> out;
+        law.evaluate_batch(kin.data(), parameters.data(), state_of.data(), 1e-7, out.data());
+        for (std::size_t l = 0; l < batch; ++l) {
+          const ContactForces& e = expected[first + l];
+          const bool same = same_bits(out[l].force, e.force) && same_bits(out[l].torque_i, e.torque_i) &&
+                            same_bits(out[l].torque_j, e.torque_j) && same_bits(out[l].rolling_i, e.rolling_i) &&
+                            same_bits(out[l].rolling_j, e.rolling_j) &&
+                            same_bits(out[l].normal_force, e.normal_force) &&
+                            same_bits(out[l].normal_stiffness, e.normal_stiffness) &&
+                            same_bits(state[l].tangential_displacement, expected_state[first + l].tangential_displacement);
+          differing += same ? 0 : 1;
+        }
+      }
+      CHECK(differing == 0);
+    }
+  }
 }

@@ -194,6 +194,31 @@ TEST_CASE("a bonded specimen pulled apart ends in the same state to the last bit
   }
 }
 
+TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on every contact lane path") {
+  // Lane limit 8: the pair loop takes its touching pairs in batches on AVX-512 lanes where the processor
+  // has them; 4: on AVX2's; 2: one at a time (on SSE2's two lanes batches do not pay).
+  const Vec3 hi(0.07, 0.07, 0.012);
+  const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);
+  const testing::ThreadSettings settings(0);
+  const auto settled = [&](std::size_t limit, int threads) {
+    const lanes::LaneLimit setting(limit);
+    std::printf("contact lanes, limit %zu, %d thread(s): %s\n", limit, threads,
+                contact::HertzMindlin::batched()
+                    ? (lanes::wide_lanes() ? "AVX-512 batches" : lanes::avx2_lanes() ? "AVX2 batches" : "DoubleLanes batches")
+                    : "one contact at a time");
+    return settle(spheres, hi, threads);
+  };
+  const Settled wide = settled(8, 1);
+  CHECK(wide.state.contacts > 1000);
+  for (const std::size_t limit : {4, 2}) {
+    CAPTURE(limit);
+    const Settled narrower = settled(limit, 1);
+    check_same(wide.state, narrower.state);
+    CHECK(wide.builds == narrower.builds);
+  }
+  check_same(wide.state, settled(2, 2).state);  // one at a time on two threads
+}
+
 TEST_CASE("an unbonded box settling onto its walls ends in the same state to the last bit on one, two and three threads") {
   const Vec3 hi(0.07, 0.07, 0.012);  // 3,000 spheres of radii 0.5-2 mm at a solid fraction of 0.55
   const std::vector<testing::Sphere> spheres = testing::dense_spheres(3000, 0.5e-3, 2e-3, Vec3::Zero(), hi, 0.55, 7, 1e-2);

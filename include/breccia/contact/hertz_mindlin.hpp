@@ -31,6 +31,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -99,69 +100,53 @@ class HertzMindlin {
     return table_[a * material_count_ + b];
   }
 
-  /// The law of the header comment. Written on plain doubles (lanes::Vec<double>) rather than Eigen's
-  /// three-vectors: Eigen splits a three-vector into a packet of two and one double, and GCC then joins
-  /// scalar results into packets through memory, a stalled store-to-load forwarding on every pair
-  /// (28 % of this function's time in the unbonded slab). The operations and their order are the same.
-  /// Inlined into the pair and wall loops for the same reason (core/types.hpp): 9 % off the unbonded step.
+  /// The law of the header comment, for one touching pair. Written on plain doubles (lanes::Vec<double>)
+  /// rather than Eigen's three-vectors: Eigen splits a three-vector into a packet of two and one double,
+  /// and GCC then joins scalar results into packets through memory, a stalled store-to-load forwarding on
+  /// every pair (28 % of this function's time in the unbonded slab). The operations and their order are
+  /// the same. Inlined into the pair and wall loops for the same reason (core/types.hpp): 9 % off the
+  /// unbonded step.
   [[nodiscard]] BRECCIA_ALWAYS_INLINE ContactForces evaluate(const ContactKinematics& k, const pair_parameters& p,
                                                              state_type& state, double dt) const noexcept {
-    using V = lanes::Vec<double>;
-    const auto v = [](const Vec3& a) { return V{a.x(), a.y(), a.z()}; };
-    const auto back = [](const V& a) { return Vec3(a.x, a.y, a.z); };
-    const V n = v(k.normal);
-    const V contact_velocity_i = v(k.velocity_i) + cross(v(k.angular_velocity_i), n * k.lever_i);
-    const V contact_velocity_j = v(k.velocity_j) - cross(v(k.angular_velocity_j), n * k.lever_j);
-    const V relative = contact_velocity_j - contact_velocity_i;
-    const double normal_speed = dot(relative, n);  // > 0 when separating
-    const V tangential_velocity = relative - n * normal_speed;
-
-    const double root = std::sqrt(k.effective_radius * k.overlap);
-    const double normal_stiffness = 2.0 * p.effective_youngs * root;
-    const double tangential_stiffness = 8.0 * p.effective_shear * root;
-    const double elastic = normal_stiffness * k.overlap * (2.0 / 3.0);  // 4/3 E* sqrt(R*) delta^{3/2}
-    const double damping_factor = 2.0 * std::sqrt(5.0 / 6.0) * p.damping;
-    double normal_force = elastic - damping_factor * std::sqrt(normal_stiffness * k.effective_mass) * normal_speed;
-    if (!options_.allow_attraction && normal_force < 0.0) {
-      normal_force = 0.0;
-    }
-    const double limit = p.sliding_friction * std::abs(normal_force);
-
-    V spring = v(state.tangential_displacement);
-    const double stored = dot(spring, spring);
-    if (stored > 0.0) {
-      spring = spring - n * dot(spring, n);
-      const double projected = dot(spring, spring);
-      spring = projected > 0.0 ? spring * std::sqrt(stored / projected) : V{0.0, 0.0, 0.0};
-    }
-    spring = spring + tangential_velocity * dt;
-    V tangential = spring * -tangential_stiffness;
-    const double spring_force = dot(tangential, tangential);
-    if (spring_force > limit * limit) {
-      tangential = tangential * (limit / std::sqrt(spring_force));
-      spring = V{-tangential.x / tangential_stiffness, -tangential.y / tangential_stiffness,
-                 -tangential.z / tangential_stiffness};
-    } else {
-      tangential = tangential - tangential_velocity * (damping_factor * std::sqrt(tangential_stiffness * k.effective_mass));
-      const double total = dot(tangential, tangential);
-      if (total > limit * limit) {
-        tangential = tangential * (limit / std::sqrt(total));
-      }
-    }
-    state.tangential_displacement = back(spring);
-
-    const V moment_arm_product = cross(n, tangential);
-    ContactForces out;
-    out.force = back(n * normal_force + tangential);
-    out.torque_i = back(moment_arm_product * -k.lever_i);
-    out.torque_j = back(moment_arm_product * -k.lever_j);
-    out.rolling_i = p.rolling_friction * std::abs(normal_force) * k.lever_i;
-    out.rolling_j = p.rolling_friction * std::abs(normal_force) * k.lever_j;
-    out.normal_force = normal_force;
-    out.normal_stiffness = normal_stiffness;
-    return out;
+    Lanes<double> l;
+    const pair_parameters* parameters = &p;
+    const state_type* stored = &state;
+    load_all(l, &k, &parameters, &stored);
+    const LaneForces<double> f = update(l, dt, options_.allow_attraction);
+    store(l, state, 0);
+    return forces(f, 0);
   }
 
+  /// Contacts evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, to the last
+  /// bit, in fewer cycles. As the bond law's (bond/timoshenko_beam.hpp): eight contacts on one AVX-512
+  /// register where the processor has AVX-512 and the build targets less, two registers of four with
+  /// AVX2, else DoubleLanes at a time. kin[k], *p[k] and *s[k] are contact k's; s[k] is advanced.
+  static constexpr std::size_t batch = lanes::wide_width;
+  void evaluate_batch(const ContactKinematics* kin, const pair_parameters* const* p, state_type* const* s, double dt,
+                      ContactForces* out) const noexcept {
+    const bool attraction = options_.allow_attraction;
+#if BRECCIA_HAS_WIDE_LANES
+    if (lanes::wide_lanes()) {
+      evaluate_wide(kin, p, s, dt, attraction, out);
+      return;
+    }
+#endif
+#if BRECCIA_HAS_AVX2_LANES
+    if (lanes::avx2_lanes()) {
+      evaluate_avx2(kin, p, s, dt, attraction, out);
+      return;
+    }
+#endif
+    for (std::size_t k = 0; k < batch; k += lanes::width) {
+      evaluate_lanes<lanes::DoubleLanes>(kin + k, p + k, s + k, dt, attraction, out + k);
+    }
+  }
+  /// Whether evaluate_batch pays here: on four lanes or more (AVX2, AVX-512, or a build whose own target
+  /// gives DoubleLanes four). On SSE2's two, a pair loop in batches took 6-9 % longer than one contact
+  /// at a time.
+  [[nodiscard]] static bool batched() noexcept {
+    return lanes::width >= 4 || lanes::wide_lanes() || lanes::avx2_lanes();
+  }
   /// Elastic energy in the contact: 8/15 E* sqrt(R*) delta^{5/2} (the work of the Hertz force) plus
   /// 1/2 S_t |delta_t|^2 in the tangential spring.
   [[nodiscard]] double elastic_energy(const ContactKinematics& k, const pair_parameters& p,
@@ -173,6 +158,188 @@ class HertzMindlin {
   }
 
  private:
+  /// One contact per lane of T: its kinematics, parameters and tangential spring.
+  template <class T>
+  struct Lanes {
+    lanes::Vec<T> normal, vi, vj, wi, wj, spring;
+    T overlap, radius, mass, lever_i, lever_j;  // R*, m*
+    T youngs, shear, damping, sliding, rolling;
+  };
+  template <class T>
+  struct LaneForces {
+    lanes::Vec<T> force, torque_i, torque_j;
+    T rolling_i, rolling_j, normal_force, normal_stiffness;
+  };
+
+  /// The law on the contacts in l's lanes; l.spring is advanced.
+  template <class T>
+  [[nodiscard, gnu::always_inline]] static LaneForces<T> update(Lanes<T>& l, double dt_value,
+                                                                bool allow_attraction) noexcept {
+    using V = lanes::Vec<T>;
+    const T dt(dt_value);
+    const T zero(0.0);
+    const V& n = l.normal;
+    const V contact_velocity_i = l.vi + cross(l.wi, n * l.lever_i);
+    const V contact_velocity_j = l.vj - cross(l.wj, n * l.lever_j);
+    const V relative = contact_velocity_j - contact_velocity_i;
+    const T normal_speed = dot(relative, n);  // > 0 when separating
+    const V tangential_velocity = relative - n * normal_speed;
+
+    const T root = lanes::sqrt(l.radius * l.overlap);
+    const T normal_stiffness = T(2.0) * l.youngs * root;
+    const T tangential_stiffness = T(8.0) * l.shear * root;
+    const T elastic = normal_stiffness * l.overlap * T(2.0 / 3.0);  // 4/3 E* sqrt(R*) delta^{3/2}
+    const T damping_factor = T(2.0 * std::sqrt(5.0 / 6.0)) * l.damping;
+    T normal_force = elastic - damping_factor * lanes::sqrt(normal_stiffness * l.mass) * normal_speed;
+    if (!allow_attraction) {
+      normal_force = lanes::select(normal_force < zero, zero, normal_force);
+    }
+    const T limit = l.sliding * lanes::abs(normal_force);
+
+    // The stored spring turned into the tangent plane, its length kept (a fresh one, zero, stays zero).
+    // Here as below, a branch is computed only where some lane takes it (on one double: a plain branch).
+    V spring = l.spring;
+    const T stored = dot(spring, spring);
+    const auto kept = stored > zero;
+    if (lanes::any(kept)) {
+      const V in_plane = spring - n * dot(spring, n);
+      const T projected = dot(in_plane, in_plane);
+      const V turned = in_plane * lanes::sqrt(stored / projected);
+      spring = lanes::select(kept, lanes::select(projected > zero, turned, V{zero, zero, zero}), spring);
+    }
+    spring = spring + tangential_velocity * dt;
+    const V elastic_tangential = spring * -tangential_stiffness;
+    const T spring_force = dot(elastic_tangential, elastic_tangential);
+    // Coulomb: a sliding contact's spring force scaled to the limit, the spring to match; a sticking one
+    // damped, then capped at the limit.
+    const auto sliding = spring_force > limit * limit;
+    V tangential{zero, zero, zero};
+    if (lanes::any(sliding)) {
+      const V scaled = elastic_tangential * (limit / lanes::sqrt(spring_force));
+      tangential = scaled;
+      spring = lanes::select(sliding,
+                             V{-scaled.x / tangential_stiffness, -scaled.y / tangential_stiffness,
+                               -scaled.z / tangential_stiffness},
+                             spring);
+    }
+    if (lanes::any(!sliding)) {
+      V damped = elastic_tangential -
+                 tangential_velocity * (damping_factor * lanes::sqrt(tangential_stiffness * l.mass));
+      const T total = dot(damped, damped);
+      const auto capped = total > limit * limit;
+      if (lanes::any(capped)) {
+        damped = lanes::select(capped, damped * (limit / lanes::sqrt(total)), damped);
+      }
+      tangential = lanes::select(sliding, tangential, damped);
+    }
+    l.spring = spring;
+
+    const V moment_arm_product = cross(n, tangential);
+    LaneForces<T> out;
+    out.force = n * normal_force + tangential;
+    out.torque_i = moment_arm_product * -l.lever_i;
+    out.torque_j = moment_arm_product * -l.lever_j;
+    const T rolling = l.rolling * lanes::abs(normal_force);
+    out.rolling_i = rolling * l.lever_i;
+    out.rolling_j = rolling * l.lever_j;
+    out.normal_force = normal_force;
+    out.normal_stiffness = normal_stiffness;
+    return out;
+  }
+
+  /// evaluate_batch on the lanes of T (DoubleLanes, lanes::Wide or lanes::Wide4).
+  template <class T>
+  [[gnu::always_inline]] static void evaluate_lanes(const ContactKinematics* kin, const pair_parameters* const* p,
+                                                    state_type* const* s, double dt, bool allow_attraction,
+                                                    ContactForces* out) noexcept {
+    constexpr std::size_t width = lane_count<T>();
+    Lanes<T> l;
+    load_all(l, kin, p, s);
+    const LaneForces<T> f = update(l, dt, allow_attraction);
+    for (std::size_t k = 0; k < width; ++k) {
+      store(l, *s[k], k);
+      out[k] = forces(f, k);
+    }
+  }
+#if BRECCIA_HAS_WIDE_LANES
+  /// evaluate_lanes on eight contacts, compiled for AVX-512F: called only where lanes::wide_lanes() holds.
+  BRECCIA_WIDE_TARGET static void evaluate_wide(const ContactKinematics* kin, const pair_parameters* const* p,
+                                                state_type* const* s, double dt, bool allow_attraction,
+                                                ContactForces* out) noexcept {
+    evaluate_lanes<lanes::Wide>(kin, p, s, dt, allow_attraction, out);
+  }
+#endif
+#if BRECCIA_HAS_AVX2_LANES
+  /// The same eight contacts as two batches of four, compiled for AVX2: where lanes::avx2_lanes() holds.
+  BRECCIA_AVX2_TARGET static void evaluate_avx2(const ContactKinematics* kin, const pair_parameters* const* p,
+                                                state_type* const* s, double dt, bool allow_attraction,
+                                                ContactForces* out) noexcept {
+    evaluate_lanes<lanes::Wide4>(kin, p, s, dt, allow_attraction, out);
+    evaluate_lanes<lanes::Wide4>(kin + 4, p + 4, s + 4, dt, allow_attraction, out + 4);
+  }
+#endif
+  template <class T>
+  static constexpr std::size_t lane_count() noexcept {
+    if constexpr (std::is_same_v<T, double>) {
+      return 1;
+    } else {
+      return T::size();
+    }
+  }
+
+  /// Every lane of l at once: lane k from kin[k], *p[k] and *s[k] (lanes::make builds each field).
+  template <class T>
+  [[gnu::always_inline]] static void load_all(Lanes<T>& l, const ContactKinematics* kin,
+                                              const pair_parameters* const* p, const state_type* const* s) noexcept {
+    const auto one = [&](auto field) BRECCIA_LAMBDA_INLINE {
+      return lanes::make<T>([&](std::size_t k) BRECCIA_LAMBDA_INLINE { return field(kin[k], *p[k], *s[k]); });
+    };
+    using K = const ContactKinematics&;
+    using P = const pair_parameters&;
+    using S = const state_type&;
+    const auto three = [&](auto field) BRECCIA_LAMBDA_INLINE {
+      return lanes::Vec<T>{one([&](K a, P b, S c) { return field(a, b, c).x(); }),
+                           one([&](K a, P b, S c) { return field(a, b, c).y(); }),
+                           one([&](K a, P b, S c) { return field(a, b, c).z(); })};
+    };
+    l.normal = three([](K a, P, S) -> const Vec3& { return a.normal; });
+    l.vi = three([](K a, P, S) -> const Vec3& { return a.velocity_i; });
+    l.vj = three([](K a, P, S) -> const Vec3& { return a.velocity_j; });
+    l.wi = three([](K a, P, S) -> const Vec3& { return a.angular_velocity_i; });
+    l.wj = three([](K a, P, S) -> const Vec3& { return a.angular_velocity_j; });
+    l.spring = three([](K, P, S c) -> const Vec3& { return c.tangential_displacement; });
+    l.overlap = one([](K a, P, S) { return a.overlap; });
+    l.radius = one([](K a, P, S) { return a.effective_radius; });
+    l.mass = one([](K a, P, S) { return a.effective_mass; });
+    l.lever_i = one([](K a, P, S) { return a.lever_i; });
+    l.lever_j = one([](K a, P, S) { return a.lever_j; });
+    l.youngs = one([](K, P b, S) { return b.effective_youngs; });
+    l.shear = one([](K, P b, S) { return b.effective_shear; });
+    l.damping = one([](K, P b, S) { return b.damping; });
+    l.sliding = one([](K, P b, S) { return b.sliding_friction; });
+    l.rolling = one([](K, P b, S) { return b.rolling_friction; });
+  }
+  template <class T>
+  [[nodiscard, gnu::always_inline]] static Vec3 get(const lanes::Vec<T>& v, std::size_t k) noexcept {
+    return {lanes::lane(v.x, k), lanes::lane(v.y, k), lanes::lane(v.z, k)};
+  }
+  template <class T>
+  [[gnu::always_inline]] static void store(const Lanes<T>& l, state_type& s, std::size_t k) noexcept {
+    s.tangential_displacement = get(l.spring, k);
+  }
+  template <class T>
+  [[nodiscard, gnu::always_inline]] static ContactForces forces(const LaneForces<T>& f, std::size_t k) noexcept {
+    ContactForces out;
+    out.force = get(f.force, k);
+    out.torque_i = get(f.torque_i, k);
+    out.torque_j = get(f.torque_j, k);
+    out.rolling_i = lanes::lane(f.rolling_i, k);
+    out.rolling_j = lanes::lane(f.rolling_j, k);
+    out.normal_force = lanes::lane(f.normal_force, k);
+    out.normal_stiffness = lanes::lane(f.normal_stiffness, k);
+    return out;
+  }
+
   HertzMindlinOptions options_{};
   std::size_t material_count_ = 0;
   std::vector<pair_parameters> table_;

@@ -1099,9 +1099,22 @@ class Simulation {
       pair_split_version_ = pair_version_;
     }
     pair_tally_.assign(team, PairTally{});
-    // `slot`: ordered_sums' slot, one per thread at a time (the tallies' sums do not depend on it).
-    const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, PairLoads* out) {
-      PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
+    using State = typename Contact::state_type;
+    constexpr std::size_t lanes = contact_batch();
+    // A pair whose spheres overlap by more than the smaller radius adds nothing; the first one in key
+    // order is reported after the loop.
+    const auto too_deep = [&](std::size_t p, std::uint32_t i, std::uint32_t j, double overlap, PairTally& tally) {
+      if (overlap <= std::min(radius[i], radius[j])) {
+        return false;
+      }
+      if (p < tally.first_overlap) {
+        tally.first_overlap = p;
+        tally.overlap = overlap;
+      }
+      return true;
+    };
+    // The pairs at `positions` one after another.
+    const auto one_by_one = [&](PairTally& tally, const std::size_t* positions, std::size_t count, PairLoads* out) {
       for (std::size_t k = 0; k < count; ++k) {
         if (k + prefetch_distance < count) {  // the higher particle of a pair ahead: anywhere in the arrays
           prefetch_element(pairs[listed(positions[k + prefetch_distance])].j, x, radius, v, w);
@@ -1116,19 +1129,104 @@ class Simulation {
           }
           continue;
         }
-        if (touch->overlap > std::min(radius[i], radius[j])) {
-          if (p < tally.first_overlap) {
-            tally.first_overlap = p;
-            tally.overlap = touch->overlap;
-          }
+        if (too_deep(p, i, j, touch->overlap, tally)) {
           continue;
         }
         const ContactKinematics kin = pair_kinematics(i, j, touch->normal, touch->overlap);
-        typename Contact::state_type scratch;
+        State scratch;
         out[k].forces = contact_.evaluate(kin, parameters(i, j), history<Advance>(pair_state_[p], scratch), dt_);
         out[k].touching = true;
         ++tally.touching;
       }
+    };
+    // The same in blocks of ordered_block pairs: first which of them touch, without a branch on it (as
+    // good as random: 43 % of the listed pairs touch in the settled unbonded slab), then the touching ones
+    // in batches of `lanes` through the law's evaluate_batch (a short batch repeats its first contact in
+    // the other lanes).
+    const auto in_batches = [&](PairTally& tally, const std::size_t* positions, std::size_t count, PairLoads* out) {
+      std::array<std::uint8_t, ordered_block> touches;
+      std::array<std::uint8_t, ordered_block> listed_touching;  // positions in the block
+      std::array<std::uint8_t, ordered_block> listed_apart;
+      std::array<ContactKinematics, lanes> kin;
+      std::array<const typename Contact::pair_parameters*, lanes> parameter{};
+      std::array<State*, lanes> state{};
+      std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
+      std::array<std::size_t, lanes> at{};
+      std::size_t filled = 0;
+      const auto flush = [&] {
+        for (std::size_t l = filled; l < lanes; ++l) {
+          kin[l] = kin[0];
+          parameter[l] = parameter[0];
+          copy[l] = *state[0];
+          state[l] = &copy[l];
+        }
+        std::array<ContactForces, lanes> result;
+        contact_.evaluate_batch(kin.data(), parameter.data(), state.data(), dt_, result.data());
+        for (std::size_t l = 0; l < filled; ++l) {
+          out[at[l]].forces = result[l];
+          out[at[l]].touching = true;
+        }
+        tally.touching += filled;
+        filled = 0;
+      };
+      for (std::size_t from = 0; from < count; from += ordered_block) {
+        const std::size_t to = std::min(count, from + ordered_block);
+        for (std::size_t k = from; k < to; ++k) {
+          if (k + prefetch_distance < count) {  // the higher particle of a pair ahead: anywhere in the arrays
+            prefetch_element(pairs[listed(positions[k + prefetch_distance])].j, x, radius, v, w);
+          }
+          const auto [i, j] = pairs[listed(positions[k])];
+          const double reach = radius[i] + radius[j];
+          touches[k - from] = (x[j] - x[i]).squaredNorm() < reach * reach ? 1 : 0;  // as touching() decides
+          out[k].touching = false;
+        }
+        const std::size_t touching_count =
+            list_where(to - from, [&](std::size_t k) { return touches[k] != 0; }, listed_touching.data());
+        if constexpr (Advance) {
+          const std::size_t apart_count =
+              list_where(to - from, [&](std::size_t k) { return touches[k] == 0; }, listed_apart.data());
+          for (std::size_t r = 0; r < apart_count; ++r) {
+            forget(pair_state_[listed(positions[from + listed_apart[r]])]);
+          }
+        }
+        for (std::size_t r = 0; r < touching_count; ++r) {
+          const std::size_t k = from + listed_touching[r];
+          const std::size_t p = listed(positions[k]);
+          const auto [i, j] = pairs[p];
+          const auto touch = touching(i, j);
+          if (too_deep(p, i, j, touch->overlap, tally)) {
+            continue;
+          }
+          kin[filled] = pair_kinematics(i, j, touch->normal, touch->overlap);
+          parameter[filled] = &parameters(i, j);
+          if constexpr (Advance) {
+            state[filled] = &pair_state_[p];
+          } else {
+            copy[filled] = pair_state_[p];
+            state[filled] = &copy[filled];
+          }
+          at[filled] = k;
+          if (++filled == lanes) {
+            flush();
+          }
+        }
+      }
+      if (filled > 0) {
+        flush();
+      }
+    };
+    const bool batched = contact_batched();
+    // `slot`: ordered_sums' slot, one per thread at a time (the tallies' sums do not depend on it).
+    const auto evaluate = [&](std::size_t slot, const std::size_t* positions, std::size_t count, PairLoads* out) {
+      PairTally tally = pair_tally_[slot];  // a local copy: the slots' tallies share cache lines
+      if constexpr (lanes > 1) {
+        if (batched) {
+          in_batches(tally, positions, count, out);
+          pair_tally_[slot] = tally;
+          return;
+        }
+      }
+      one_by_one(tally, positions, count, out);
       pair_tally_[slot] = tally;
     };
     const auto add_lower = [&](std::size_t q, const PairLoads& l) {
@@ -1504,6 +1602,29 @@ class Simulation {
       return Bond::batch;
     } else {
       return 1;
+    }
+  }
+  /// Contacts the law evaluates at once: its `batch` when it has evaluate_batch and batched() (HertzMindlin:
+  /// one per SIMD lane), else 1.
+  static constexpr std::size_t contact_batch() {
+    if constexpr (requires(const Contact& law, const ContactKinematics* k,
+                           const typename Contact::pair_parameters* const* p, typename Contact::state_type* const* st,
+                           ContactForces* out) {
+                    { Contact::batch } -> std::convertible_to<std::size_t>;
+                    law.evaluate_batch(k, p, st, 0.0, out);
+                    { Contact::batched() } -> std::convertible_to<bool>;
+                  }) {
+      return Contact::batch;
+    } else {
+      return 1;
+    }
+  }
+  /// Whether the pair loop takes the contacts in batches here (the law's batched(), checked at run time).
+  static bool contact_batched() {
+    if constexpr (contact_batch() > 1) {
+      return Contact::batched();
+    } else {
+      return false;
     }
   }
   /// What a checkpoint holds besides the configuration, read into here before it replaces the
