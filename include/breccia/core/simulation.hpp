@@ -1147,27 +1147,11 @@ class Simulation {
       std::array<std::uint8_t, ordered_block> touches;
       std::array<std::uint8_t, ordered_block> listed_touching;  // positions in the block
       std::array<std::uint8_t, ordered_block> listed_apart;
-      std::array<ContactKinematics, lanes> kin;
-      std::array<const typename Contact::pair_parameters*, lanes> parameter{};
-      std::array<State*, lanes> state{};
-      std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
-      std::array<std::size_t, lanes> at{};
-      std::size_t filled = 0;
-      const auto flush = [&] {
-        for (std::size_t l = filled; l < lanes; ++l) {
-          kin[l] = kin[0];
-          parameter[l] = parameter[0];
-          copy[l] = *state[0];
-          state[l] = &copy[l];
-        }
-        std::array<ContactForces, lanes> result;
-        contact_.evaluate_batch(kin.data(), parameter.data(), state.data(), dt_, result.data());
-        for (std::size_t l = 0; l < filled; ++l) {
-          out[at[l]].forces = result[l];
-          out[at[l]].touching = true;
-        }
-        tally.touching += filled;
-        filled = 0;
+      ContactBatch<lanes> batch;
+      const auto put = [&](std::size_t k, const ContactForces& forces) {
+        out[k].forces = forces;
+        out[k].touching = true;
+        ++tally.touching;
       };
       for (std::size_t from = 0; from < count; from += ordered_block) {
         const std::size_t to = std::min(count, from + ordered_block);
@@ -1197,23 +1181,14 @@ class Simulation {
           if (too_deep(p, i, j, touch->overlap, tally)) {
             continue;
           }
-          kin[filled] = pair_kinematics(i, j, touch->normal, touch->overlap);
-          parameter[filled] = &parameters(i, j);
-          if constexpr (Advance) {
-            state[filled] = &pair_state_[p];
-          } else {
-            copy[filled] = pair_state_[p];
-            state[filled] = &copy[filled];
-          }
-          at[filled] = k;
-          if (++filled == lanes) {
-            flush();
+          batch.template add<Advance>(pair_kinematics(i, j, touch->normal, touch->overlap), parameters(i, j),
+                                      pair_state_[p], k);
+          if (batch.full()) {
+            batch.flush(contact_, dt_, put);
           }
         }
       }
-      if (filled > 0) {
-        flush();
-      }
+      batch.flush(contact_, dt_, put);
     };
     const bool batched = contact_batched();
     // `slot`: ordered_sums' slot, one per thread at a time (the tallies' sums do not depend on it).
@@ -1311,6 +1286,7 @@ class Simulation {
       wall_flag_.assign(total, 0);  // set where a contact touches
     }
     wall_overlap_.assign(team, WallOverlap{});
+    const bool batched = contact_batched();
     const auto note_overlap = [](WallOverlap& first, std::size_t wi, std::size_t q) {
       if (wi < first.wall || (wi == first.wall && q < first.position)) {
         first = {wi, q};
@@ -1328,8 +1304,66 @@ class Simulation {
       std::array<ContactForces, ordered_block> out;
       std::array<std::uint8_t, ordered_block> touching;
       std::array<std::uint8_t, ordered_block> loaded;  // positions in `out`
+      // The touching contacts, listed without a branch (list_where), then their loads added in order.
+      const auto add_block = [&](std::size_t from, std::size_t to) {
+        const std::size_t loaded_count =
+            list_where(to - from, [&](std::size_t k) { return touching[k] != 0; }, loaded.data());
+        for (std::size_t r = 0; r < loaded_count; ++r) {
+          const std::size_t q = at(from + loaded[r]);
+          const ContactForces& f = out[loaded[r]];
+          const std::uint32_t a = contacts[q].index;
+          force[a] -= f.force;
+          torque[a] += f.torque_i;
+          rolling[a] += f.rolling_i;
+          record(q, f);
+        }
+      };
       for (std::size_t from = 0; from < count; from += ordered_block) {
         const std::size_t to = std::min(count, from + ordered_block);
+        if constexpr (contact_batch() > 1) {
+          if (batched) {  // the block's touching contacts found first, then evaluated in batches
+            std::array<double, ordered_block> overlap;
+            std::array<std::uint8_t, ordered_block> listed;
+            for (std::size_t k = from; k < to; ++k) {
+              if (k + prefetch_distance < count) {
+                prefetch_element(contacts[at(k + prefetch_distance)].index, x, radius, v, w, mass);
+              }
+              const std::uint32_t a = contacts[at(k)].index;
+              overlap[k - from] = radius[a] - wall.distance(x[a]);
+              touching[k - from] = overlap[k - from] > 0.0 ? 1 : 0;
+            }
+            if constexpr (Advance) {
+              const std::size_t apart =
+                  list_where(to - from, [&](std::size_t k) { return touching[k] == 0; }, listed.data());
+              for (std::size_t r = 0; r < apart; ++r) {
+                forget(contacts[at(from + listed[r])].state);
+              }
+            }
+            const std::size_t touching_count =
+                list_where(to - from, [&](std::size_t k) { return touching[k] != 0; }, listed.data());
+            ContactBatch<contact_batch()> batch;  // (not a local constexpr: GCC 12 fails on it here)
+            const auto put = [&](std::size_t k, const ContactForces& forces) { out[k] = forces; };
+            for (std::size_t r = 0; r < touching_count; ++r) {
+              const std::size_t k = listed[r];
+              const std::size_t q = at(from + k);
+              WallContact& c = contacts[q];
+              const std::uint32_t a = c.index;
+              if (overlap[k] > radius[a]) {
+                note_overlap(first, wi, q);
+                touching[k] = 0;
+                continue;
+              }
+              batch.template add<Advance>(wall_kinematics(a, wall, overlap[k]),
+                                          contact_.parameters(material[a], wall.material()), c.state, k);
+              if (batch.full()) {
+                batch.flush(contact_, dt_, put);
+              }
+            }
+            batch.flush(contact_, dt_, put);
+            add_block(from, to);
+            continue;
+          }
+        }
         for (std::size_t k = from; k < to; ++k) {
           touching[k - from] = 0;
           if (k + prefetch_distance < count) {  // a wall's particles are spread through the arrays
@@ -1355,18 +1389,7 @@ class Simulation {
                                             history<Advance>(c.state, scratch), dt_);
           touching[k - from] = 1;
         }
-        // The touching contacts, listed without a branch (list_where), then their loads added in order.
-        const std::size_t loaded_count =
-            list_where(to - from, [&](std::size_t k) { return touching[k] != 0; }, loaded.data());
-        for (std::size_t r = 0; r < loaded_count; ++r) {
-          const std::size_t q = at(from + loaded[r]);
-          const ContactForces& f = out[loaded[r]];
-          const std::uint32_t a = contacts[q].index;
-          force[a] -= f.force;
-          torque[a] += f.torque_i;
-          rolling[a] += f.rolling_i;
-          record(q, f);
-        }
+        add_block(from, to);
       }
     };
     // A wall's sums over its touching contacts, in the order they are added.
@@ -1864,6 +1887,53 @@ class Simulation {
   WorkShares bond_shares_;                               // each thread's share of the bonds
   LoadBalance balance_;
   std::vector<std::vector<std::pair<std::size_t, std::uint8_t>>> bond_broken_;  // per ordered_sums slot: new breaks
+  /// Touching contacts gathered for the law's evaluate_batch, `Lanes` at a time (the pair and wall loops
+  /// where contact_batched() holds): add() each one, flush() when full() and after the last; a short batch
+  /// repeats its first contact in the other lanes. put(at, forces) receives each contact's loads.
+  template <std::size_t Lanes>
+  struct ContactBatch {
+    using State = typename Contact::state_type;
+    std::array<ContactKinematics, Lanes> kin;
+    std::array<const typename Contact::pair_parameters*, Lanes> parameter{};
+    std::array<State*, Lanes> state{};
+    std::array<State, Lanes> copy;  // histories evaluated but not advanced; padding of a short batch
+    std::array<std::size_t, Lanes> at{};
+    std::size_t filled = 0;
+
+    /// The stored history is advanced in a time step (Advance), a copy of it otherwise.
+    template <bool Advance>
+    void add(const ContactKinematics& k, const typename Contact::pair_parameters& p, State& stored, std::size_t where) {
+      kin[filled] = k;
+      parameter[filled] = &p;
+      if constexpr (Advance) {
+        state[filled] = &stored;
+      } else {
+        copy[filled] = stored;
+        state[filled] = &copy[filled];
+      }
+      at[filled] = where;
+      ++filled;
+    }
+    [[nodiscard]] bool full() const noexcept { return filled == Lanes; }
+    template <class Put>
+    void flush(const Contact& law, double dt, Put&& put) {
+      if (filled == 0) {
+        return;
+      }
+      for (std::size_t l = filled; l < Lanes; ++l) {
+        kin[l] = kin[0];
+        parameter[l] = parameter[0];
+        copy[l] = *state[0];
+        state[l] = &copy[l];
+      }
+      std::array<ContactForces, Lanes> result;
+      law.evaluate_batch(kin.data(), parameter.data(), state.data(), dt, result.data());
+      for (std::size_t l = 0; l < filled; ++l) {
+        put(at[l], result[l]);
+      }
+      filled = 0;
+    }
+  };
   struct PairLoads {
     ContactForces forces;
     bool touching;  // forces holds its loads
