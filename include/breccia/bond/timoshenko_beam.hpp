@@ -392,7 +392,7 @@ class TimoshenkoBeam {
   template <bool CheckFailure, class T>
   [[gnu::always_inline]] static void evaluate_lanes(const BondKinematics* kin, state_type* const* s, double dt,
                                                     BondForces* out) noexcept {
-    constexpr std::size_t width = lane_count<T>();
+    constexpr std::size_t width = lanes::lane_count<T>();
     if constexpr (width == 1) {
       out[0] = evaluate_one<CheckFailure>(kin[0], *s[0], dt);
     } else {
@@ -428,14 +428,6 @@ class TimoshenkoBeam {
     evaluate_lanes<CheckFailure, lanes::Wide4>(kin + 4, s + 4, dt, out + 4);
   }
 #endif
-  template <class T>
-  static constexpr std::size_t lane_count() noexcept {
-    if constexpr (std::is_same_v<T, double>) {
-      return 1;
-    } else {
-      return T::size();
-    }
-  }
   /// evaluate() without the instance (the law's parameters play no part in a step).
   template <bool CheckFailure>
   [[nodiscard]] static BondForces evaluate_one(const BondKinematics& kin, state_type& s, double dt) noexcept {

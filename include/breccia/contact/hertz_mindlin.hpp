@@ -252,7 +252,7 @@ class HertzMindlin {
   [[gnu::always_inline]] static void evaluate_lanes(const ContactKinematics* kin, const pair_parameters* const* p,
                                                     state_type* const* s, double dt, bool allow_attraction,
                                                     ContactForces* out) noexcept {
-    constexpr std::size_t width = lane_count<T>();
+    constexpr std::size_t width = lanes::lane_count<T>();
     Lanes<T> l;
     load_all(l, kin, p, s);
     const LaneForces<T> f = update(l, dt, allow_attraction);
@@ -278,14 +278,6 @@ class HertzMindlin {
     evaluate_lanes<lanes::Wide4>(kin + 4, p + 4, s + 4, dt, allow_attraction, out + 4);
   }
 #endif
-  template <class T>
-  static constexpr std::size_t lane_count() noexcept {
-    if constexpr (std::is_same_v<T, double>) {
-      return 1;
-    } else {
-      return T::size();
-    }
-  }
 
   /// Every lane of l at once: lane k from kin[k], *p[k] and *s[k] (lanes::make builds each field).
   template <class T>

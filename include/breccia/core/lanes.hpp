@@ -307,6 +307,16 @@ inline constexpr std::size_t wide_width = Wide::size();
 inline constexpr std::size_t wide_width = width;
 #endif
 
+/// How many lanes T (double, DoubleLanes, Wide or Wide4) has.
+template <class T>
+[[nodiscard]] constexpr std::size_t lane_count() noexcept {
+  if constexpr (std::is_same_v<T, double>) {
+    return 1;
+  } else {
+    return T::size();
+  }
+}
+
 /// The T (double, DoubleLanes, Wide or Wide4) whose lane k is get(k).
 template <class T, class Get>
 [[nodiscard, gnu::always_inline]] inline T make(Get&& get) {
