@@ -144,7 +144,6 @@ struct VectorTypes {
   typedef double values __attribute__((vector_size(8 * N)));
   typedef long long mask __attribute__((vector_size(8 * N)));
 };
-typedef double sse_double __attribute__((vector_size(16)));
 }  // namespace detail
 
 /// N booleans, as all-ones or all-zeros 64-bit lanes (what a vector comparison gives).
@@ -205,22 +204,10 @@ template <std::size_t N>
 [[nodiscard, gnu::always_inline]] inline VectorMask<N> operator>=(const VectorLanes<N>& a, const VectorLanes<N>& b) {
   return VectorMask<N>(a.v >= b.v);
 }
-/// Correctly rounded, lane by lane, in two-lane pieces: SSE2's square root is the one builtin every
-/// x86-64 target declares (the vector extensions have no square root). Compiled for AVX2 or AVX-512F
-/// they are vsqrtpd on the lower halves of the wide registers.
-template <std::size_t N>
-[[nodiscard, gnu::always_inline]] inline VectorLanes<N> sqrt(const VectorLanes<N>& a) {
-  VectorLanes<N> r;
-  for (std::size_t k = 0; k < N; k += 2) {
-    const detail::sse_double half = __builtin_ia32_sqrtpd(detail::sse_double{a.v[k], a.v[k + 1]});
-    r.v[k] = half[0];
-    r.v[k + 1] = half[1];
-  }
-  return r;
-}
-/// The same on one whole register, for the kernels compiled for AVX-512F (Wide) and AVX2 (Wide4), where
-/// alone these types appear: in two-lane pieces each square root cost extractions and insertions besides
-/// its four instructions. Marked with their instruction set (the builtins need it) and so not forced
+/// Correctly rounded, lane by lane, on one whole register, for the kernels compiled for AVX-512F (Wide)
+/// and AVX2 (Wide4), where alone these types appear (the vector extensions have no square root). In
+/// two-lane SSE2 pieces, as before stop 30, each cost extractions and insertions besides its four
+/// instructions. Marked with their instruction set (the builtins need it) and so not forced
 /// inline: GCC will not force a function of a wider target into the generic kernel before that kernel
 /// has reached the function of the same target; there it inlines them (objdump: no calls), and unoptimised
 /// builds call them from that function, both sides of one target.
@@ -246,15 +233,8 @@ template <std::size_t N>
                                                                const VectorLanes<N>& b) {
   return VectorLanes<N>(take_a.m ? a.v : b.v);
 }
-template <std::size_t N>
-[[nodiscard, gnu::always_inline]] inline bool any(const VectorMask<N>& m) {
-  long long bits = 0;
-  for (std::size_t k = 0; k < N; ++k) {
-    bits |= m.m[k];
-  }
-  return bits != 0;
-}
-/// The same as one test of the register (an OR of its lanes took seven instructions); as sqrt above.
+/// Whether any lane holds: one test of the register (an OR of its lanes took seven instructions); marked
+/// with its instruction set as sqrt above.
 [[nodiscard, gnu::target("avx512f")]] inline bool any(const VectorMask<8>& m) {
   return __builtin_ia32_ptestmq512(m.m, m.m, static_cast<unsigned char>(0xff)) != 0;
 }

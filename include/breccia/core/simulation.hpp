@@ -1491,33 +1491,23 @@ class Simulation {
     // one; a short batch repeats its first bond in the other lanes).
     // `worker`: ordered_sums' slot, one per thread at a time (the breaks are sorted afterwards).
     const auto evaluate = [&](std::size_t worker, const std::size_t* positions, std::size_t count, BondForces* out) {
-      std::array<BondKinematics, lanes> kin;
-      std::array<State*, lanes> state{};
-      std::array<State, lanes> copy;  // histories evaluated but not advanced; padding of a last batch
-      std::array<std::size_t, lanes> slot{};
-      std::size_t filled = 0;
-      const auto flush = [&] {
-        for (std::size_t l = filled; l < lanes; ++l) {
-          kin[l] = kin[0];
-          copy[l] = *state[0];
-          state[l] = &copy[l];
-        }
-        std::array<BondForces, lanes> result;
+      LawBatch<BondKinematics, NoParameter, State, BondForces, lanes> batch;
+      const auto law = [&](const BondKinematics* k, const NoParameter* const*, State* const* st, BondForces* result) {
         if constexpr (lanes == 1) {
-          result[0] = bond_.evaluate(kin[0], *state[0], dt_);
+          result[0] = bond_.evaluate(k[0], *st[0], dt_);
         } else {
-          bond_.evaluate_batch(kin.data(), state.data(), dt_, result.data());
+          bond_.evaluate_batch(k, st, dt_, result);
         }
-        for (std::size_t l = 0; l < filled; ++l) {
-          out[slot[l]] = result[l];
-          if constexpr (Advance) {
-            if (result[l].broken) {
-              bond_broken_[worker].push_back({positions[slot[l]], result[l].failure_mode});
-            }
+      };
+      const auto put = [&](std::size_t k, const BondForces& result) {
+        out[k] = result;
+        if constexpr (Advance) {
+          if (result.broken) {
+            bond_broken_[worker].push_back({positions[k], result.failure_mode});
           }
         }
-        filled = 0;
       };
+      const NoParameter none;
       for (std::size_t k = 0; k < count; ++k) {
         if (k + 2 * prefetch_distance < count) {  // the record of the bond twice as far ahead, all of it
           prefetch_record(bonds_[positions[k + 2 * prefetch_distance]]);
@@ -1534,29 +1524,22 @@ class Simulation {
         // particles drifted since, nothing when they did not (a bond created after the last step; with
         // an integrator that drifts before the forces, any evaluation outside a step).
         const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-        BondKinematics& kk = kin[filled];
-        kk = {x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+        BondKinematics kk{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
         if (still) {
           kk.velocity_i.setZero();
           kk.velocity_j.setZero();
           kk.angular_velocity_i.setZero();
           kk.angular_velocity_j.setZero();
         }
+        batch.template add<Advance>(kk, none, b.state, k);
         if constexpr (Advance) {
           b.fresh = false;
-          state[filled] = &b.state;
-        } else {
-          copy[filled] = b.state;
-          state[filled] = &copy[filled];
         }
-        slot[filled] = k;
-        if (++filled == lanes) {
-          flush();
+        if (batch.full()) {
+          batch.flush(law, put);
         }
       }
-      if (filled > 0) {
-        flush();
-      }
+      batch.flush(law, put);
     };
     const auto add_lower = [&](std::size_t q, const BondForces& f) {
       if (!f.broken) {
@@ -1642,7 +1625,8 @@ class Simulation {
       return 1;
     }
   }
-  /// Whether the pair loop takes the contacts in batches here (the law's batched(), checked at run time).
+  /// Whether the pair and wall loops take their contacts in batches here (the law's batched(), checked at
+  /// run time).
   static bool contact_batched() {
     if constexpr (contact_batch() > 1) {
       return Contact::batched();
@@ -1887,22 +1871,24 @@ class Simulation {
   WorkShares bond_shares_;                               // each thread's share of the bonds
   LoadBalance balance_;
   std::vector<std::vector<std::pair<std::size_t, std::uint8_t>>> bond_broken_;  // per ordered_sums slot: new breaks
-  /// Touching contacts gathered for the law's evaluate_batch, `Lanes` at a time (the pair and wall loops
-  /// where contact_batched() holds): add() each one, flush() when full() and after the last; a short batch
-  /// repeats its first contact in the other lanes. put(at, forces) receives each contact's loads.
-  template <std::size_t Lanes>
-  struct ContactBatch {
-    using State = typename Contact::state_type;
-    std::array<ContactKinematics, Lanes> kin;
-    std::array<const typename Contact::pair_parameters*, Lanes> parameter{};
+  /// Entries (contacts or bonds) gathered for a law's evaluate_batch, `Lanes` at a time: add() each one,
+  /// flush() when full() and after the last; a short batch repeats its first entry in the other lanes.
+  /// Each entry has its kinematics, a law parameter it points to (NoParameter: none) and its history,
+  /// the stored one in a time step (Advance), a copy otherwise. flush(evaluate, put) calls
+  /// evaluate(kinematics, parameters, histories, results) for all lanes, then put(at, result) for each
+  /// entry added, `at` being what add() was given.
+  struct NoParameter {};
+  template <class Kinematics, class Parameter, class State, class Result, std::size_t Lanes>
+  struct LawBatch {
+    std::array<Kinematics, Lanes> kin;
+    std::array<const Parameter*, Lanes> parameter{};
     std::array<State*, Lanes> state{};
     std::array<State, Lanes> copy;  // histories evaluated but not advanced; padding of a short batch
     std::array<std::size_t, Lanes> at{};
     std::size_t filled = 0;
 
-    /// The stored history is advanced in a time step (Advance), a copy of it otherwise.
     template <bool Advance>
-    void add(const ContactKinematics& k, const typename Contact::pair_parameters& p, State& stored, std::size_t where) {
+    void add(const Kinematics& k, const Parameter& p, State& stored, std::size_t where) {
       kin[filled] = k;
       parameter[filled] = &p;
       if constexpr (Advance) {
@@ -1915,8 +1901,8 @@ class Simulation {
       ++filled;
     }
     [[nodiscard]] bool full() const noexcept { return filled == Lanes; }
-    template <class Put>
-    void flush(const Contact& law, double dt, Put&& put) {
+    template <class Evaluate, class Put>
+    void flush(Evaluate&& evaluate, Put&& put) {
       if (filled == 0) {
         return;
       }
@@ -1926,12 +1912,25 @@ class Simulation {
         copy[l] = *state[0];
         state[l] = &copy[l];
       }
-      std::array<ContactForces, Lanes> result;
-      law.evaluate_batch(kin.data(), parameter.data(), state.data(), dt, result.data());
+      std::array<Result, Lanes> result;
+      evaluate(kin.data(), parameter.data(), state.data(), result.data());
       for (std::size_t l = 0; l < filled; ++l) {
         put(at[l], result[l]);
       }
       filled = 0;
+    }
+  };
+  /// The touching contacts of the pair and wall loops, where contact_batched() holds.
+  template <std::size_t Lanes>
+  struct ContactBatch : LawBatch<ContactKinematics, typename Contact::pair_parameters, typename Contact::state_type,
+                                 ContactForces, Lanes> {
+    using Base = LawBatch<ContactKinematics, typename Contact::pair_parameters, typename Contact::state_type,
+                          ContactForces, Lanes>;
+    template <class Put>
+    void flush(const Contact& law, double dt, Put&& put) {
+      Base::flush([&](const auto* k, const auto* p, const auto* st, ContactForces* out) {
+        law.evaluate_batch(k, p, st, dt, out);
+      }, put);
     }
   };
   struct PairLoads {
