@@ -33,8 +33,8 @@ void bond_kernel(benchmark::State& state) {
   std::vector<BondKinematics> kinematics;
   std::vector<bond::TimoshenkoBeam::state_type> states;
   for (const auto& b : sim.bonds()) {
-    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.velocity()[b.i], p.velocity()[b.j],
-                          p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
+    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.orientation()[b.i], p.orientation()[b.j],
+                          p.velocity()[b.i], p.velocity()[b.j], p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
     states.push_back(b.state);
   }
   const bond::TimoshenkoBeam& law = sim.bond_law();
@@ -64,8 +64,8 @@ void BM_BondKernelBatch(benchmark::State& state) {
   std::vector<BondKinematics> kinematics;
   std::vector<Law::state_type> states;
   for (const auto& b : sim.bonds()) {
-    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.velocity()[b.i], p.velocity()[b.j],
-                          p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
+    kinematics.push_back({p.position()[b.i], p.position()[b.j], p.orientation()[b.i], p.orientation()[b.j],
+                          p.velocity()[b.i], p.velocity()[b.j], p.angular_velocity()[b.i], p.angular_velocity()[b.j]});
     states.push_back(b.state);
   }
   const std::size_t whole = states.size() / Law::batch * Law::batch;

@@ -241,3 +241,31 @@ TEST_CASE("an unstable run stops with the particle and the step") {
     }
   }
 }
+
+TEST_CASE("set_load, set_motion, the particle setters and bond_loads name an unknown id, index or load") {
+  MaterialTable table;
+  table.add(good());
+  Simulation<contact::HertzMindlin, bond::TimoshenkoBeam> sim(
+      table, {}, bond::TimoshenkoBeam({.youngs_modulus = 2e10, .poisson_ratio = 0.2}));
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3});
+  sim.add_particle({.position = Vec3(2e-3, 0, 0), .radius = 1e-3});
+  expect_input_error([&] { sim.set_load(0, Vec3::UnitX()); },
+                     {"set_load: load index = 0", "[0, 0)", "not a particle id"});
+  const std::size_t load = sim.add_load({.id = 1, .force = Vec3::UnitX()});
+  expect_input_error([&] { sim.set_load(load + 1, Vec3::UnitX()); }, {"load index = 1", "[0, 1)"});
+  expect_input_error([&] { sim.add_load({.id = 7}); }, {"load: particle id = 7", "ids are 0 to 1"});
+  expect_input_error([&] { sim.add_load({.id = 0, .arm = Vec3(inf, 0, 0)}); }, {"load arm[0] = inf"});
+  expect_input_error([&] { sim.set_motion(9, Motion::fixed); }, {"set_motion: particle id = 9", "ids are 0 to 1"});
+  sim.set_motion(1, Motion::pinned);
+  CHECK(sim.particles().motion()[1] == Motion::pinned);
+  expect_input_error([&] { sim.particles().set_motion(2, Motion::fixed); },
+                     {"ParticleStore::set_motion: storage index = 2", "[0, 2)"});
+  expect_input_error([&] { sim.particles().set_mass(5, 1.0); }, {"set_mass: storage index = 5"});
+  expect_input_error([&] { sim.particles().set_inertia(5, 1.0); }, {"set_inertia: storage index = 5"});
+  expect_input_error([&] { sim.particles().set_radius(5, 1.0, table); }, {"set_radius: storage index = 5"});
+  expect_input_error([&] { (void)sim.bond_loads(0); }, {"bond_loads: bond index = 0", "[0, 0)"});
+  expect_input_error([&] { sim.create_bond(0, 3); }, {"create_bond: second particle: particle id = 3"});
+  expect_input_error([&] { sim.create_bond(1, 1); }, {"both particles have id 1"});
+  CHECK(sim.create_bond(1, 0) == 0);
+  expect_input_error([&] { sim.create_bond(0, 1); }, {"particles 0 and 1 are bonded already (bond 0)"});
+}

@@ -77,7 +77,7 @@ TEST_CASE("chain cantilever: tip deflection P L^3/(3EI) + P L f_s/(G A)") {
   const double theory = p * c.length * c.length * c.length / (3 * c.ei) + p * c.length / c.shear_area_g;
   MESSAGE("11-sphere cantilever: tip deflection " << measured << " m, Timoshenko " << theory << " m (bending alone "
                                                   << p * std::pow(c.length, 3) / (3 * c.ei) << " m); relative deviation " << measured / theory - 1);
-  CHECK(measured == doctest::Approx(theory).epsilon(0.01));
+  CHECK(measured == Relative(theory).epsilon(0.01));
 }
 
 TEST_CASE("chain simply supported: central deflection P L^3/(48EI) + P L f_s/(4 G A)") {
@@ -89,7 +89,7 @@ TEST_CASE("chain simply supported: central deflection P L^3/(48EI) + P L f_s/(4 
   const double theory = p * std::pow(c.length, 3) / (48 * c.ei) + p * c.length / (4 * c.shear_area_g);
   MESSAGE("11-sphere simply supported chain: central deflection " << measured << " m, Timoshenko " << theory
                                                                  << " m; relative deviation " << measured / theory - 1);
-  CHECK(measured == doctest::Approx(theory).epsilon(0.01));
+  CHECK(measured == Relative(theory).epsilon(0.01));
 }
 
 TEST_CASE("chain in tension and in torsion: delta = P L/(EA), phi = T L/(GJ)") {
@@ -101,7 +101,7 @@ TEST_CASE("chain in tension and in torsion: delta = P L/(EA), phi = T L/(GJ)") {
     const double measured = c.sim.particles().position()[10].x() - c.length;
     const double theory = p * c.length / c.ea;
     MESSAGE("axial: elongation " << measured << " m, P L/(EA) " << theory << " m; relative deviation " << measured / theory - 1);
-    CHECK(measured == doctest::Approx(theory).epsilon(0.005));
+    CHECK(measured == Relative(theory).epsilon(0.005));
   }
   {
     Chain c = make_chain(11, 0.7);
@@ -112,7 +112,7 @@ TEST_CASE("chain in tension and in torsion: delta = P L/(EA), phi = T L/(GJ)") {
     const double measured = 2 * std::atan2(q.x(), q.w());
     const double theory = t * c.length / c.gj;
     MESSAGE("torsion: twist " << measured << " rad, T L/(GJ) " << theory << " rad; relative deviation " << measured / theory - 1);
-    CHECK(measured == doctest::Approx(theory).epsilon(0.005));
+    CHECK(measured == Relative(theory).epsilon(0.005));
   }
 }
 
@@ -171,6 +171,6 @@ TEST_CASE("chain's first bending frequency: free vibration against the assembled
   MESSAGE(count << "-sphere cantilever: first bending frequency " << measured << " rad/s; eigen-analysis " << discrete
                 << " rad/s (deviation " << measured / discrete - 1 << "); continuum beam " << continuum
                 << " rad/s (deviation " << measured / continuum - 1 << ")");
-  CHECK(measured == doctest::Approx(discrete).epsilon(0.01));
-  CHECK(measured == doctest::Approx(continuum).epsilon(0.05));
+  CHECK(measured == Relative(discrete).epsilon(0.01));
+  CHECK(measured == Relative(continuum).epsilon(0.05));
 }

@@ -44,15 +44,16 @@ Outcome drive(const bond::TimoshenkoBeamParameters& p, const Loading& load, std:
     sim.particles().velocity()[1] = load.velocity;
     sim.particles().angular_velocity()[1] = load.spin_1;
     const Beam::state_type before = sim.bonds()[0].state;
+    // The configuration the step evaluates (symplectic Euler: before its drift).
+    const BondKinematics k{sim.particles().position()[0],    sim.particles().position()[1],
+                           sim.particles().orientation()[0], sim.particles().orientation()[1],
+                           Vec3::Zero(),                      load.velocity,
+                           load.spin_0,                       load.spin_1};
     sim.step();
     if (!sim.bonds()[0].intact) {
       out.before = measure(Beam::stresses(before));
-      // The breaking state: advance a copy of the last intact state by the same step.
+      // The breaking state: the law evaluated on a copy in the configuration of that step.
       Beam::state_type copy = before;
-      const auto& x = sim.particles().position();
-      const Vec3 xi = x[0];
-      const Vec3 xj = x[1] - load.velocity * sim.timestep();  // positions the step evaluated (before its drift)
-      const BondKinematics k{xi, xj, Vec3::Zero(), load.velocity, load.spin_0, load.spin_1};
       (void)sim.bond_law().evaluate(k, copy, sim.timestep());
       out.at_break = measure(Beam::stresses(copy));
       REQUIRE(sim.breaks().size() == 1);
@@ -82,11 +83,11 @@ TEST_CASE("a pair pulled apart breaks when F/A reaches S_t") {
                           << " MPa in the breaking one; S_t " << st / 1e6 << " MPa");
   CHECK(o.before < st);
   CHECK(o.at_break >= st);
-  CHECK(o.at_break == doctest::Approx(st).epsilon(0.005));
+  CHECK(o.at_break == Relative(st).epsilon(0.005));
   CHECK(o.record.mode == static_cast<std::uint8_t>(bond::BeamFailure::tension));
   CHECK(o.record.id_i == 0);
   CHECK(o.record.id_j == 1);
-  CHECK(o.record.midpoint.x() == doctest::Approx(r).epsilon(0.01));
+  CHECK(o.record.midpoint.x() == Relative(r).epsilon(0.01));
   CHECK(o.record.time > 0.0);
 }
 
@@ -97,7 +98,7 @@ TEST_CASE("pure compression breaks at S_c, pure torsion at tau = S_s, pure bendi
                             [](const Beam::Stresses& s) { return s.compressive; });
     MESSAGE("compression: -F/A " << o.before / 1e6 << " -> " << o.at_break / 1e6 << " MPa; S_c " << sc / 1e6);
     CHECK(o.before < sc);
-    CHECK(o.at_break == doctest::Approx(sc).epsilon(0.005));
+    CHECK(o.at_break == Relative(sc).epsilon(0.005));
     CHECK(o.record.mode == static_cast<std::uint8_t>(bond::BeamFailure::compression));
   }
   {
@@ -106,7 +107,7 @@ TEST_CASE("pure compression breaks at S_c, pure torsion at tau = S_s, pure bendi
                             [](const Beam::Stresses& s) { return s.shear; });
     MESSAGE("torsion: |M_x| r_b / J " << o.before / 1e6 << " -> " << o.at_break / 1e6 << " MPa; S_s " << ss / 1e6);
     CHECK(o.before < ss);
-    CHECK(o.at_break == doctest::Approx(ss).epsilon(0.005));
+    CHECK(o.at_break == Relative(ss).epsilon(0.005));
     CHECK(o.record.mode == static_cast<std::uint8_t>(bond::BeamFailure::shear));
   }
   {
@@ -116,7 +117,7 @@ TEST_CASE("pure compression breaks at S_c, pure torsion at tau = S_s, pure bendi
                             [](const Beam::Stresses& s) { return s.tensile; });
     MESSAGE("bending: r_b M_b / I " << o.before / 1e6 << " -> " << o.at_break / 1e6 << " MPa; S_t " << st / 1e6);
     CHECK(o.before < st);
-    CHECK(o.at_break == doctest::Approx(st).epsilon(0.005));
+    CHECK(o.at_break == Relative(st).epsilon(0.005));
     CHECK(o.record.mode == static_cast<std::uint8_t>(bond::BeamFailure::tension));
   }
 }
@@ -128,20 +129,20 @@ TEST_CASE("the pure-load stresses are the beam-theory ones: F/A, 4 F_s/(3A) + |M
   const double area = pi * r * r;
   const double inertia = pi * r * r * r * r / 4;
   s.force = Vec3(100.0, 0, 0);
-  CHECK(Beam::stresses(s).tensile == doctest::Approx(100.0 / area));
-  CHECK(Beam::stresses(s).compressive == doctest::Approx(-100.0 / area));
+  CHECK(Beam::stresses(s).tensile == Relative(100.0 / area));
+  CHECK(Beam::stresses(s).compressive == Relative(-100.0 / area));
   s.force = Vec3(0, 30.0, 40.0);
-  CHECK(Beam::stresses(s).shear == doctest::Approx(4 * 50.0 / (3 * area)));
+  CHECK(Beam::stresses(s).shear == Relative(4 * 50.0 / (3 * area)));
   s.force.setZero();
   s.moment_i = Vec3(0.01, 0, 0);
   s.moment_j = Vec3(-0.01, 0.03, -0.04);
-  CHECK(Beam::stresses(s).shear == doctest::Approx(0.01 * r / (2 * inertia)));
-  CHECK(Beam::stresses(s).tensile == doctest::Approx(0.05 * r / inertia));
-  CHECK(Beam::stresses(s).compressive == doctest::Approx(0.05 * r / inertia));
+  CHECK(Beam::stresses(s).shear == Relative(0.01 * r / (2 * inertia)));
+  CHECK(Beam::stresses(s).tensile == Relative(0.05 * r / inertia));
+  CHECK(Beam::stresses(s).compressive == Relative(0.05 * r / inertia));
   s.tensile_strength = 1e300;
   s.compressive_strength = 1e300;
   s.shear_strength = Beam::stresses(s).shear / 0.5;
-  CHECK(Beam::utilisation(s) == doctest::Approx(0.5));
+  CHECK(Beam::utilisation(s) == Relative(0.5));
 }
 
 TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside a region") {
@@ -174,7 +175,7 @@ TEST_CASE("the damage ratio (B0 - B)/B0 counts broken bonds globally and inside 
   const BondBreak first = sim.breaks()[0];
   CHECK(first.id_i == sim.bonds()[weakest].id_i);
   CHECK(first.id_j == sim.bonds()[weakest].id_j);
-  CHECK(sim.damage_ratio() == doctest::Approx(static_cast<double>(sim.breaks().size()) / 10.0));
+  CHECK(sim.damage_ratio() == Relative(static_cast<double>(sim.breaks().size()) / 10.0));
   // A region around the first break's midpoint at its time: only that bond; a region far off: none broken.
   const double xb = 2 * r * (static_cast<double>(first.id_i) + 0.5);
   const auto near = [xb](const Vec3& m) { return std::abs(m.x() - xb) < 0.5 * r; };
@@ -208,7 +209,7 @@ TEST_CASE("a broken bond hands its pair to Hertz-Mindlin with a fresh history, a
     const double hertz = sim.contact_law().parameters(0, 0).effective_youngs * 4.0 / 3.0 * std::sqrt(0.5 * r) *
                          std::pow(1e-6, 1.5);
     // Only the contact pushes at rest: the bond is stress-free.
-    CHECK(sim.particles().force()[1].x() == doctest::Approx(parallel ? hertz : 0.0).epsilon(1e-9));
+    CHECK(sim.particles().force()[1].x() == Relative(parallel ? hertz : 0.0).epsilon(1e-9).scale(parallel ? 0.0 : 1e-6));
     CHECK(sim.contact_count() == (parallel ? 1U : 0U));
     // Pull the pair apart until the bond breaks, then let them fly together again.
     sim.particles().velocity()[0] = Vec3(-0.5, 0, 0);
@@ -254,6 +255,6 @@ TEST_CASE("bond damping: an axially vibrating pair decays with the damping ratio
     const double decrement = std::log(peaks.front() / peaks.back()) / 5.0;
     const double measured = decrement / std::sqrt(4 * pi * pi + decrement * decrement);
     MESSAGE("damping ratio asked " << zeta << ", measured from the logarithmic decrement " << measured);
-    CHECK(measured == doctest::Approx(zeta).epsilon(0.02));
+    CHECK(measured == Relative(zeta).epsilon(0.02));
   }
 }

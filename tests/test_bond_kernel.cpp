@@ -1,6 +1,7 @@
-// The Timoshenko-beam bond's stiffness and kernel (DESIGN.md sec. 2): the expanded kernel against the
-// 12 x 12 matrix, the matrix's symmetry, zero modes and moment balance, the clamped element against
-// beam theory, the strain energy against 1/2 u^T K u, and the strength draws.
+// The Timoshenko-beam bond's stiffness and law (DESIGN.md sec. 2): the law's Jacobian at rest against
+// the 12 x 12 matrix, the matrix's symmetry, zero modes and moment balance, the law's exact balance of
+// forces and moments, the clamped element against beam theory, the strain energy against 1/2 u^T K u,
+// and the strength draws.
 #include "bonded.hpp"
 
 #include <doctest/doctest.h>
@@ -30,42 +31,80 @@ struct Sample {
   Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(k);
 };
 
-// K du from the kernel: the axial row a (du_xj - du_xi) and F_i = -F_j complete it.
-Vec12 kernel_product(const Beam::Coefficients& k, const Vec12& du) {
-  const Vec3 th_i = du.segment<3>(3);
-  const Vec3 th_j = du.segment<3>(9);
-  const Beam::Increment inc = Beam::increment(k, du(7) - du(1), du(8) - du(2), th_i, th_j);
-  Vec12 out;
-  const double axial = k.a * (du(6) - du(0));
-  out << -axial, -inc.force_y, -inc.force_z, inc.moment_i, axial, inc.force_y, inc.force_z, inc.moment_j;
-  return out;
+Quaternion turn(const Vec3& rotation_vector) {
+  const double angle = rotation_vector.norm();
+  return angle > 0.0 ? Quaternion(Eigen::AngleAxisd(angle, rotation_vector / angle)) : Quaternion::Identity();
 }
 
-// A random deformation of one step: metres for translations, radians for rotations.
-Vec12 random_du(std::mt19937_64& rng) {
+// A bond of that sample along an oblique axis between particles of arbitrary orientations, and its
+// configurations displaced from rest by du (the 12 dofs in the bond's frame: translations in metres,
+// rotations in radians, applied as turns exp(T th) q in front of each particle's orientation).
+struct Oblique {
+  Sample sample;
+  Vec3 xi = Vec3(0.3e-3, -0.2e-3, 0.1e-3);
+  Vec3 axis = Vec3(0.6, -0.3, 0.74).normalized();
+  Quaternion qi = Quaternion(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  Quaternion qj = Quaternion(Eigen::AngleAxisd(-2.1, Vec3(-0.2, 1, 0.4).normalized()));
+  Eigen::Matrix3d frame = Quaternion::FromTwoVectors(Vec3::UnitX(), axis).toRotationMatrix();
+  Beam::state_type state = sample.law.create(
+      {xi, xi + 2.4e-3 * axis, qi, qj, 1e-3, 1.5e-3, 1e-5, 3.4e-5, 0, 0, 0, 1});
+
+  [[nodiscard]] BondKinematics at(const Vec12& du) const {
+    return {xi + frame * du.segment<3>(0),
+            xi + 2.4e-3 * axis + frame * du.segment<3>(6),
+            turn(frame * du.segment<3>(3)) * qi,
+            turn(frame * du.segment<3>(9)) * qj,
+            Vec3::Zero(),
+            Vec3::Zero(),
+            Vec3::Zero(),
+            Vec3::Zero()};
+  }
+  // The generalised loads the law applies to the particles at du, in the bond's frame:
+  // [F_i, T_i, F_j, T_j], and the state it leaves.
+  [[nodiscard]] std::pair<Vec12, Beam::state_type> loads(const Vec12& du) const {
+    Beam::state_type s = state;
+    const BondForces f = sample.law.evaluate<false>(at(du), s, 1e-7);
+    Vec12 out;
+    out << frame.transpose() * -f.force, frame.transpose() * f.torque_i, frame.transpose() * f.force,
+        frame.transpose() * f.torque_j;
+    return {out, s};
+  }
+};
+
+// A random deformation: metres for translations, radians for rotations.
+Vec12 random_du(std::mt19937_64& rng, double translation = 1e-6, double rotation = 1e-3) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Vec12 du;
   for (int c = 0; c < 12; ++c) {
-    du(c) = u(rng) * (c % 6 < 3 ? 1e-6 : 1e-3);
+    du(c) = u(rng) * (c % 6 < 3 ? translation : rotation);
   }
   return du;
 }
 
 }  // namespace
 
-TEST_CASE("the expanded kernel equals K du for random du to 1e-12") {
-  const Sample sample;
-  const Beam::Coefficients& k = sample.k;
-  const Eigen::Matrix<double, 12, 12>& K = sample.K;
-  std::mt19937_64 rng(7);
-  double worst = 0.0;
-  for (int trial = 0; trial < 1000; ++trial) {
-    const Vec12 du = random_du(rng);
-    const Vec12 reference = K * du;
-    worst = std::max(worst, (kernel_product(k, du) - reference).norm() / reference.norm());
+TEST_CASE("the law's Jacobian at rest is the 12 x 12 K, for an oblique bond between turned particles") {
+  // K u is the load on the nodes (the particles receive its opposite): K = -d(loads on particles)/d(du),
+  // by central differences of the law itself.
+  const Oblique bond;
+  Eigen::Matrix<double, 12, 12> jacobian;
+  for (int c = 0; c < 12; ++c) {
+    const double h = c % 6 < 3 ? 1e-10 : 1e-8;
+    Vec12 step = Vec12::Zero();
+    step(c) = h;
+    jacobian.col(c) = -(bond.loads(step).first - bond.loads(-step).first) / (2.0 * h);
   }
-  MESSAGE("largest relative difference kernel vs K du over 1000 draws: " << worst << " (Phi = " << sample.phi << ")");
-  CHECK(worst < 1e-12);
+  // Scale rotations by L so that all entries are of one size.
+  Eigen::Matrix<double, 12, 12> scale = Eigen::Matrix<double, 12, 12>::Identity();
+  for (int c : {3, 4, 5, 9, 10, 11}) {
+    scale(c, c) = 1.0 / 2.4e-3;
+  }
+  const Eigen::Matrix<double, 12, 12>& K = bond.sample.K;
+  const double deviation = (scale * (jacobian - K) * scale).norm() / (scale * K * scale).norm();
+  MESSAGE("law's Jacobian at rest against K: relative deviation " << deviation << " (Phi = " << bond.sample.phi << ")");
+  CHECK(deviation < 1e-7);  // the central differences' own error
+  // At rest the law applies nothing.
+  CHECK(bond.loads(Vec12::Zero()).first.norm() < 1e-9);
 }
 
 TEST_CASE("K is symmetric with exactly six zero modes, the rigid motions") {
@@ -117,20 +156,38 @@ TEST_CASE("K is symmetric with exactly six zero modes, the rigid motions") {
 
 TEST_CASE("moment balance M_zi + M_zj + L F_yj = 0 and force balance for any du") {
   const Sample sample;
-  const Beam::Coefficients& k = sample.k;
   const double length = 2.4e-3;
   std::mt19937_64 rng(11);
   double worst = 0.0;
   for (int trial = 0; trial < 1000; ++trial) {
     const Vec12 du = random_du(rng);
-    const Vec12 f = kernel_product(k, du);
+    const Vec12 f = sample.K * du;
     const double scale = f.segment<3>(9).norm() + length * f.segment<3>(6).norm();
     worst = std::max({worst, std::abs(f(5) + f(11) + length * f(7)) / scale,
                       std::abs(f(4) + f(10) - length * f(8)) / scale, std::abs(f(3) + f(9)) / scale,
                       (f.segment<3>(0) + f.segment<3>(6)).norm() / scale * length});
   }
-  MESSAGE("largest moment/force imbalance, relative: " << worst);
+  MESSAGE("largest moment/force imbalance of K du, relative: " << worst);
   CHECK(worst < 1e-13);
+}
+
+TEST_CASE("the law's forces and moments balance exactly in any deformed configuration") {
+  // The particles receive opposite forces (BondForces holds one); their moments about the origin sum to
+  // zero, as the energy does not change when the pair turns rigidly. Deformations up to 1 % strain and 0.1 rad.
+  const Oblique bond;
+  std::mt19937_64 rng(13);
+  double worst_moment = 0.0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Vec12 du = random_du(rng, 2.4e-5, 0.1);
+    Beam::state_type s = bond.state;
+    const BondKinematics k = bond.at(du);
+    const BondForces f = bond.sample.law.evaluate<false>(k, s, 1e-7);
+    const double scale = f.force.norm() * 2.4e-3 + f.torque_i.norm() + f.torque_j.norm();
+    const Vec3 moment = k.position_i.cross(-f.force) + k.position_j.cross(f.force) + f.torque_i + f.torque_j;
+    worst_moment = std::max(worst_moment, moment.norm() / scale);
+  }
+  MESSAGE("largest moment imbalance about the origin, relative to the loads: " << worst_moment);
+  CHECK(worst_moment < 1e-13);
 }
 
 TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + Phi/4), theta = P L^2/(2EI)") {
@@ -147,8 +204,8 @@ TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + P
   const Eigen::Vector2d tip = jj.inverse() * Eigen::Vector2d(load, 0.0);
   const double delta = load * length * length * length / (3.0 * ei) * (1.0 + s.phi / 4.0);
   const double theta = load * length * length / (2.0 * ei);
-  CHECK(tip(0) == doctest::Approx(delta).epsilon(1e-12));
-  CHECK(tip(1) == doctest::Approx(theta).epsilon(1e-12));
+  CHECK(tip(0) == Relative(delta).epsilon(1e-12));
+  CHECK(tip(1) == Relative(theta).epsilon(1e-12));
 
   // The same element in a simulation: i fixed, j loaded, brought to rest by global damping.
   MaterialTable table = rock_table();
@@ -172,8 +229,8 @@ TEST_CASE("one element clamped at i with a tip load P: delta = P L^3/(3EI)(1 + P
   const double t_theory = p * length * length / (2.0 * ei);
   MESSAGE("clamped element, simulated: delta " << x.y() << " m (theory " << d_theory << "), theta " << rotation
                                                << " rad (theory " << t_theory << "), Phi " << s.phi);
-  CHECK(x.y() == doctest::Approx(d_theory).epsilon(1e-3));
-  CHECK(rotation == doctest::Approx(t_theory).epsilon(1e-3));
+  CHECK(x.y() == Relative(d_theory).epsilon(1e-3));
+  CHECK(rotation == Relative(t_theory).epsilon(1e-3));
 }
 
 TEST_CASE("a bond stores four of the six coefficients: c = b L / 2 and e = c L - d restore the others") {
@@ -183,27 +240,24 @@ TEST_CASE("a bond stores four of the six coefficients: c = b L / 2 and e = c L -
   CHECK(k.t == sample.k.t);
   CHECK(k.b == sample.k.b);
   CHECK(k.d == sample.k.d);
-  CHECK(k.c == doctest::Approx(sample.k.c).epsilon(1e-14));
-  CHECK(k.e == doctest::Approx(sample.k.e).epsilon(1e-13));
+  CHECK(k.c == Relative(sample.k.c).epsilon(1e-14));
+  CHECK(k.e == Relative(sample.k.e).epsilon(1e-13));
   CHECK(sample.phi > 0.5);  // a short, thick element: e = (2 - Phi) EI / (L (1 + Phi)) is far from d
 }
 
-TEST_CASE("strain energy from the end loads equals 1/2 du^T K du of a deformation from rest") {
-  const Sample sample;
-  const Beam::Coefficients& k = sample.k;
-  const Eigen::Matrix<double, 12, 12>& K = sample.K;
+TEST_CASE("strain energy from the stored loads equals 1/2 du^T K du of a small deformation from rest") {
+  // Second order in du: 1e-6 strains leave a third-order remainder near 1e-6 relative.
+  const Oblique bond;
   std::mt19937_64 rng(3);
+  double worst = 0.0;
   for (int trial = 0; trial < 20; ++trial) {
-    const Vec12 du = random_du(rng);
-    const Vec12 f = kernel_product(k, du);
-    Beam::state_type s;
-    s.k = Beam::pack(k);
-    s.length = 2.4e-3;
-    s.force = f.segment<3>(6);
-    s.moment_i = f.segment<3>(3);
-    s.moment_j = f.segment<3>(9);
-    CHECK(sample.law.strain_energy(s) == doctest::Approx(0.5 * du.dot(K * du)).epsilon(1e-10));
+    const Vec12 du = random_du(rng, 2.4e-9, 1e-6);
+    const Beam::state_type s = bond.loads(du).second;
+    const double quadratic = 0.5 * du.dot(bond.sample.K * du);
+    worst = std::max(worst, std::abs(bond.sample.law.strain_energy(s) / quadratic - 1.0));
   }
+  MESSAGE("strain energy against 1/2 du^T K du, largest relative deviation: " << worst);
+  CHECK(worst < 1e-5);
 }
 
 TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of variation asked for, and same seed, same draws") {
@@ -219,7 +273,7 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   double low = infinity;
   double high = 0.0;
   for (int b = 0; b < n; ++b) {
-    const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, static_cast<ParticleId>(b),
+    const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, static_cast<ParticleId>(b),
                           static_cast<ParticleId>(b + 1)};
     const double strength = law.create(c).tensile_strength;
     sum += strength;
@@ -234,19 +288,21 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   const double sd = std::sqrt(sum2 / n - mean * mean);
   MESSAGE("1e5 strengths: mean " << mean / 1e6 << " MPa (67.5), cv " << sd / mean << " (" << cv << "), range ["
                                  << low / 1e6 << ", " << high / 1e6 << "] MPa");
-  CHECK(mean == doctest::Approx(67.5e6).epsilon(0.01));
-  CHECK(sd / mean == doctest::Approx(cv).epsilon(0.01));
+  CHECK(mean == Relative(67.5e6).epsilon(0.01));
+  CHECK(sd / mean == Relative(cv).epsilon(0.01));
   CHECK(low >= 0.0);
   CHECK(high <= 2 * 67.5e6);
   // A different seed gives different strengths; truncation at |N| <= 1/cv keeps [0, 2S] with a large cv.
   parameters.seed = 2025;
   const Beam other(parameters);
-  const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, 3, 4};
+  const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, 3, 4};
   CHECK(other.create(c).tensile_strength != law.create(c).tensile_strength);
   parameters.tensile_cv = 0.9;
   const Beam wide(parameters);
   for (ParticleId b = 0; b < 2000; ++b) {
-    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, b, b + 1}).tensile_strength;
+    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3,
+                                  1e-5, 1e-5, 0, 0, b, b + 1})
+                         .tensile_strength;
     CHECK((s >= 0.0 && s <= 2 * 67.5e6));
   }
 }
@@ -275,7 +331,8 @@ TEST_CASE("bad bond parameters are refused with the parameter's name, value and 
 namespace {
 
 // Random bonds of the Table 2 law (strengths 67.5 / 320 / 67.5 MPa, 10 % damping on two thirds of them)
-// with random motions in one step of 1e-7 s, some loaded far enough to break.
+// between turned particles, in random configurations and motions: one in five stretched beyond its
+// tensile strength, one in seven with its particles swapped (its axis reversed).
 struct RandomBonds {
   Beam law;
   std::vector<BondKinematics> kinematics;
@@ -286,16 +343,21 @@ struct RandomBonds {
     const auto random = [&](double scale) -> Vec3 { const double a = g(rng), b = g(rng), c = g(rng); return Vec3(a, b, c) * scale; };
     for (std::size_t k = 0; k < count; ++k) {
       const Vec3 xj = Vec3(2.2e-3, 0.0, 0.0) + random(3e-4);
-      const BondCandidate c{Vec3::Zero(), xj, 1e-3, 1.2e-3, 1e-5, 1.7e-5, 0, 0, 0, static_cast<ParticleId>(k + 1)};
+      const Quaternion qi = turn(random(1.0)), qj = turn(random(1.0));
+      const BondCandidate c{Vec3::Zero(), xj, qi, qj, 1e-3, 1.2e-3, 1e-5, 1.7e-5, 0, 0, 0, static_cast<ParticleId>(k + 1)};
       Beam::state_type s = law.create(c);
       if (k % 3 == 0) {
         s.damping_time = 0.0;
       }
-      s.force = random(k % 5 == 0 ? 1e3 : 10.0);  // one in five beyond its strengths
-      s.moment_i = random(1e-2);
-      s.moment_j = random(1e-2);
       states.push_back(s);
-      kinematics.push_back({c.position_i, xj + random(2e-6), random(1.0), random(1.0), random(1e3), random(1e3)});
+      const double stretch = k % 5 == 0 ? 3e-5 : 0.0;  // 1.4 % strain: 300 MPa against S_t = 67.5 MPa
+      BondKinematics m{c.position_i + random(2e-7), xj * (1.0 + stretch / xj.norm()) + random(2e-7),
+                       turn(random(1e-4)) * qi, turn(random(1e-4)) * qj, random(1.0), random(1.0),
+                       random(1e3), random(1e3)};
+      if (k % 7 == 3) {
+        std::swap(m.position_i, m.position_j);
+      }
+      kinematics.push_back(m);
     }
   }
   static bond::TimoshenkoBeamParameters damped_rock_bond() {
@@ -312,7 +374,7 @@ struct RandomBonds {
 // target); with fused multiply-adds the two paths may round differently.
 void check_same(double batch, double scalar) {
 #ifdef __FMA__
-  CHECK(batch == doctest::Approx(scalar).epsilon(1e-9));
+  CHECK(batch == Relative(scalar).epsilon(1e-9));
 #else
   CHECK(batch == scalar);
 #endif
@@ -332,12 +394,9 @@ namespace {
 std::string lane_path() {
   return lanes::wide_lanes() ? "AVX-512, 8 lanes" : lanes::avx2_lanes() ? "AVX2, 4 lanes" : "DoubleLanes";
 }
-std::size_t lanes_in_use() {
-  return lanes::wide_lanes() ? 8 : lanes::avx2_lanes() ? 4 : lanes::width;
-}
 }  // namespace
 
-TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane, on every lane path") {
+TEST_CASE("evaluate_batch gives evaluate's loads, stored loads and breaks lane by lane, on every lane path") {
   for (const std::size_t limit : {8, 4, 2}) {
     const lanes::LaneLimit setting(limit);
     CAPTURE(limit);
@@ -364,53 +423,11 @@ TEST_CASE("evaluate_batch gives evaluate's loads, frames and breaks lane by lane
         check_same(batched[b + l].force, scalar[b + l].force);
         check_same(batched[b + l].moment_i, scalar[b + l].moment_i);
         check_same(batched[b + l].moment_j, scalar[b + l].moment_j);
-        for (int c = 0; c < 4; ++c) {
-          check_same(batched[b + l].frame.coeffs()[c], scalar[b + l].frame.coeffs()[c]);
-        }
       }
     }
     MESSAGE(Beam::batch << " lanes; " << broken << " of " << bonds.states.size() << " bonds broke");
     CHECK(broken > 0);                     // the failure lanes were exercised
     CHECK(broken < bonds.states.size());  // and the load lanes
-  }
-}
-
-// On every path of evaluate_batch (see above).
-TEST_CASE("a batch holding a bond whose axis reversed within the step takes the scalar path for its lanes, on every lane path") {
-  for (const std::size_t limit : {8, 4, 2}) {
-    const lanes::LaneLimit setting(limit);
-    CAPTURE(limit);
-    RandomBonds bonds(Beam::batch, 11);
-    // Lane 0's particles swap sides: its axis turns by pi (the minimal rotation is then undefined).
-    BondKinematics& k = bonds.kinematics[0];
-    std::swap(k.position_i, k.position_j);
-    std::vector<Beam::state_type> scalar = bonds.states;
-    std::vector<Beam::state_type> batched = bonds.states;
-    std::array<Beam::state_type*, Beam::batch> pointers{};
-    for (std::size_t l = 0; l < Beam::batch; ++l) {
-      pointers[l] = &batched[l];
-    }
-    std::array<BondForces, Beam::batch> out;
-    bonds.law.evaluate_batch(bonds.kinematics.data(), pointers.data(), 1e-7, out.data());
-    for (std::size_t l = 0; l < Beam::batch; ++l) {
-      const BondForces one = bonds.law.evaluate(bonds.kinematics[l], scalar[l], 1e-7);
-      CHECK(out[l].broken == one.broken);
-      // The lanes evaluated with the reversed one (the first 8, 4 or DoubleLanes, by the path) ran the
-      // same scalar code: equal in any build. The others ran on lanes.
-      if (l < lanes_in_use()) {
-        CHECK(out[l].force == one.force);
-        CHECK(batched[l].frame.coeffs() == scalar[l].frame.coeffs());
-      } else {
-        check_same(out[l].force, one.force);
-        for (int c = 0; c < 4; ++c) {
-          check_same(batched[l].frame.coeffs()[c], scalar[l].frame.coeffs()[c]);
-        }
-      }
-    }
-    // The reversed frame's x' axis lies along the new axis, from i to j.
-    const Vec3 axis = scalar[0].frame.toRotationMatrix().col(0);
-    const Vec3 n = (k.position_j - k.position_i).normalized();
-    CHECK(axis.dot(n) == doctest::Approx(1.0).epsilon(1e-12));
   }
 }
 
@@ -420,8 +437,14 @@ TEST_CASE("the kernel's division-free failure criteria agree with the bond stres
   RandomBonds bonds(20000, 5);
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const auto random = [&](double scale) -> Vec3 { const double a = g(rng), b = g(rng), c = g(rng); return Vec3(a, b, c) * scale; };
   std::size_t by_mode[4] = {0, 0, 0, 0};
+  std::size_t count = 0;
   for (Beam::state_type s : bonds.states) {
+    s.force = random(count++ % 5 == 0 ? 1e3 : 10.0);  // one in five beyond its strengths
+    s.moment_i = random(1e-2);
+    s.moment_j = random(1e-2);
     s.force *= std::pow(10.0, u(rng));  // loads over four decades either side of the strengths
     s.force.x() *= std::pow(10.0, u(rng));
     const double moments = std::pow(10.0, u(rng));

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace breccia;
@@ -120,20 +121,21 @@ TEST_CASE("bonds along +-x, +-y, +-z and oblique behave alike: the same shear lo
     const Vec3 omega = Vec3(0.2, -0.5, 1.0).normalized() * (2 * pi / (4000 * dt));
     const double t0 = sim.time();
     double drift = 0.0;
-    // As in a time step, the spin applied in step k is the one that brought the particles to where they
-    // are in it: positions at Omega (k + 1) dt.
+    // The positions turned by the angle the particles' orientations have turned (the spin of each step
+    // turns them in that step's drift).
     for (int s = 0; s < 4000; ++s) {
-      prescribe_rigid(sim, start, start[0], Vec3::Zero(), omega, sim.time() - t0 + dt);
+      const double angle = omega.norm() * (sim.time() - t0);
+      prescribe_rigid(sim, start, start[0], Vec3::Zero(), omega, sim.time() - t0);
       sim.step();
-      const Vec3 expected = rotate(body_force, omega, omega.norm() * (sim.time() - t0));
+      const Vec3 expected = rotate(body_force, omega, angle);
       drift = std::max(drift, (sim.particles().force()[1] - expected).norm() / sheared);
     }
     MESSAGE("bond along (" << n.transpose() << "): shear load of a 1 um offset " << sheared
                            << " N; largest deviation from the rigidly turned load over a full tumble, relative: " << drift);
-    CHECK(drift < 1e-5);  // the roll is exact to third order in the step angle
+    CHECK(drift < 1e-9);  // the loads are those of the configuration: exact to round-off
   }
   for (const double load : loads) {
-    CHECK(load == doctest::Approx(loads.front()).epsilon(1e-9));
+    CHECK(load == Relative(loads.front()).epsilon(1e-9));
   }
   CHECK(loads.front() > 0.01 * reference);
 }
@@ -180,8 +182,8 @@ TEST_CASE("a freely spinning bonded pair carries the centripetal force mu Omega^
                                                           << theory << " N (with the present Omega and L: "
                                                           << sum_theory / sim.step_count() << " N); length within ["
                                                           << lowest << ", " << highest << "] m");
-  CHECK(sum_force / sim.step_count() == doctest::Approx(theory).epsilon(0.01));
-  CHECK(sum_force == doctest::Approx(sum_theory).epsilon(0.01));
+  CHECK(sum_force / sim.step_count() == Relative(theory).epsilon(0.01));
+  CHECK(sum_force == Relative(sum_theory).epsilon(0.01));
   CHECK((highest - lowest) < 0.3 * stretch);  // stays on its orbit: no spurious stretch accumulates
   CHECK(sim.intact_bond_count() == 1);
 }
@@ -243,4 +245,60 @@ TEST_CASE("a bond created between moving particles is stress-free until they mov
   check(BondedSim(rock_table(), {}, bond::TimoshenkoBeam(rock_bond())));
   check(Simulation<contact::HertzMindlin, bond::TimoshenkoBeam, drag::None, integrate::VelocityVerlet>(
       rock_table(), {}, bond::TimoshenkoBeam(rock_bond())));
+}
+
+TEST_CASE("create_bond bonds two named particles as create_bonds would, at any distance, and keeps the list in key order") {
+  const std::vector<Vec3> x{Vec3(0, 0, 0), Vec3(2 * r, 0, 0), Vec3(0, 5 * r, 0), Vec3(2 * r, 5 * r, 0.1 * r)};
+  const auto build = [&] {
+    BondedSim sim(rock_table(), {}, bond::TimoshenkoBeam(rock_bond()));
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      sim.add_particle({.position = x[k], .radius = r, .angular_velocity = Vec3(3.0 * k, -1.0, 2.0)});
+    }
+    sim.set_timestep(0.3 * sim.timestep_limits().critical());
+    sim.run(50);  // the particles have turned: a bond made now holds their present orientations
+    return sim;
+  };
+  BondedSim by_rule = build();
+  BondedSim by_name = build();
+  REQUIRE(by_rule.create_bonds() == 2);  // (0, 1) and (2, 3)
+  CHECK(by_name.create_bond(3, 2) == 0);
+  CHECK(by_name.create_bond(0, 1) == 0);  // inserted in front: bonds stay in key order
+  CHECK(by_name.create_bond(1, 2) == 1);  // 5.4 radii apart: far beyond lambda_c, bonded all the same
+  REQUIRE(by_name.bonds().size() == 3);
+  CHECK(by_name.find_bond(2, 1) == 1);
+  CHECK(by_name.find_bond(0, 3) == 3);
+  for (const auto& [a, b] : {std::pair<ParticleId, ParticleId>{0, 1}, {2, 3}}) {
+    const auto& named = by_name.bonds()[by_name.find_bond(a, b)].state;
+    const auto& ruled = by_rule.bonds()[by_rule.find_bond(a, b)].state;
+    CHECK(named.rest_i.coeffs() == ruled.rest_i.coeffs());
+    CHECK(named.rest_j.coeffs() == ruled.rest_j.coeffs());
+    CHECK(named.length == ruled.length);
+    CHECK(named.k.a == ruled.k.a);
+    CHECK(named.tensile_strength == ruled.tensile_strength);
+  }
+  // Stress-free where it was made (to the round-off of turning its frame into and out of the particles'
+  // body frames): no loads until the particles move.
+  const double reference = micron_force();
+  CHECK(by_name.bond_loads(1).force_j.norm() < 1e-12 * reference);
+  CHECK(by_name.bond_loads(1).torque_i.norm() < 1e-12 * reference * r);
+}
+
+TEST_CASE("bond_loads gives, in global components, the loads the next step applies") {
+  // A pair sheared, stretched and twisted; the force evaluation of the particles alone (no contact) is
+  // the bond's loads to the last bit.
+  BondedSim sim(rock_table(), {}, bond::TimoshenkoBeam(rock_bond()));
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = r});
+  sim.add_particle({.position = Vec3(2 * r, 0, 0), .radius = r});
+  REQUIRE(sim.create_bonds() == 1);
+  sim.set_timestep(0.3 * sim.timestep_limits().critical());
+  sim.particles().position()[1] += Vec3(1e-6, 2e-6, -1e-6);
+  sim.particles().orientation()[1] = Quaternion(Eigen::AngleAxisd(1e-3, Vec3(1, 2, 3).normalized()));
+  const BondLoads loads = sim.bond_loads(0);
+  sim.evaluate_forces();
+  CHECK(loads.force_i == sim.particles().force()[0]);
+  CHECK(loads.force_j == sim.particles().force()[1]);
+  CHECK(loads.torque_i == sim.particles().torque()[0]);
+  CHECK(loads.torque_j == sim.particles().torque()[1]);
+  CHECK(loads.force_j.norm() > 0.0);
+  MESSAGE("force on j " << loads.force_j.transpose() << " N, torque on j " << loads.torque_j.transpose() << " N m");
 }

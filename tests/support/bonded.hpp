@@ -3,6 +3,7 @@
 #ifndef BRECCIA_TESTS_BONDED_HPP
 #define BRECCIA_TESTS_BONDED_HPP
 
+#include "approx.hpp"
 #include "breccia/breccia.hpp"
 
 #include <cmath>

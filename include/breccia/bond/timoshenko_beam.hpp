@@ -3,42 +3,55 @@
 
 /// The Edinburgh Bonded Particle Model (Brown 2013; Brown, Chen & Ooi 2014): a Timoshenko beam of
 /// circular section between the centres of two particles, with failure (DESIGN.md sec. 2; the study's
-/// eqs. 1-19 with its four misprints corrected).
+/// eqs. 1-19 with its four misprints corrected), written as a total co-rotational element (in the manner of
+/// Crisfield 1990) whose loads are the exact gradient of a strain energy of the two particles' present
+/// configuration.
 ///
 /// Section and stiffness, for a bond created at centre distance L between radii R_i, R_j:
 ///   r_b = lambda min(R_i, R_j), A = pi r_b^2, I = pi r_b^4 / 4, J = 2 I, G_b = E_b / (2 (1 + nu_b)),
-///   Phi = 12 E_b I f_s / (G_b A L^2) = 20 r_b^2 (1 + nu_b) / (3 L^2)   (f_s = 10/9),
+///   Phi = 12 E_b I / (kappa G_b A L^2) = 6 (1 + nu_b) r_b^2 / (kappa L^2)   (kappa = 0.9: f_s = 10/9),
 ///   a = E A / L, t = G J / L, b = 12 E I / (L^3 (1 + Phi)), c = 6 E I / (L^2 (1 + Phi)),
 ///   d = (4 + Phi) E I / (L (1 + Phi)), e = (2 - Phi) E I / (L (1 + Phi)).
-/// The 12 x 12 stiffness K (dof order [u_x u_y u_z th_x th_y th_z]_i then _j) is stiffness_matrix(); the
-/// kernel (increment()) is its expanded form, K(7,5) = -c included (the EBPM manual prints +c).
+/// The 12 x 12 stiffness K (dof order [u_x u_y u_z th_x th_y th_z]_i then _j) is stiffness_matrix(), with
+/// K(7,5) = -c (the EBPM manual prints +c); it is the Hessian of the energy below at the rest state.
 ///
+/// The configuration:
+///  - at creation the bond frame F0 (x' along the axis from i to j) is stored in each particle's body
+///    frame, rest_i = q_i^-1 F0 and rest_j = q_j^-1 F0; the ends' frames now are E_i = q_i rest_i and
+///    E_j = q_j rest_j (q: the particles' orientations), with columns e_1, e_2, e_3;
+///  - n = (x_j - x_i)/l, l = |x_j - x_i|. Six deformations, each invariant under rigid motion:
+///      stretch     u = l - L,
+///      twist       tau = (e_i3.e_j2 - e_i2.e_j3)/2                  (= sin of the relative roll),
+///      bending     th_iy = n.e_i3, th_iz = -n.e_i2, th_jy = n.e_j3, th_jz = -n.e_j2
+///                  (each end's rotation relative to the chord);
+///  - strain energy U = a u^2/2 + t tau^2/2 + sum over the planes y, z of
+///      (d th_i^2 + 2 e th_i th_j + d th_j^2)/2,
+///    the natural-mode stiffness of the Timoshenko element; the chord's rotation carries the lateral
+///    displacements, so that its Hessian at rest is K exactly.
 /// Per bond and step:
-///  1. frame: the stored quaternion (local -> global) is turned by the minimal rotation that takes its
-///     x' axis onto the present axis n = (x_j - x_i)/|x_j - x_i|, then rolled about n by
-///     1/2 (omega_i + omega_j).n dt. (A frame rebuilt from a fixed global axis is singular in one
-///     direction; a carried frame is not.)
-///  2. increments in the new frame: du = T^T (v_j - v_i) dt (L / |x_j - x_i|), dth_i = T^T omega_i dt,
-///     dth_j = T^T omega_j dt; the stored shear forces and the four bending/torsion moments (local
-///     components, so they turn with the frame) advance by K du. The factor L/|x_j - x_i| makes the
-///     element see the chord's rotation, so that a stretched bond turned rigidly gains no load (with
-///     L in K and the present length in du, a rigid turn of a bond stretched by s would add b s omega dt
-///     of shear each step).
-///  3. the axial force is a (|x_j - x_i| - L), from the present length. It is the same row of K, but
-///     summed exactly rather than step by step: increments from velocities projected on a turning axis
-///     drift (a spinning pair would gain spurious stretch L (omega dt)^2 / 2 every step); the length
-///     does not.
-///  4. failure, with F_x the axial force (tension positive) and M_b = sqrt(M_y^2 + M_z^2) at each end:
+///  1. the deformations from the present positions and orientations (nothing is accumulated);
+///  2. generalised loads N = a u, T = t tau, M_yi = d th_iy + e th_jy, M_yj = e th_iy + d th_jy, and the
+///     same for z; with damping, beta times the same stiffness times the deformations' rates is added;
+///  3. the particles receive the exact gradient of U: force on j -(N n + P g/l) (g = -M_zi e_i2 + M_yi e_i3
+///     - M_zj e_j2 + M_yj e_j3, P = 1 - n n^T), on i the opposite; torques
+///       on i:  M_zi e_i2 x n - M_yi e_i3 x n + T w,   on j:  M_zj e_j2 x n - M_yj e_j3 x n - T w,
+///     w = (e_i2 x e_j3 - e_i3 x e_j2)/2. Forces and torques balance exactly (U does not change under
+///     rigid motion), and the work the particles do on the bond over any closed path is zero: the
+///     elastic part can neither gain nor lose energy, whatever the loads and however the pair tumbles;
+///  4. stored for output and failure, in the bond's local components (the beam's end loads, as K u
+///     gives them): force = (N, -(M_zi + M_zj)/l, (M_yi + M_yj)/l) on node j, moment_i = (-T, M_yi, M_zi),
+///     moment_j = (T, M_yj, M_zj);
+///  5. failure, with F_x the axial force (tension positive) and M_b = sqrt(M_y^2 + M_z^2) at each end:
 ///       sigma_t = F_x/A + r_b max_end(M_b)/I, sigma_c = -F_x/A + r_b max_end(M_b)/I,
 ///       tau = |M_x| r_b / J + 4 sqrt(F_y^2 + F_z^2) / (3 A);
 ///     the bond breaks when sigma_t >= S_t, sigma_c >= S_c or tau >= S_s.
-///  5. the particles receive the reactions: -T F_j on j, +T F_j on i, -T M_i and -T M_j as torques.
 /// Strengths: S_k = S_k_mean (1 + cv_k N), one standard normal N per bond shared by the three, redrawn
 /// until every S_k lies in [0, 2 S_k_mean]. N comes from a counter-based generator keyed by the seed and
 /// the pair of particle ids, so a bond's strengths do not depend on the order bonds are created in.
-/// Optional stiffness-proportional (Rayleigh beta) damping: the bond adds beta K du/dt to the loads it
-/// applies (not to the stored ones), with beta = 2 zeta / omega_axial, omega_axial = sqrt(a/m*), so the
-/// pair's axial mode has damping ratio zeta and a mode of frequency omega has zeta omega/omega_axial.
+/// Optional stiffness-proportional (Rayleigh beta) damping: the generalised loads of step 2 gain
+/// beta (a du/dt, t dtau/dt, D dth/dt), with beta = 2 zeta / omega_axial, omega_axial = sqrt(a/m*), so
+/// that the pair's axial mode has damping ratio zeta; it dissipates beta (rates)^T K (rates) >= 0 and
+/// leaves rigid motion undamped.
 
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
@@ -90,7 +103,16 @@ struct TimoshenkoBeamParameters {
   std::uint64_t seed = 0;                  ///< seed of the strength draws
   double damping_ratio = 0.0;              ///< zeta of the pair's axial mode (stiffness-proportional); 0: off
   bool contact_on_bonded_pairs = false;    ///< let the contact law act on a bonded pair as well
+  /// Timoshenko's shear coefficient kappa of the section, in (0, 1]: the shear strain energy is that of a
+  /// shear area kappa A. 0.9 (the form factor f_s = 10/9 of EBPM's implementations) by default;
+  /// cowper_shear_coefficient(nu_b) gives Cowper's 6 (1 + nu)/(7 + 6 nu) for a solid circle.
+  double shear_coefficient = 0.9;
 };
+
+/// Cowper's (1966) shear coefficient of a solid circular section, 6 (1 + nu) / (7 + 6 nu) (0.882 at nu = 0.25).
+[[nodiscard]] constexpr double cowper_shear_coefficient(double poisson_ratio) noexcept {
+  return 6.0 * (1.0 + poisson_ratio) / (7.0 + 6.0 * poisson_ratio);
+}
 
 class TimoshenkoBeam {
  public:
@@ -117,46 +139,33 @@ class TimoshenkoBeam {
     const double c = 0.5 * k.b * length;
     return {k.a, k.t, k.b, c, k.d, c * length - k.d};
   }
-  /// The frame without Eigen's 16-byte alignment: a bond record then needs no padding (16 bytes less).
+  /// A rotation without Eigen's 16-byte alignment: a bond record then needs no padding.
   using Frame = Eigen::Quaternion<double, Eigen::DontAlign>;
 
   /// Everything one bond stores, packed together (the bond update touches all of it).
   struct state_type {
-    Frame frame = Frame::Identity();  ///< local -> global; x' along the bond from i to j
-    Vec3 force = Vec3::Zero();     ///< total load on node j in local components (F_x = axial, tension > 0); node i carries -force
-    Vec3 moment_i = Vec3::Zero();  ///< total moment on node i, local components
-    Vec3 moment_j = Vec3::Zero();  ///< total moment on node j, local components
+    Frame rest_i = Frame::Identity();  ///< the bond's frame at creation in i's body frame (q_i rest_i: end i now)
+    Frame rest_j = Frame::Identity();  ///< the same in j's body frame
+    Vec3 force = Vec3::Zero();     ///< elastic load on node j in local components (F_x = axial, tension > 0); node i carries -force
+    Vec3 moment_i = Vec3::Zero();  ///< elastic moment on node i, local components
+    Vec3 moment_j = Vec3::Zero();  ///< elastic moment on node j, local components
     StoredCoefficients k;          ///< unpack(k, length) gives all six
     double length = 0.0;           ///< L, the centre distance at creation (m)
     double radius = 0.0;           ///< r_b (m)
     double tensile_strength = infinity;      ///< this bond's S_t (Pa)
     double compressive_strength = infinity;  ///< S_c
     double shear_strength = infinity;        ///< S_s
-    double damping_time = 0.0;     ///< beta (s): damping loads beta K du/dt
+    double damping_time = 0.0;     ///< beta (s): damping loads beta K d(deformation)/dt
 
     template <class Archive, class Self>
     static void fields(Archive& a, Self& s) {
-      a(s.frame, s.force, s.moment_i, s.moment_j, s.k, s.length, s.radius, s.tensile_strength, s.compressive_strength,
-        s.shear_strength, s.damping_time);
+      a(s.rest_i, s.rest_j, s.force, s.moment_i, s.moment_j, s.k, s.length, s.radius, s.tensile_strength,
+        s.compressive_strength, s.shear_strength, s.damping_time);
     }
   };
 
-  /// Load increments K du in local components (the expanded kernel). du_y, du_z: translation of j
-  /// relative to i; th_i, th_j: rotations of the ends. Returns the increments of F_y, F_z (on j) and of
-  /// the moments on both nodes. (The axial row, a (du_xj - du_xi), and F_i = -F_j complete K du.)
-  struct Increment {
-    double force_y, force_z;
-    Vec3 moment_i, moment_j;
-  };
-  [[nodiscard]] static Increment increment(const Coefficients& k, double du_y, double du_z, const Vec3& th_i,
-                                             const Vec3& th_j) noexcept {
-    const LaneIncrement<double> inc =
-        increment_lanes<double>(k.t, k.b, k.c, k.d, k.e, du_y, du_z, {th_i.x(), th_i.y(), th_i.z()},
-                                {th_j.x(), th_j.y(), th_j.z()});
-    return {inc.force_y, inc.force_z, get(inc.moment_i, 0), get(inc.moment_j, 0)};
-  }
-
-  /// The 12 x 12 stiffness matrix of DESIGN.md sec. 2 (for tests and eigen-analyses, not for the kernel).
+  /// The 12 x 12 stiffness matrix of DESIGN.md sec. 2: the Hessian of the bond's strain energy at rest, in
+  /// the bond's frame (for tests and eigen-analyses, not for the kernel).
   [[nodiscard]] static Eigen::Matrix<double, 12, 12> stiffness_matrix(const Coefficients& k) {
     Eigen::Matrix<double, 12, 12> m = Eigen::Matrix<double, 12, 12>::Zero();
     const auto set = [&m](int r, int c, double value) {
@@ -182,7 +191,8 @@ class TimoshenkoBeam {
   [[nodiscard]] Section section(double bond_radius, double length) const noexcept {
     const double area = pi * bond_radius * bond_radius;
     const double inertia = 0.25 * pi * bond_radius * bond_radius * bond_radius * bond_radius;
-    const double phi = 20.0 * bond_radius * bond_radius * (1.0 + p_.poisson_ratio) / (3.0 * length * length);
+    const double phi =
+        6.0 * (1.0 + p_.poisson_ratio) * bond_radius * bond_radius / (p_.shear_coefficient * length * length);
     return {bond_radius, length, area, inertia, 2.0 * inertia, phi};
   }
   [[nodiscard]] Coefficients coefficients(const Section& s) const noexcept {
@@ -209,6 +219,7 @@ class TimoshenkoBeam {
     require_in_range("bond compressive_cv", p_.compressive_cv, 0.0, 1.0, true, false);
     require_in_range("bond shear_cv", p_.shear_cv, 0.0, 1.0, true, false);
     require_non_negative("bond damping_ratio", p_.damping_ratio);
+    require_in_range("bond shear_coefficient", p_.shear_coefficient, 0.0, 1.0, false, true);
   }
 
   [[nodiscard]] const TimoshenkoBeamParameters& parameters() const noexcept { return p_; }
@@ -225,7 +236,8 @@ class TimoshenkoBeam {
     return (c.position_j - c.position_i).squaredNorm() < reach * reach;
   }
 
-  /// A stress-free bond: frame along the present axis, strengths drawn for this pair of ids.
+  /// A stress-free bond in the particles' present configuration: its frame along the present axis, held in
+  /// both particles' body frames, and strengths drawn for this pair of ids.
   [[nodiscard]] state_type create(const BondCandidate& c) const {
     const Vec3 d = c.position_j - c.position_i;
     const double length = d.norm();
@@ -234,7 +246,9 @@ class TimoshenkoBeam {
                        ": centre distance = " + detail::format_number(length) + " m is outside the allowed range (0, inf)");
     }
     state_type s;
-    s.frame = Quaternion::FromTwoVectors(Vec3::UnitX(), d / length);
+    const Quaternion frame = Quaternion::FromTwoVectors(Vec3::UnitX(), d / length);
+    s.rest_i = Frame((c.orientation_i.normalized().conjugate() * frame).normalized());
+    s.rest_j = Frame((c.orientation_j.normalized().conjugate() * frame).normalized());
     s.length = length;
     s.radius = p_.radius_multiplier * std::min(c.radius_i, c.radius_j);
     s.k = pack(coefficients(section(s.radius, length)));
@@ -249,15 +263,15 @@ class TimoshenkoBeam {
     return s;
   }
 
-  /// One step of one intact bond (see the header comment); updates the stored loads and frame.
-  /// CheckFailure = false skips step 4 (for benchmarks and purely elastic studies).
+  /// One intact bond in its present configuration (see the header comment): the loads on its particles;
+  /// the state's stored loads are brought up to date. dt plays no part (nothing is accumulated).
+  /// CheckFailure = false skips the failure criteria (for benchmarks and purely elastic studies).
   template <bool CheckFailure = true>
   [[nodiscard]] BondForces evaluate(const BondKinematics& kin, state_type& s, double dt) const noexcept {
     return evaluate_one<CheckFailure>(kin, s, dt);
   }
 
-  /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, in fewer cycles
-  /// (the kernel is a chain of dependent square roots and divisions; lanes run several chains at once).
+  /// Bonds evaluated together, one per SIMD lane (core/lanes.hpp): evaluate() on each, in fewer cycles.
   /// Where the processor has AVX-512 and the build targets less (a default x86-64 build), the batch is
   /// eight bonds on one AVX-512 register (lanes::Wide); with AVX2 but not AVX-512, two registers of four
   /// (lanes::Wide4); else it is taken DoubleLanes at a time.
@@ -336,15 +350,14 @@ class TimoshenkoBeam {
             utilisation(s)};
   }
 
-  /// Strain energy of the beam from its end loads (J): axial F_x^2/(2a), torsion M_x^2/(2t), and for each
-  /// bending plane 1/2 q^T K_jj^{-1} q with q the loads at j (the flexibility of the element clamped at i).
+  /// Strain energy U of the header comment (J), from the stored loads: N^2/(2a) + T^2/(2t) and, for each
+  /// bending plane, m^T D^-1 m / 2 with m = (M_i, M_j) and D = [[d, e], [e, d]] (d^2 - e^2 > 0).
   [[nodiscard]] double strain_energy(const state_type& s) const noexcept {
     const Coefficients k = unpack(s.k, s.length);
-    const double det = k.b * k.d - k.c * k.c;
-    const double fy = s.force.y(), fz = s.force.z(), my = s.moment_j.y(), mz = s.moment_j.z();
-    const double plane_y = (k.d * fy * fy + 2.0 * k.c * fy * mz + k.b * mz * mz) / det;
-    const double plane_z = (k.d * fz * fz - 2.0 * k.c * fz * my + k.b * my * my) / det;
-    return 0.5 * (s.force.x() * s.force.x() / k.a + s.moment_j.x() * s.moment_j.x() / k.t + plane_y + plane_z);
+    const double det = k.d * k.d - k.e * k.e;
+    const auto plane = [&](double mi, double mj) { return (k.d * mi * mi - 2.0 * k.e * mi * mj + k.d * mj * mj) / det; };
+    return 0.5 * (s.force.x() * s.force.x() / k.a + s.moment_j.x() * s.moment_j.x() / k.t +
+                  plane(s.moment_i.y(), s.moment_j.y()) + plane(s.moment_i.z(), s.moment_j.z()));
   }
 
   /// Stiffnesses for the time-step limit.
@@ -371,21 +384,21 @@ class TimoshenkoBeam {
   }
 
  private:
-  /// One bond per lane of T: its kinematics and the part of its state the step changes or reads.
+  /// One bond per lane of T: its kinematics and the part of its state the step reads.
   template <class T>
   struct Lanes {
     lanes::Vec<T> xi, xj, vi, vj, wi, wj;
-    T qw, qx, qy, qz;  // frame
-    lanes::Vec<T> force, mi, mj;
+    T qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz;  // the particles' orientations
+    T riw, rix, riy, riz, rjw, rjx, rjy, rjz;  // rest_i, rest_j
     T ka, kt, kb, kd, length, radius, tensile, compressive, shear, damping;
   };
   template <class T>
   using Mask = decltype(T{} < T{});
   template <class T>
   struct LaneResult {
-    lanes::Vec<T> force, torque_i, torque_j;  // reactions (step 5)
-    Mask<T> tension, compression, shear;      // criteria met (step 4)
-    Mask<T> flipped;                          // the axis reversed (lanes only; the scalar path handles it)
+    lanes::Vec<T> force, torque_i, torque_j;  // on j, on i, on j (step 3)
+    lanes::Vec<T> stored_force, stored_i, stored_j;  // step 4
+    Mask<T> tension, compression, shear;      // criteria met (step 5)
   };
 
   /// evaluate_batch on the lanes of T (DoubleLanes, lanes::Wide, lanes::Wide4 or double).
@@ -398,15 +411,9 @@ class TimoshenkoBeam {
     } else {
       Lanes<T> l;
       load_all(l, kin, s);
-      const LaneResult<T> r = update<CheckFailure>(l, dt);
-      if (lanes::any(r.flipped)) {  // an axis that reversed within the step: the scalar path's rotation
-        for (std::size_t k = 0; k < width; ++k) {
-          out[k] = evaluate_one<CheckFailure>(kin[k], *s[k], dt);
-        }
-        return;
-      }
+      const LaneResult<T> r = update<CheckFailure>(l);
       for (std::size_t k = 0; k < width; ++k) {
-        store(l, *s[k], k);
+        store(r, *s[k], k);
         out[k] = forces(r, k);
       }
     }
@@ -430,12 +437,12 @@ class TimoshenkoBeam {
 #endif
   /// evaluate() without the instance (the law's parameters play no part in a step).
   template <bool CheckFailure>
-  [[nodiscard]] static BondForces evaluate_one(const BondKinematics& kin, state_type& s, double dt) noexcept {
+  [[nodiscard]] static BondForces evaluate_one(const BondKinematics& kin, state_type& s, double /*dt*/) noexcept {
     Lanes<double> l;
     const state_type* state = &s;
     load_all(l, &kin, &state);
-    const LaneResult<double> r = update<CheckFailure>(l, dt);
-    store(l, s, 0);
+    const LaneResult<double> r = update<CheckFailure>(l);
+    store(r, s, 0);
     return forces(r, 0);
   }
 
@@ -463,13 +470,22 @@ class TimoshenkoBeam {
     l.vj = three([](K a, S) -> const Vec3& { return a.velocity_j; });
     l.wi = three([](K a, S) -> const Vec3& { return a.angular_velocity_i; });
     l.wj = three([](K a, S) -> const Vec3& { return a.angular_velocity_j; });
-    l.qw = one([](K, S b) { return b.frame.w(); });
-    l.qx = one([](K, S b) { return b.frame.x(); });
-    l.qy = one([](K, S b) { return b.frame.y(); });
-    l.qz = one([](K, S b) { return b.frame.z(); });
-    l.force = three([](K, S b) -> const Vec3& { return b.force; });
-    l.mi = three([](K, S b) -> const Vec3& { return b.moment_i; });
-    l.mj = three([](K, S b) -> const Vec3& { return b.moment_j; });
+    l.qiw = one([](K a, S) { return a.orientation_i.w(); });
+    l.qix = one([](K a, S) { return a.orientation_i.x(); });
+    l.qiy = one([](K a, S) { return a.orientation_i.y(); });
+    l.qiz = one([](K a, S) { return a.orientation_i.z(); });
+    l.qjw = one([](K a, S) { return a.orientation_j.w(); });
+    l.qjx = one([](K a, S) { return a.orientation_j.x(); });
+    l.qjy = one([](K a, S) { return a.orientation_j.y(); });
+    l.qjz = one([](K a, S) { return a.orientation_j.z(); });
+    l.riw = one([](K, S b) { return b.rest_i.w(); });
+    l.rix = one([](K, S b) { return b.rest_i.x(); });
+    l.riy = one([](K, S b) { return b.rest_i.y(); });
+    l.riz = one([](K, S b) { return b.rest_i.z(); });
+    l.rjw = one([](K, S b) { return b.rest_j.w(); });
+    l.rjx = one([](K, S b) { return b.rest_j.x(); });
+    l.rjy = one([](K, S b) { return b.rest_j.y(); });
+    l.rjz = one([](K, S b) { return b.rest_j.z(); });
     l.ka = one([](K, S b) { return b.k.a; });
     l.kt = one([](K, S b) { return b.k.t; });
     l.kb = one([](K, S b) { return b.k.b; });
@@ -482,11 +498,10 @@ class TimoshenkoBeam {
     l.damping = one([](K, S b) { return b.damping_time; });
   }
   template <class T>
-  [[gnu::always_inline]] static void store(const Lanes<T>& l, state_type& s, std::size_t k) noexcept {
-    s.frame = Frame(lanes::lane(l.qw, k), lanes::lane(l.qx, k), lanes::lane(l.qy, k), lanes::lane(l.qz, k));
-    s.force = get(l.force, k);
-    s.moment_i = get(l.mi, k);
-    s.moment_j = get(l.mj, k);
+  [[gnu::always_inline]] static void store(const LaneResult<T>& r, state_type& s, std::size_t k) noexcept {
+    s.force = get(r.stored_force, k);
+    s.moment_i = get(r.stored_i, k);
+    s.moment_j = get(r.stored_j, k);
   }
   template <class T>
   [[nodiscard, gnu::always_inline]] static BondForces forces(const LaneResult<T>& r, std::size_t k) noexcept {
@@ -506,26 +521,6 @@ class TimoshenkoBeam {
     return out;
   }
 
-  template <class T>
-  struct LaneIncrement {
-    T force_y, force_z;
-    lanes::Vec<T> moment_i, moment_j;
-  };
-  /// increment(), lane by lane: the kernel's K du.
-  template <class T>
-  [[nodiscard, gnu::always_inline]] static LaneIncrement<T> increment_lanes(const T& kt, const T& kb, const T& kc,
-                                                                          const T& kd, const T& ke, const T& du_y,
-                                                                          const T& du_z, const lanes::Vec<T>& th_i,
-                                                                          const lanes::Vec<T>& th_j) noexcept {
-    const T sum_y = th_i.y + th_j.y;
-    const T sum_z = th_i.z + th_j.z;
-    const T twist = kt * (th_i.x - th_j.x);
-    return {kb * du_y - kc * sum_z,
-            kb * du_z + kc * sum_y,
-            {twist, kc * du_z + kd * th_i.y + ke * th_j.y, -kc * du_y + kd * th_i.z + ke * th_j.z},
-            {-twist, kc * du_z + ke * th_i.y + kd * th_j.y, -kc * du_y + ke * th_i.z + kd * th_j.z}};
-  }
-
   /// The failure criteria of failure(), lane by lane.
   template <class T>
   [[gnu::always_inline]] static void criteria(const lanes::Vec<T>& force, const lanes::Vec<T>& mi,
@@ -541,95 +536,82 @@ class TimoshenkoBeam {
     out.shear = torsion_shear >= shear * area_radius;
   }
 
-  /// Steps 1-5 of the header comment on the bonds in l's lanes; l's frame and loads are updated.
-  template <bool CheckFailure, class T>
-  [[nodiscard, gnu::always_inline]] static LaneResult<T> update(Lanes<T>& l, double dt_value) noexcept {
-    using V = lanes::Vec<T>;
-    const T dt(dt_value);
+  /// The second and third columns of the rotation of the unit quaternion (w, x, y, z) product p q.
+  template <class T>
+  struct Columns {
+    lanes::Vec<T> e2, e3;
+  };
+  template <class T>
+  [[nodiscard, gnu::always_inline]] static Columns<T> end_axes(const T& pw, const T& px, const T& py, const T& pz,
+                                                               const T& qw, const T& qx, const T& qy,
+                                                               const T& qz) noexcept {
+    const T w = pw * qw - px * qx - py * qy - pz * qz;
+    const T x = pw * qx + px * qw + py * qz - pz * qy;
+    const T y = pw * qy - px * qz + py * qw + pz * qx;
+    const T z = pw * qz + px * qy - py * qx + pz * qw;
     const T one(1.0), two(2.0);
+    return {{two * (x * y - w * z), one - two * (x * x + z * z), two * (y * z + w * x)},
+            {two * (x * z + w * y), two * (y * z - w * x), one - two * (x * x + y * y)}};
+  }
+
+  /// Steps 1-5 of the header comment on the bonds in l's lanes.
+  template <bool CheckFailure, class T>
+  [[nodiscard, gnu::always_inline]] static LaneResult<T> update(const Lanes<T>& l) noexcept {
+    using V = lanes::Vec<T>;
+    const T one(1.0), half(0.5);
+    // 1. deformations
     const V d = l.xj - l.xi;
     const T length = lanes::sqrt(dot(d, d));
     const T per_length = one / length;
     const V n = d * per_length;
-    // 1. frame: minimal rotation of the old axis onto n, then the roll; q = (1 + a.n, a x n) is the
-    //    minimal rotation scaled by 2 cos(theta/2), (1, phi/2 n) a roll by 2 atan(phi/2) = phi + O(phi^3).
-    const V axis{one - two * (l.qy * l.qy + l.qz * l.qz), two * (l.qx * l.qy + l.qw * l.qz),
-                 two * (l.qx * l.qz - l.qw * l.qy)};  // the old frame's x' axis
-    const T roll = T(0.25) * dot(l.wi + l.wj, n) * dt;
-    const T cosine = dot(axis, n);
+    const Columns<T> ei = end_axes(l.qiw, l.qix, l.qiy, l.qiz, l.riw, l.rix, l.riy, l.riz);
+    const Columns<T> ej = end_axes(l.qjw, l.qjx, l.qjy, l.qjz, l.rjw, l.rjx, l.rjy, l.rjz);
+    const T stretch = length - l.length;
+    const T twist = half * (dot(ei.e3, ej.e2) - dot(ei.e2, ej.e3));
+    const T iy = dot(n, ei.e3), iz = -dot(n, ei.e2), jy = dot(n, ej.e3), jz = -dot(n, ej.e2);
+    // 2. generalised loads: K_natural times the deformations (unpack(): c = b L / 2, e = c L - d)
+    const T kd = l.kd;
+    const T ke = half * l.kb * l.length * l.length - kd;
+    T axial = l.ka * stretch;
+    T torsion = l.kt * twist;
+    T myi = kd * iy + ke * jy, myj = ke * iy + kd * jy;
+    T mzi = kd * iz + ke * jz, mzj = ke * iz + kd * jz;
     LaneResult<T> r;
-    r.flipped = !(cosine > T(-0.999999));
-    // turn = (1, roll n) (1 + cosine, axis x n)
-    const V c = cross(axis, n);
-    const T m0 = one + cosine;
-    const V rv = n * roll;
-    T tw = m0 - dot(rv, c);
-    V tv = c + rv * m0 + cross(rv, c);
-    if constexpr (std::is_same_v<T, double>) {
-      if (r.flipped) {  // the axis flipped within a step (only in a run that is already unstable)
-        const Quaternion f = Quaternion::FromTwoVectors(Vec3(axis.x, axis.y, axis.z), Vec3(n.x, n.y, n.z));
-        tw = f.w();
-        tv = V{f.x(), f.y(), f.z()};
-        r.flipped = false;
-      }
+    r.stored_force = V{axial, -(mzi + mzj) * per_length, (myi + myj) * per_length};
+    r.stored_i = V{-torsion, myi, mzi};
+    r.stored_j = V{torsion, myj, mzj};
+    const V w = (cross(ei.e2, ej.e3) - cross(ei.e3, ej.e2)) * half;
+    // The optional damping: beta times the same stiffness times the deformations' rates, from
+    //   du/dt = n.(v_j - v_i), dn/dt = P (v_j - v_i)/l, d(n.e)/dt = e.(dn/dt + n x omega) for an end axis e
+    //   and dtau/dt = (omega_j - omega_i).w.
+    const auto damped = l.damping > T(0.0);
+    if (lanes::any(damped)) {
+      const V dv = l.vj - l.vi;
+      const T rate = dot(n, dv);
+      const V turn = (dv - n * rate) * per_length;
+      const V at_i = turn + cross(n, l.wi);
+      const V at_j = turn + cross(n, l.wj);
+      const T beta = lanes::select(damped, l.damping, T(0.0));
+      const T riy = dot(ei.e3, at_i), riz = -dot(ei.e2, at_i), rjy = dot(ej.e3, at_j), rjz = -dot(ej.e2, at_j);
+      axial = axial + beta * (l.ka * rate);
+      torsion = torsion + beta * (l.kt * dot(l.wj - l.wi, w));
+      myi = myi + beta * (kd * riy + ke * rjy);
+      myj = myj + beta * (ke * riy + kd * rjy);
+      mzi = mzi + beta * (kd * riz + ke * rjz);
+      mzj = mzj + beta * (ke * riz + kd * rjz);
     }
-    // frame = turn * frame, normalised
-    const V qv{l.qx, l.qy, l.qz};
-    T qw = tw * l.qw - dot(tv, qv);
-    V q = qv * tw + tv * l.qw + cross(tv, qv);
-    const T per_norm = one / lanes::sqrt(qw * qw + dot(q, q));
-    qw = qw * per_norm;
-    q = q * per_norm;
-    l.qw = qw, l.qx = q.x, l.qy = q.y, l.qz = q.z;
-    // its rotation matrix, by columns (the local axes in global components)
-    const T tx = two * q.x, ty = two * q.y, tz = two * q.z;
-    const T twx = tx * qw, twy = ty * qw, twz = tz * qw;
-    const T txx = tx * q.x, txy = ty * q.x, txz = tz * q.x, tyy = ty * q.y, tyz = tz * q.y, tzz = tz * q.z;
-    const V e1{one - (tyy + tzz), txy + twz, txz - twy};
-    const V e2{txy - twz, one - (txx + tzz), tyz + twx};
-    const V e3{txz + twy, tyz - twx, one - (txx + tyy)};
-    // 2. increments in the new frame. The lateral ones are scaled by L/|x_j - x_i|: the element sees
-    //    the chord's rotation du/|x_j - x_i| (b L = 2c), so that a stretched bond turned rigidly gains no load.
-    const V dv = (l.vj - l.vi) * (dt * l.length * per_length);
-    const T du_y = dot(e2, dv), du_z = dot(e3, dv);
-    const V wi = l.wi * dt, wj = l.wj * dt;
-    const V th_i{dot(e1, wi), dot(e2, wi), dot(e3, wi)};
-    const V th_j{dot(e1, wj), dot(e2, wj), dot(e3, wj)};
-    const T kc = T(0.5) * l.kb * l.length;  // unpack(): c = b L / 2, e = c L - d
-    const T ke = kc * l.length - l.kd;
-    const LaneIncrement<T> inc = increment_lanes(l.kt, l.kb, kc, l.kd, ke, du_y, du_z, th_i, th_j);
-    // 3. axial force from the length.
-    const T axial = l.ka * (length - l.length);
-    const V delta_force{axial - l.force.x, inc.force_y, inc.force_z};
-    l.force = l.force + delta_force;
-    l.mi = l.mi + inc.moment_i;
-    l.mj = l.mj + inc.moment_j;
-    // 4. failure.
+    // 3. the exact gradient of U
+    const V g = ei.e3 * myi - ei.e2 * mzi + ej.e3 * myj - ej.e2 * mzj;
+    const V lateral = (g - n * dot(n, g)) * per_length;
+    r.force = -(n * axial + lateral);
+    r.torque_i = cross(ei.e2, n) * mzi - cross(ei.e3, n) * myi + w * torsion;
+    r.torque_j = cross(ej.e2, n) * mzj - cross(ej.e3, n) * myj - w * torsion;
+    // 5. failure
     if constexpr (CheckFailure) {
-      criteria(l.force, l.mi, l.mj, l.radius, l.tensile, l.compressive, l.shear, r);
+      criteria(r.stored_force, r.stored_i, r.stored_j, l.radius, l.tensile, l.compressive, l.shear, r);
     } else {
       r.tension = r.compression = r.shear = Mask<T>(false);
     }
-    // 5. reactions (with the optional damping loads beta K du / dt).
-    const auto damped = l.damping > T(0.0);
-    const T g = l.damping / dt;
-    V f = l.force, mi = l.mi, mj = l.mj;
-    if (lanes::any(damped)) {
-      f = V{lanes::select(damped, f.x + g * delta_force.x, f.x), lanes::select(damped, f.y + g * delta_force.y, f.y),
-            lanes::select(damped, f.z + g * delta_force.z, f.z)};
-      const V& dmi = inc.moment_i;
-      const V& dmj = inc.moment_j;
-      mi = V{lanes::select(damped, mi.x + g * dmi.x, mi.x), lanes::select(damped, mi.y + g * dmi.y, mi.y),
-             lanes::select(damped, mi.z + g * dmi.z, mi.z)};
-      mj = V{lanes::select(damped, mj.x + g * dmj.x, mj.x), lanes::select(damped, mj.y + g * dmj.y, mj.y),
-             lanes::select(damped, mj.z + g * dmj.z, mj.z)};
-    }
-    const auto turned = [&](const V& local) BRECCIA_LAMBDA_INLINE {
-      return e1 * local.x + e2 * local.y + e3 * local.z;
-    };
-    r.force = -turned(f);
-    r.torque_i = -turned(mi);
-    r.torque_j = -turned(mj);
     return r;
   }
 

@@ -61,10 +61,12 @@ concept ContactLaw =
       { bound.elastic_energy(kinematics, bound.parameters(a, b), stored) } -> std::convertible_to<double>;
     };
 
-/// Kinematics of a bonded pair: centre positions and velocities of both ends.
+/// Kinematics of a bonded pair: the present centre positions, orientations and velocities of both ends.
 struct BondKinematics {
   Vec3 position_i;
   Vec3 position_j;
+  Quaternion orientation_i;  ///< the particles' orientations (body -> global), unit
+  Quaternion orientation_j;
   Vec3 velocity_i;
   Vec3 velocity_j;
   Vec3 angular_velocity_i;
@@ -84,6 +86,8 @@ struct BondForces {
 struct BondCandidate {
   Vec3 position_i;
   Vec3 position_j;
+  Quaternion orientation_i;  ///< the particles' orientations (body -> global), unit
+  Quaternion orientation_j;
   double radius_i;
   double radius_j;
   double mass_i;
@@ -115,7 +119,9 @@ struct BondReport {
 /// A bond law (a cemented link between two particles that can break).
 ///  - `state_type`: everything one bond stores (frame, stored forces, strengths ...);
 ///  - `creates`: whether a pair should be bonded, and `create` its initial state;
-///  - `evaluate`: forces for one intact bond, updating its state; sets `broken` when it fails;
+///  - `evaluate`: forces for one intact bond in the present kinematics, updating its state; sets `broken`
+///    when it fails. The Simulation calls it once per force evaluation, on a copy of the state outside a
+///    time step (evaluate_forces(), bond_loads());
 ///  - `strain_energy`: energy stored in the bond;
 ///  - `stiffness`: what the bond adds to the time-step limit.
 /// Optional members the Simulation uses when present: `report(state)` -> BondReport (output),

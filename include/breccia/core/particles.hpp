@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -98,7 +99,8 @@ class ParticleStore {
 
   /// Changes a radius and rescales mass and inertia with the material's density.
   void set_radius(std::size_t index, double radius, const MaterialTable& materials) {
-    require_positive("particle " + std::to_string(id_.at(index)) + " radius", radius);
+    check_index("set_radius", index);
+    require_positive("particle " + std::to_string(id_[index]) + " radius", radius);
     radius_[index] = radius;
     const double mass = materials[material_[index]].density * 4.0 / 3.0 * pi * radius * radius * radius;
     mass_[index] = mass;
@@ -109,17 +111,23 @@ class ParticleStore {
 
   /// Overrides the mass (mass scaling). The moment of inertia is not changed.
   void set_mass(std::size_t index, double mass) {
-    require_positive("particle " + std::to_string(id_.at(index)) + " mass", mass);
+    check_index("set_mass", index);
+    require_positive("particle " + std::to_string(id_[index]) + " mass", mass);
     mass_[index] = mass;
     ++shape_version_;
   }
   /// Overrides the moment of inertia about the centre (a sphere's is 2/5 m R^2).
   void set_inertia(std::size_t index, double inertia) {
-    require_positive("particle " + std::to_string(id_.at(index)) + " moment of inertia", inertia);
+    check_index("set_inertia", index);
+    require_positive("particle " + std::to_string(id_[index]) + " moment of inertia", inertia);
     inertia_[index] = inertia;
     ++shape_version_;
   }
-  void set_motion(std::size_t index, Motion motion) { motion_.at(index) = motion; }
+  /// How the particle at storage index `index` moves (Simulation::set_motion takes an id).
+  void set_motion(std::size_t index, Motion motion) {
+    check_index("set_motion", index);
+    motion_[index] = motion;
+  }
 
   /// Reorders storage so that new index k holds the particle that was at order[k]. order must be a
   /// permutation of 0..size()-1. Ids travel with their particles.
@@ -219,6 +227,14 @@ class ParticleStore {
   }
 
  private:
+  /// Throws InputError unless index is a storage index of this store.
+  void check_index(std::string_view what, std::size_t index) const {
+    if (index >= size()) {
+      throw InputError("breccia: ParticleStore::" + std::string(what) + ": storage index = " + std::to_string(index) +
+                       " is outside the allowed range [0, " + std::to_string(size()) + ") (find(id) gives an id's index)");
+    }
+  }
+
   template <class T>
   static void apply_order(std::vector<T>& values, std::span<const std::size_t> order) {
     std::vector<T> reordered;

@@ -83,15 +83,32 @@ struct BondBreak {
 };
 
 /// A constant external force and torque on one particle (N, N m), added in every force evaluation.
+/// The force acts at the point `arm` from the centre, given in the particle's body frame, so it turns
+/// with the particle and adds the moment (q arm) x force; `torque` keeps its direction in space.
+/// A force of fixed direction at a material point is conservative (its potential is -force . x_point);
+/// a torque of fixed direction is not, for finite rotations about more than one axis (Ziegler 1977,
+/// ch. 2: it does work round a closed path of orientations), and a bonded cantilever under a twisting
+/// `torque` flutters (docs/physics.md). A conservative moment is a couple: two opposite forces at
+/// opposite arms.
 struct PointLoad {
   ParticleId id;
   Vec3 force = Vec3::Zero();
   Vec3 torque = Vec3::Zero();
+  Vec3 arm = Vec3::Zero();  ///< point of application of `force`, body frame (m)
 
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.id, s.force, s.torque);
+    a(s.id, s.force, s.torque, s.arm);
   }
+};
+
+/// The loads one bond applies to its two particles now, in global components (N, N m): force on i and
+/// on j, torque on i and on j (about their centres). The bond itself carries the opposites.
+struct BondLoads {
+  Vec3 force_i = Vec3::Zero();
+  Vec3 force_j = Vec3::Zero();
+  Vec3 torque_i = Vec3::Zero();
+  Vec3 torque_j = Vec3::Zero();
 };
 
 template <ContactLaw Contact = contact::HertzMindlin, BondLaw Bond = bond::None, DragLaw Drag = drag::None,
@@ -112,12 +129,11 @@ class Simulation {
     std::uint32_t i;  ///< storage index of id_i
     std::uint32_t j;
     bool intact;
-    bool fresh;       ///< created since the last time step: its loads belong to the present positions
     typename Bond::state_type state;
 
     template <class Archive, class Self>
     static void fields(Archive& a, Self& s) {
-      a(s.id_i, s.id_j, s.i, s.j, s.intact, s.fresh, s.state);
+      a(s.id_i, s.id_j, s.i, s.j, s.intact, s.state);
     }
   };
 
@@ -217,10 +233,6 @@ class Simulation {
     require_positive("bond search gap", search_gap);
     VerletList search(search_gap);
     search.build(particles_);
-    const auto x = particles_.position();
-    const auto radius = particles_.radius();
-    const auto material = particles_.material();
-    const auto mass = particles_.mass();
     const auto id = particles_.id();
     std::vector<BondRecord> added;
     std::size_t existing = 0;
@@ -234,10 +246,9 @@ class Simulation {
         continue;
       }
       const auto [i, j] = pairs[p];
-      const BondCandidate candidate{x[i],        x[j],        radius[i], radius[j], mass[i],
-                                    mass[j],     material[i], material[j], id[i],   id[j]};
-      if (bond_.creates(candidate)) {
-        added.push_back({id[i], id[j], i, j, true, true, bond_.create(candidate)});
+      const BondCandidate c = candidate(i, j);
+      if (bond_.creates(c)) {
+        added.push_back({id[i], id[j], i, j, true, bond_.create(c)});
       }
     }
     const std::size_t count = added.size();
@@ -245,10 +256,78 @@ class Simulation {
     std::sort(bonds_.begin(), bonds_.end(), [](const BondRecord& l, const BondRecord& r) {
       return pair_key(l.id_i, l.id_j) < pair_key(r.id_i, r.id_j);
     });
-    structure_dirty_ = true;
-    forces_current_ = false;
-    checked_version_ = ~std::uint64_t{0};  // bonds enter the time-step limit
+    bonds_changed();
     return count;
+  }
+
+  /// Bonds the particles with ids a and b as create_bonds() bonds a pair (the law's create(), stress-free
+  /// in the present configuration), whatever their distance; returns the bond's index in bonds().
+  /// Throws InputError for an unknown id, a == b, or a pair that has a bond already (intact or broken).
+  std::size_t create_bond(ParticleId a, ParticleId b)
+    requires(Bond::enabled)
+  {
+    const std::size_t ia = particle_index("create_bond: first particle", a);
+    const std::size_t ib = particle_index("create_bond: second particle", b);
+    if (a == b) {
+      throw InputError("breccia: create_bond: both particles have id " + std::to_string(a) +
+                       "; a bond joins two different particles");
+    }
+    if (find_bond(a, b) != bonds_.size()) {
+      throw InputError("breccia: create_bond: particles " + std::to_string(a) + " and " + std::to_string(b) +
+                       " are bonded already (bond " + std::to_string(find_bond(a, b)) + ")");
+    }
+    const auto lower = static_cast<std::uint32_t>(a < b ? ia : ib);
+    const auto higher = static_cast<std::uint32_t>(a < b ? ib : ia);
+    const std::uint64_t key = pair_key(a, b);
+    const auto at = std::lower_bound(bonds_.begin(), bonds_.end(), key,
+                                     [](const BondRecord& r, std::uint64_t k) { return pair_key(r.id_i, r.id_j) < k; });
+    const auto placed = bonds_.insert(
+        at, BondRecord{std::min(a, b), std::max(a, b), lower, higher, true, bond_.create(candidate(lower, higher))});
+    bonds_changed();
+    return static_cast<std::size_t>(placed - bonds_.begin());
+  }
+
+  /// Index in bonds() of the bond between the particles with ids a and b (in either order), intact or
+  /// broken; bonds().size() when there is none.
+  [[nodiscard]] std::size_t find_bond(ParticleId a, ParticleId b) const noexcept {
+    const std::uint64_t key = pair_key(a, b);
+    const auto found = std::lower_bound(bonds_.begin(), bonds_.end(), key, [](const BondRecord& r, std::uint64_t k) {
+      return pair_key(r.id_i, r.id_j) < k;
+    });
+    return found != bonds_.end() && pair_key(found->id_i, found->id_j) == key
+               ? static_cast<std::size_t>(found - bonds_.begin())
+               : bonds_.size();
+  }
+
+  /// The loads bond `index` applies to its particles in the present configuration (BondLoads), by the
+  /// law's own evaluation on a copy of its state, whether or not they meet its failure criterion; zero for
+  /// a broken bond. Throws InputError for an index outside [0, bonds().size()).
+  [[nodiscard]] BondLoads bond_loads(std::size_t index) const
+    requires(Bond::enabled)
+  {
+    if (index >= bonds_.size()) {
+      throw InputError("breccia: bond_loads: bond index = " + std::to_string(index) +
+                       " is outside the allowed range [0, " + std::to_string(bonds_.size()) + ") of bonds created");
+    }
+    const BondRecord& b = bonds_[index];
+    if (!b.intact) {
+      return {};
+    }
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();  // b.i, b.j may predate a reorder
+    BondRecord at = b;
+    at.i = index_of[b.id_i];
+    at.j = index_of[b.id_j];
+    typename Bond::state_type copy = b.state;
+    BondForces f;
+    if constexpr (requires { bond_.template evaluate<false>(bond_kinematics(at), copy, dt_); }) {
+      f = bond_.template evaluate<false>(bond_kinematics(at), copy, dt_);
+    } else {
+      f = bond_.evaluate(bond_kinematics(at), copy, dt_);
+    }
+    if (f.broken) {
+      return {};
+    }
+    return {-f.force, f.force, f.torque_i, f.torque_j};
   }
 
   /// Bonds every pair the bond law accepts, searching as far as the law asks (its search_gap for the
@@ -266,27 +345,34 @@ class Simulation {
     return create_bonds(bond_.search_gap(largest));
   }
 
-  /// Adds a constant force and torque on the particle with this id; returns the load's index.
+  /// Adds a constant load (PointLoad) on the particle with its id; returns the load's index.
   std::size_t add_load(const PointLoad& load) {
-    const std::size_t index = particles_.find(load.id);
-    if (index == particles_.size()) {
-      throw InputError("breccia: load on particle id " + std::to_string(load.id) + ": there is no particle with that id");
-    }
-    check_load(load.force, load.torque);
+    const std::size_t index = particle_index("load", load.id);
+    check_load(load.force, load.torque, load.arm);
     loads_.push_back(load);
     load_index_.push_back(static_cast<std::uint32_t>(index));
     forces_current_ = false;
     return loads_.size() - 1;
   }
-  /// Changes load k's force and torque.
+  /// Changes load k's force and torque (k: what add_load returned; its particle and arm stay).
   void set_load(std::size_t k, const Vec3& force, const Vec3& torque = Vec3::Zero()) {
-    PointLoad& load = loads_.at(k);
-    check_load(force, torque);
+    if (k >= loads_.size()) {
+      throw InputError("breccia: set_load: load index = " + std::to_string(k) + " is outside the allowed range [0, " +
+                       std::to_string(loads_.size()) + ") of loads added (the index add_load returned, not a particle id)");
+    }
+    PointLoad& load = loads_[k];
+    check_load(force, torque, load.arm);
     load.force = force;
     load.torque = torque;
     forces_current_ = false;
   }
   [[nodiscard]] std::span<const PointLoad> loads() const noexcept { return loads_; }
+
+  /// Sets how the particle with this id moves (Motion). Throws InputError for an unknown id.
+  void set_motion(ParticleId id, Motion motion) {
+    particles_.set_motion(particle_index("set_motion", id), motion);
+    forces_current_ = false;
+  }
 
   // ---------------------------------------------------------------- access
 
@@ -837,11 +923,53 @@ class Simulation {
     }
   }
 
-  static void check_load(const Vec3& force, const Vec3& torque) {
+  static void check_load(const Vec3& force, const Vec3& torque, const Vec3& arm) {
     for (int c = 0; c < 3; ++c) {
       require_finite("load force[" + std::to_string(c) + "]", force[c]);
       require_finite("load torque[" + std::to_string(c) + "]", torque[c]);
+      require_finite("load arm[" + std::to_string(c) + "]", arm[c]);
     }
+  }
+
+  /// Storage index of the particle with this id; InputError naming `what` and the id when there is none.
+  [[nodiscard]] std::size_t particle_index(std::string_view what, ParticleId id) const {
+    const std::size_t index = particles_.find(id);
+    if (index == particles_.size()) {
+      std::string message = "breccia: ";
+      message += what;
+      message += ": particle id = " + std::to_string(id) + " is not a particle of this simulation (ids are 0 to " +
+                 (particles_.empty() ? std::string("none: no particles yet") : std::to_string(particles_.next_id() - 1)) +
+                 ", in the order particles were added)";
+      throw InputError(message);
+    }
+    return index;
+  }
+
+  /// What the bond law is given to bond the particles at storage indices i and j (id[i] < id[j]).
+  [[nodiscard]] BondCandidate candidate(std::uint32_t i, std::uint32_t j) const {
+    const auto x = particles_.position();
+    const auto q = particles_.orientation();
+    const auto radius = particles_.radius();
+    const auto mass = particles_.mass();
+    const auto material = particles_.material();
+    const auto id = particles_.id();
+    return {x[i], x[j], q[i], q[j], radius[i], radius[j], mass[i], mass[j], material[i], material[j], id[i], id[j]};
+  }
+
+  /// The kinematics of bond b's particles now.
+  [[nodiscard]] BondKinematics bond_kinematics(const BondRecord& b) const noexcept {
+    const auto x = particles_.position();
+    const auto q = particles_.orientation();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    return {x[b.i], x[b.j], q[b.i], q[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
+  }
+
+  /// After bonds were added: the lists, the forces and the time-step limit follow.
+  void bonds_changed() noexcept {
+    structure_dirty_ = true;
+    forces_current_ = false;
+    checked_version_ = ~std::uint64_t{0};  // bonds enter the time-step limit
   }
 
   /// The time of the positions forces are evaluated at: the step's start for an integrator that
@@ -1017,9 +1145,15 @@ class Simulation {
       torque[a].setZero();
       rolling[a] = 0.0;
     }
+    const auto orientation = particles_.orientation();
     for (std::size_t k = 0; k < loads_.size(); ++k) {
-      force[load_index_[k]] += loads_[k].force;
-      torque[load_index_[k]] += loads_[k].torque;
+      const PointLoad& load = loads_[k];
+      const std::uint32_t a = load_index_[k];
+      force[a] += load.force;
+      torque[a] += load.torque;
+      if (!load.arm.isZero(0.0)) {
+        torque[a] += (orientation[a] * load.arm).cross(load.force);
+      }
     }
     for (PlaneWall& wall : walls_) {
       wall.begin_force_sum();
@@ -1465,6 +1599,7 @@ class Simulation {
     requires(Bond::enabled)
   {
     const auto x = particles_.position();
+    const auto q = particles_.orientation();
     const auto v = particles_.velocity();
     const auto w = particles_.angular_velocity();
     auto force = particles_.force();
@@ -1513,28 +1648,14 @@ class Simulation {
           prefetch_record(bonds_[positions[k + 2 * prefetch_distance]]);
         }
         if (k + prefetch_distance < count) {  // the higher particle of a bond ahead: anywhere in the arrays
-          prefetch_element(bonds_[positions[k + prefetch_distance]].j, x, v, w);
+          prefetch_element(bonds_[positions[k + prefetch_distance]].j, x, q, v, w);
         }
         BondRecord& b = bonds_[positions[k]];
         if (!b.intact) {
           out[k] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)
           continue;
         }
-        // A bond's loads advance by the motion since they were last brought up to date: v dt when the
-        // particles drifted since, nothing when they did not (a bond created after the last step; with
-        // an integrator that drifts before the forces, any evaluation outside a step).
-        const bool still = Method::drift_phase == DriftPhase::before_forces ? !Advance : b.fresh;
-        BondKinematics kk{x[b.i], x[b.j], v[b.i], v[b.j], w[b.i], w[b.j]};
-        if (still) {
-          kk.velocity_i.setZero();
-          kk.velocity_j.setZero();
-          kk.angular_velocity_i.setZero();
-          kk.angular_velocity_j.setZero();
-        }
-        batch.template add<Advance>(kk, none, b.state, k);
-        if constexpr (Advance) {
-          b.fresh = false;
-        }
+        batch.template add<Advance>(bond_kinematics(b), none, b.state, k);
         if (batch.full()) {
           batch.flush(law, put);
         }
