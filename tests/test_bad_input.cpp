@@ -1,6 +1,7 @@
 // Bad input fails with a message that names the parameter, its value and the allowed range;
 // an unstable run stops with a message that names the particle and the step.
 #include "breccia/breccia.hpp"
+#include "support/circulatory.hpp"
 #include "support/threads.hpp"
 
 #include <doctest/doctest.h>
@@ -268,4 +269,88 @@ TEST_CASE("set_load, set_motion, the particle setters and bond_loads name an unk
   expect_input_error([&] { sim.create_bond(1, 1); }, {"both particles have id 1"});
   CHECK(sim.create_bond(1, 0) == 0);
   expect_input_error([&] { sim.create_bond(0, 1); }, {"particles 0 and 1 are bonded already (bond 0)"});
+}
+
+namespace {
+
+// A cantilever of two 1 mm rock spheres (sphere 0 fixed) under a steady shear load on sphere 1, bonded
+// by `Law`.
+template <class Law>
+Simulation<contact::HertzMindlin, Law> loaded_cantilever(const Law& law) {
+  MaterialTable table;
+  table.add(good());
+  Simulation<contact::HertzMindlin, Law> sim(table, {}, law);
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3, .motion = Motion::fixed});
+  sim.add_particle({.position = Vec3(2e-3, 0, 0), .radius = 1e-3});
+  REQUIRE(sim.create_bonds() == 1);
+  sim.add_load({.id = 1, .force = Vec3(0, 5.0, 0)});  // a tip deflection near 0.6 um
+  sim.set_timestep(0.3 * sim.timestep_limits().critical());
+  return sim;
+}
+
+bond::TimoshenkoBeam rock_bond() { return bond::TimoshenkoBeam({.youngs_modulus = 2.25e10, .poisson_ratio = 0.2}); }
+
+}  // namespace
+
+TEST_CASE("a run whose law creates energy stops when a particle outruns its material's P-wave speed") {
+  // The circulatory law makes the loaded cantilever flutter: its tip's motion grows exponentially.
+  auto sim = loaded_cantilever(testing::CirculatoryBeam{rock_bond(), 0.05});
+  const Material rock = good();
+  const double nu = rock.poisson_ratio;
+  const double p_wave = std::sqrt(rock.youngs_modulus * (1 - nu) / (rock.density * (1 + nu) * (1 - 2 * nu)));
+  const InstabilityError error = expect_instability([&] { sim.run(10000000); },
+                                                    {"particle 1", "above the P-wave speed of its material 'rock'",
+                                                     detail::format_number(p_wave) + " m/s", "at step"});
+  CHECK(error.particle_id() == 1);
+  MESSAGE("stopped at step " << error.step() << " (P-wave speed " << p_wave << " m/s): " << std::string(error.what()));
+  const double speed = std::max(sim.particles().velocity()[1].norm(), sim.particles().angular_velocity()[1].norm() * 1e-3);
+  CHECK(speed > p_wave);
+  CHECK(speed < 2 * p_wave);  // caught as soon as it passed the bound, not at 1e150 m/s
+  // The real law under the same load stays bounded for as long.
+  auto sound = loaded_cantilever(rock_bond());
+  sound.run(error.step() + 1000);
+  CHECK(sound.particles().velocity()[1].norm() < 1.0);
+}
+
+TEST_CASE("the energy check stops an energy-creating law long before the speed bound, and passes a sound run") {
+  auto fast = loaded_cantilever(testing::CirculatoryBeam{rock_bond(), 0.05});
+  const std::uint64_t by_speed = expect_instability([&] { fast.run(10000000); }, {"P-wave speed"}).step();
+  auto sim = loaded_cantilever(testing::CirculatoryBeam{rock_bond(), 0.05});
+  sim.set_energy_check({.interval = 100, .factor = 2.0});
+  const InstabilityError error =
+      expect_instability([&] { sim.run(10000000); }, {"kinetic and elastic energy", "exceeds what the run was given",
+                                                      "work by gravity, loads and walls", "most energetic particle is 1"});
+  CHECK(error.particle_id() == 1);
+  MESSAGE("energy check (factor 2) stopped it at step " << error.step() << " with the tip at "
+                                                       << sim.particles().velocity()[1].norm() << " m/s; the speed bound at step "
+                                                       << by_speed << ": " << std::string(error.what()));
+  CHECK(error.step() < by_speed / 4);
+  // The sound law, loaded, under gravity and against a moving wall, for 2e5 steps with a tight factor.
+  auto sound = loaded_cantilever(rock_bond());
+  sound.set_gravity(Vec3(0, 0, -9.81));
+  sound.set_energy_check({.interval = 100, .factor = 1.001});
+  sound.run(200000);
+  CHECK(sound.step_count() == 200000);
+  // Refused where the audit cannot book the work: a prescribed particle.
+  sound.set_motion(1, Motion::prescribed);
+  expect_input_error([&] { sound.run(100); }, {"energy check", "prescribed"});
+}
+
+TEST_CASE("set_speed_limit: a user's bound, off, and the default") {
+  MaterialTable table;
+  table.add(good());
+  Simulation<> sim(table);
+  sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3, .velocity = Vec3(12, 0, 0)});
+  sim.set_timestep(1e-9);
+  sim.set_speed_limit(10.0);
+  const InstabilityError error = expect_instability([&] { sim.step(); }, {"particle 0 moves at 12 m/s", "the speed limit set, 10 m/s"});
+  CHECK(error.step() == 0);
+  sim.set_speed_limit(infinity);
+  sim.particles().velocity()[0].x() = 1e5;  // faster than any wave in rock, but the check is off
+  sim.run(3);
+  sim.set_speed_limit(0.0);  // each particle's P-wave speed again
+  expect_instability([&] { sim.step(); }, {"particle 0 moves at 100000 m/s", "P-wave speed"});
+  expect_input_error([&] { sim.set_speed_limit(-1.0); }, {"speed limit = -1", "[0, inf]"});
+  expect_input_error([&] { sim.set_energy_check({.interval = 0}); }, {"energy check interval = 0"});
+  expect_input_error([&] { sim.set_energy_check({.factor = 1.0}); }, {"energy check factor = 1", "(1, inf)"});
 }

@@ -3,6 +3,7 @@
 // spins that carry no spurious load; the same bits on two threads. A fixed-direction torque is not a
 // conservative load: under one the cantilever flutters at the rate its linearised equations give.
 #include "bonded.hpp"
+#include "circulatory.hpp"
 #include "threads.hpp"
 
 #include <doctest/doctest.h>
@@ -26,29 +27,6 @@ namespace {
 constexpr double r = 1e-3;
 constexpr double length = 2 * r;
 
-// A law that is not conservative, to show that the tests below can fail: the Timoshenko beam plus a
-// circulatory force on j, gamma times its lateral elastic force turned by 90 degrees about the axis
-// (the force field then has a curl: it does work gamma k A round a loop of area A).
-struct CirculatoryBeam {
-  static constexpr bool enabled = true;
-  using state_type = Beam::state_type;
-  Beam beam;
-  double gamma = 0.0;
-  [[nodiscard]] bool creates(const BondCandidate& c) const { return beam.creates(c); }
-  [[nodiscard]] state_type create(const BondCandidate& c) const { return beam.create(c); }
-  [[nodiscard]] BondForces evaluate(const BondKinematics& k, state_type& s, double dt) const {
-    BondForces f = beam.evaluate(k, s, dt);
-    const Vec3 n = (k.position_j - k.position_i).normalized();
-    const Vec3 lateral = f.force - f.force.dot(n) * n;
-    f.force += gamma * n.cross(lateral);
-    f.torque_i += -(k.position_j - k.position_i).cross(gamma * n.cross(lateral));  // moments still balance
-    return f;
-  }
-  [[nodiscard]] double strain_energy(const state_type& s) const { return beam.strain_energy(s); }
-  [[nodiscard]] BondStiffness stiffness(const state_type& s) const { return beam.stiffness(s); }
-  [[nodiscard]] double search_gap(double max_radius) const { return beam.search_gap(max_radius); }
-};
-static_assert(BondLaw<CirculatoryBeam>);
 
 // Particle 0 fixed at the origin, particle 1 at L e_x, bonded.
 template <class Sim, class Law>

@@ -170,7 +170,7 @@ TEST_CASE("a checkpoint that cannot be used gives a CheckpointError naming what 
   CHECK(contains(restore_error(other_rock, good), "was written with other materials: material 0 ('"));
 
   Simulation<contact::HertzMindlin, bond::TimoshenkoBeam, drag::None, integrate::VelocityVerlet> other_type(
-      target.materials(), contact::HertzMindlin{}, target.bond_law());
+      target.materials(), lab::laboratory_contact(target.materials()), target.bond_law());
   try {
     other_type.restore(good, "test.ckpt");
     FAIL("a checkpoint of another simulation type was accepted");

@@ -19,18 +19,24 @@
 /// Here zeta >= 0 is EDEM's -beta. By default it is chosen so that a head-on collision restitutes the
 /// pair's e exactly with the F_n >= 0 limit in place (see restitution.hpp); DampingCalibration::closed_form
 /// uses EDEM's beta = ln e / sqrt(ln^2 e + pi^2) instead, which is exact only when attraction is allowed.
+/// The normal mode's damping ratio is c / (2 sqrt(S_n m*)) = sqrt(5/6) zeta at any overlap, and an
+/// explicit step is stable only for omega dt <= 2 (sqrt(1 + ratio^2) - ratio) (core/timestep.hpp). A small
+/// e with the clamp needs a large zeta (16 for e = 1e-3, 50 for 1e-4): bind() refuses a pair whose
+/// damping would cut the stable step below a tenth of the undamped one, and names the alternatives.
 
 #include "breccia/contact/restitution.hpp"
 #include "breccia/core/concepts.hpp"
 #include "breccia/core/error.hpp"
 #include "breccia/core/lanes.hpp"
 #include "breccia/core/material.hpp"
+#include "breccia/core/timestep.hpp"
 #include "breccia/core/types.hpp"
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -42,10 +48,25 @@ enum class DampingCalibration : std::uint8_t {
   closed_form,        ///< EDEM's formula beta = ln e / sqrt(ln^2 e + pi^2)
 };
 
+/// A pair of materials whose damping is calibrated otherwise than HertzMindlinOptions::damping.
+struct PairDamping {
+  MaterialIndex a = 0;
+  MaterialIndex b = 0;
+  DampingCalibration damping = DampingCalibration::closed_form;
+};
+
 struct HertzMindlinOptions {
   DampingCalibration damping = DampingCalibration::match_restitution;
   bool allow_attraction = false;  ///< false: F_n >= 0 (no pull at the end of a damped collision)
+  std::vector<PairDamping> pair_damping = {};  ///< pairs calibrated otherwise (in either order)
+  /// Accept a damping that cuts the stable contact step below a tenth of the undamped one (the time-step
+  /// limits then follow it); false: bind() refuses it.
+  bool allow_small_step = false;
 };
+
+/// The smallest factor sqrt(1 + ratio^2) - ratio by which a pair's damping may shorten the stable contact
+/// step unless HertzMindlinOptions::allow_small_step is set.
+inline constexpr double smallest_damped_step_factor = 0.1;
 
 class HertzMindlin {
  public:
@@ -76,24 +97,40 @@ class HertzMindlin {
   void bind(const MaterialTable& materials) {
     material_count_ = materials.size();
     table_.assign(material_count_ * material_count_, pair_parameters{});
-    std::map<double, double> damping_of;  // restitution -> zeta, solved once per distinct value
+    for (const PairDamping& pair : options_.pair_damping) {
+      materials.check_index("HertzMindlinOptions.pair_damping: first material", pair.a);
+      materials.check_index("HertzMindlinOptions.pair_damping: second material", pair.b);
+    }
+    std::map<std::pair<double, int>, double> damping_of;  // (restitution, calibration) -> zeta, solved once each
     for (std::size_t a = 0; a < material_count_; ++a) {
       for (std::size_t b = 0; b < material_count_; ++b) {
         const auto ia = static_cast<MaterialIndex>(a);
         const auto ib = static_cast<MaterialIndex>(b);
         const Interaction coefficients = materials.interaction(ia, ib);
-        auto found = damping_of.find(coefficients.restitution);
+        const DampingCalibration calibration = calibration_of(ia, ib);
+        const auto key = std::make_pair(coefficients.restitution, static_cast<int>(calibration));
+        auto found = damping_of.find(key);
         if (found == damping_of.end()) {
-          const double zeta = options_.damping == DampingCalibration::closed_form
+          const double zeta = calibration == DampingCalibration::closed_form
                                   ? closed_form_damping(coefficients.restitution)
                                   : damping_for_restitution(coefficients.restitution, !options_.allow_attraction);
-          found = damping_of.emplace(coefficients.restitution, zeta).first;
+          found = damping_of.emplace(key, zeta).first;
+        }
+        const double zeta = found->second;
+        if (!options_.allow_small_step && damped_step_factor(ratio(zeta)) < smallest_damped_step_factor) {
+          refuse(materials[ia].name, materials[ib].name, coefficients.restitution, zeta);
         }
         table_[a * material_count_ + b] = {effective_youngs_modulus(materials[ia], materials[ib]),
-                                           effective_shear_modulus(materials[ia], materials[ib]), found->second,
+                                           effective_shear_modulus(materials[ia], materials[ib]), zeta,
                                            coefficients.sliding_friction, coefficients.rolling_friction};
       }
     }
+  }
+
+  /// The damping ratio of the pair's normal oscillation, c / (2 sqrt(S_n m*)) = sqrt(5/6) zeta, the same
+  /// at any overlap (for the time-step limit).
+  [[nodiscard]] double damping_ratio(MaterialIndex a, MaterialIndex b) const noexcept {
+    return ratio(parameters(a, b).damping);
   }
 
   [[nodiscard]] const pair_parameters& parameters(MaterialIndex a, MaterialIndex b) const noexcept {
@@ -158,6 +195,39 @@ class HertzMindlin {
   }
 
  private:
+  [[nodiscard]] static double ratio(double zeta) noexcept { return std::sqrt(5.0 / 6.0) * zeta; }
+
+  [[nodiscard]] DampingCalibration calibration_of(MaterialIndex a, MaterialIndex b) const noexcept {
+    for (const PairDamping& pair : options_.pair_damping) {
+      if ((pair.a == a && pair.b == b) || (pair.a == b && pair.b == a)) {
+        return pair.damping;
+      }
+    }
+    return options_.damping;
+  }
+
+  /// The message for a pair whose damping would need a step below a tenth of the undamped one.
+  [[noreturn]] void refuse(const std::string& a, const std::string& b, double restitution, double zeta) const {
+    // The matched restitution at the edge: the zeta whose factor is exactly the smallest allowed.
+    const double f = smallest_damped_step_factor;
+    const double edge_ratio = (1.0 - f * f) / (2.0 * f);
+    const double edge = restitution_for_damping(edge_ratio / std::sqrt(5.0 / 6.0), !options_.allow_attraction);
+    const double closed = closed_form_damping(restitution);
+    throw InputError(
+        "breccia: HertzMindlin: restitution = " + detail::format_number(restitution) + " of materials '" + a +
+        "' and '" + b + "' needs a damping zeta = " + detail::format_number(zeta) + " (damping ratio " +
+        detail::format_number(ratio(zeta)) + ")" + (options_.allow_attraction ? "" : " with F_n >= 0") +
+        ", and an explicit step is then stable only below " +
+        detail::format_number(damped_step_factor(ratio(zeta))) +
+        " of the undamped contact step; allowed: factors >= " + detail::format_number(f) +
+        " (matched restitutions >= " + detail::format_number(edge) +
+        "). Alternatives: DampingCalibration::closed_form for the pair (PairDamping; EDEM's zeta = " +
+        detail::format_number(closed) + ", which restitutes " +
+        detail::format_number(restitution_for_damping(closed, !options_.allow_attraction)) +
+        (options_.allow_attraction ? "" : " with F_n >= 0") +
+        "), a larger restitution, or HertzMindlinOptions::allow_small_step to accept the smaller step");
+  }
+
   /// One contact per lane of T: its kinematics, parameters and tangential spring.
   template <class T>
   struct Lanes {

@@ -111,6 +111,16 @@ struct BondLoads {
   Vec3 torque_j = Vec3::Zero();
 };
 
+/// An optional audit of the run's energy (Simulation::set_energy_check): every `interval` steps the
+/// kinetic and elastic energy E (kinetic + contact elastic + bond strain) is held against what the run
+/// was given: E at the start of the audit plus the work of gravity, point loads and moving walls since
+/// (W, net; W_in, its positive part). Damping only takes energy out, so a sound run keeps
+/// E <= E_0 + W; the run stops with InstabilityError when E - (E_0 + W) > (factor - 1) (E_0 + W_in).
+struct EnergyCheck {
+  std::uint64_t interval = 1000;  ///< steps between checks, >= 1
+  double factor = 1.5;            ///< > 1
+};
+
 template <ContactLaw Contact = contact::HertzMindlin, BondLaw Bond = bond::None, DragLaw Drag = drag::None,
           Integrator Method = integrate::SymplecticEuler, FluidModel Fluid = fluid::None>
   requires FluidModelFor<Fluid, Drag>
@@ -198,6 +208,42 @@ class Simulation {
     expected_impact_speed_ = speed;
     checked_version_ = ~std::uint64_t{0};
   }
+
+  /// The speed above which a particle stops the run with InstabilityError (m/s; its centre's speed and
+  /// the speed of its surface from its spin, |omega| R, are each held against it). By default each
+  /// particle's own P-wave speed sqrt(E (1 - nu) / (rho (1 + nu) (1 - 2 nu))) at its density (m / V):
+  /// no elastic disturbance in its material travels faster, and in a sound run no grain comes near it.
+  /// speed > 0 sets one bound for all particles; infinity turns the check off; 0 restores the default.
+  void set_speed_limit(double speed) {
+    if (!(speed >= 0.0)) {
+      detail::fail_range("speed limit", speed, "[0, inf] (0: each particle's P-wave speed)");
+    }
+    speed_limit_ = speed;
+    speed_limit_version_ = ~std::uint64_t{0};
+  }
+  [[nodiscard]] double speed_limit() const noexcept { return speed_limit_; }
+
+  /// Starts an energy audit now (EnergyCheck). Not with a fluid model (its forces' work is not booked)
+  /// nor with prescribed particles (their driven motion's work is not either): the check throws
+  /// InputError when it meets one.
+  void set_energy_check(const EnergyCheck& check) {
+    if (check.interval < 1) {
+      throw InputError("breccia: energy check interval = 0 is outside the allowed range [1, inf) (steps)");
+    }
+    if (!(check.factor > 1.0) || !std::isfinite(check.factor)) {
+      detail::fail_range("energy check factor", check.factor, "(1, inf)");
+    }
+    if constexpr (Fluid::enabled) {
+      throw InputError("breccia: set_energy_check: the energy audit does not book the work of a fluid model's "
+                       "forces; it is not available with one");
+    }
+    audit_ = Audit{};
+    audit_.check = check;
+    audit_.active = true;
+    audit_.started = false;
+  }
+  /// Ends the energy audit.
+  void clear_energy_check() noexcept { audit_.active = false; }
 
   /// Skin of the neighbour lists (m). Default: 0.3 times the mean radius at the first build.
   void set_neighbor_skin(double skin) {
@@ -432,6 +478,26 @@ class Simulation {
   /// The time-step limits for the present particles, walls and expected impact speed.
   [[nodiscard]] TimestepLimits timestep_limits() const {
     TimestepLimits limits;
+    if constexpr (Contact::enabled) {
+      contact_timestep_limits(limits);
+    }
+    if constexpr (Bond::enabled) {
+      bond_timestep_limit(limits);
+    }
+    if constexpr (fluid_reports_drag()) {
+      const auto relaxation = fluid_.drag_relaxation();
+      if (std::isfinite(relaxation.time)) {
+        limits.drag = 2.0 * relaxation.time;
+        limits.drag_source = "particle " + std::to_string(relaxation.id) + ", drag relaxation time tau_p = m/(V beta) = " +
+                             detail::format_number(relaxation.time) + " s at the last fluid solve";
+      }
+    }
+    return limits;
+  }
+
+ private:
+  /// The Rayleigh and Hertz limits and the contact damping's (core/timestep.hpp).
+  void contact_timestep_limits(TimestepLimits& limits) const {
     const std::size_t n = particles_.size();
     const auto radius = particles_.radius();
     const auto mass = particles_.mass();
@@ -458,11 +524,31 @@ class Simulation {
       wall_speed = std::max(wall_speed, wall.mode() == WallMode::servo ? wall.servo_control().max_speed : wall.velocity().norm());
     }
     const double speed = expected_impact_speed_ >= 0.0 ? expected_impact_speed_ : 2.0 * fastest + wall_speed;
-    const auto consider = [&](double m_star, double r_star, double e_star, const std::string& what) {
+    const auto consider = [&](double m_star, double r_star, double e_star, MaterialIndex a, MaterialIndex b,
+                              const std::string& what) {
       const double t = hertz_contact_time(m_star, r_star, e_star, speed);
       if (t < limits.contact) {
         limits.contact = t;
         limits.contact_source = what + " at " + detail::format_number(speed) + " m/s";
+      }
+      if constexpr (requires { { contact_.damping_ratio(a, b) } -> std::convertible_to<double>; }) {
+        // The damped normal mode at the impact's largest overlap: omega^2 = S_n / m*, S_n = 2 E* sqrt(R* delta).
+        if (speed > 0.0) {
+          const double overlap = hertz_impact_overlap(m_star, r_star, e_star, speed);
+          const double omega = std::sqrt(2.0 * e_star * std::sqrt(r_star * overlap) / m_star);
+          const double ratio = contact_.damping_ratio(a, b);
+          const double bound = 2.0 * damped_step_factor(ratio) / omega;
+          if (ratio > 0.0) {
+            limits.damping_accuracy = std::min(limits.damping_accuracy, 0.05 / (2.0 * ratio * omega));
+          }
+          if (bound < limits.damping) {
+            limits.damping = bound;
+            limits.damping_source = what + " at " + detail::format_number(speed) + " m/s: restitution " +
+                                    detail::format_number(materials_.interaction(a, b).restitution) +
+                                    ", damping ratio " + detail::format_number(ratio) + ", omega = " +
+                                    detail::format_number(omega) + " rad/s at the impact's largest overlap";
+          }
+        }
       }
     };
     for (std::size_t ma = 0; ma < materials_.size(); ++ma) {
@@ -476,28 +562,42 @@ class Simulation {
           continue;
         }
         const std::size_t b = smallest[mb];
+        const auto ib = static_cast<MaterialIndex>(mb);
         consider(mass[a] * mass[b] / (mass[a] + mass[b]), radius[a] * radius[b] / (radius[a] + radius[b]),
-                 effective_youngs_modulus(materials_[ia], materials_[static_cast<MaterialIndex>(mb)]),
-                 "smallest particles of '" + materials_[ia].name + "' and '" +
-                     materials_[static_cast<MaterialIndex>(mb)].name + "'");
+                 effective_youngs_modulus(materials_[ia], materials_[ib]), ia, ib,
+                 "smallest particles of '" + materials_[ia].name + "' and '" + materials_[ib].name + "'");
       }
       for (const PlaneWall& wall : walls_) {
-        consider(mass[a], radius[a], effective_youngs_modulus(materials_[ia], materials_[wall.material()]),
+        consider(mass[a], radius[a], effective_youngs_modulus(materials_[ia], materials_[wall.material()]), ia,
+                 wall.material(),
                  "smallest particle of '" + materials_[ia].name + "' on a wall of '" +
                      materials_[wall.material()].name + "'");
       }
     }
-    if constexpr (Bond::enabled) {
-      bond_timestep_limit(limits);
-    }
-    return limits;
   }
+
+  /// Whether the fluid model reports its drag relaxation time (fluid::Grid::drag_relaxation()).
+  static constexpr bool fluid_reports_drag() {
+    if constexpr (Fluid::enabled) {
+      return requires(const Fluid& f) {
+        { f.drag_relaxation().time } -> std::convertible_to<double>;
+        { f.drag_relaxation().id } -> std::convertible_to<ParticleId>;
+      };
+    } else {
+      return false;
+    }
+  }
+
+ public:
 
   // ---------------------------------------------------------------- running
 
   /// Advances the system by one time step.
   void step() {
     prepare();
+    if (audit_.active) {
+      audit_before_step();
+    }
     method_.before_forces(particles_, dt_);
     if constexpr (Method::drift_phase == DriftPhase::before_forces) {
       move_walls();
@@ -510,6 +610,9 @@ class Simulation {
     }
     ++step_;
     time_ += dt_;
+    if (audit_.active) {
+      audit_after_step();
+    }
   }
 
   void run(std::uint64_t steps) {
@@ -759,6 +862,9 @@ class Simulation {
       check_timestep(dt_, timestep_limits());
       checked_version_ = particles_.structure_version();
     }
+    if constexpr (fluid_reports_drag()) {
+      check_drag_step();
+    }
     if constexpr (Method::needs_initial_forces) {
       // The half kick before the forces needs F(t). It is still valid after a pure reorder (forces
       // travel with their particles), not after particles, radii, walls, bonds or gravity changed.
@@ -785,13 +891,22 @@ class Simulation {
     // One pass: stop on a non-finite state and, when the list may be kept, find the largest displacement.
     const auto reference = neighbors_.reference_positions();
     const bool measure = Contact::enabled && !rebuild && reference.size() == n;
-    // In parallel: a maximum and the first non-finite particle's index do not depend on the threads.
+    // In parallel: a maximum and the first non-finite or too fast particle's index do not depend on the
+    // threads.
+    update_speed_limits();
+    const bool check_speed = std::isfinite(speed_limit_);
+    const double* speed_squared = speed_squared_.data();
+    const double* surface_squared = surface_squared_.data();
     double farthest = 0.0;
     std::size_t first_bad = n;
-    BRECCIA_OMP(parallel for schedule(static) reduction(max : farthest) reduction(min : first_bad) if (n > parallel_threshold()))
+    std::size_t first_fast = n;
+    BRECCIA_OMP(parallel for schedule(static) reduction(max : farthest) reduction(min : first_bad, first_fast) if (n > parallel_threshold()))
     for (std::size_t a = 0; a < n; ++a) {
       if (!std::isfinite(x[a].sum() + v[a].sum() + w[a].sum())) {
         first_bad = std::min(first_bad, a);
+      }
+      if (check_speed && (v[a].squaredNorm() > speed_squared[a] || w[a].squaredNorm() > surface_squared[a])) {
+        first_fast = std::min(first_fast, a);
       }
       if (measure) {
         farthest = std::max(farthest, (x[a] - reference[a]).squaredNorm());
@@ -799,6 +914,9 @@ class Simulation {
     }
     if (first_bad < n) {
       throw InstabilityError(describe_nonfinite(first_bad), step_, particles_.id()[first_bad]);
+    }
+    if (first_fast < n) {
+      throw InstabilityError(describe_fast(first_fast), step_, particles_.id()[first_fast]);
     }
     if constexpr (Contact::enabled) {
       if (!rebuild) {
@@ -826,6 +944,217 @@ class Simulation {
            " has a non-finite position, velocity or angular velocity at step " + std::to_string(step_) +
            " (t = " + detail::format_number(time_) + " s); the time step " + detail::format_number(dt_) +
            " s may be too large (critical now " + detail::format_number(timestep_limits().critical()) + " s)";
+  }
+
+  /// The speed bounds of the particles (set_speed_limit), squared: of the centre, and of the spin (the bound
+  /// over R). Rebuilt when particles or their radii or masses changed, or the limit did.
+  void update_speed_limits() {
+    const std::uint64_t version = particles_.structure_version() * 0x9E3779B97F4A7C15ULL ^ particles_.shape_version();
+    if (version == speed_limit_version_ && speed_squared_.size() == particles_.size()) {
+      return;
+    }
+    const std::size_t n = particles_.size();
+    speed_squared_.resize(n);
+    surface_squared_.resize(n);
+    const auto radius = particles_.radius();
+    for (std::size_t a = 0; a < n; ++a) {
+      const double limit = speed_limit_ > 0.0 ? speed_limit_ : p_wave_speed(a);
+      speed_squared_[a] = limit * limit;
+      surface_squared_[a] = limit * limit / (radius[a] * radius[a]);
+    }
+    speed_limit_version_ = version;
+  }
+
+  /// sqrt(E (1 - nu) / (rho (1 + nu) (1 - 2 nu))) of particle a's material at its own density m / V.
+  [[nodiscard]] double p_wave_speed(std::size_t a) const {
+    const Material& m = materials_[particles_.material()[a]];
+    const double r = particles_.radius()[a];
+    const double density = particles_.mass()[a] / (4.0 / 3.0 * pi * r * r * r);
+    const double nu = m.poisson_ratio;
+    return std::sqrt(m.youngs_modulus * (1.0 - nu) / (density * (1.0 + nu) * (1.0 - 2.0 * nu)));
+  }
+
+  [[nodiscard]] std::string describe_fast(std::size_t a) const {
+    const double limit = std::sqrt(speed_squared_[a]);
+    const double speed = particles_.velocity()[a].norm();
+    const double surface = particles_.angular_velocity()[a].norm() * particles_.radius()[a];
+    const std::string bound = speed_limit_ > 0.0 ? "the speed limit set" : "the P-wave speed of its material '" +
+                                                                                 materials_[particles_.material()[a]].name +
+                                                                                 "' at its density";
+    return "breccia: unstable run: particle " + std::to_string(particles_.id()[a]) + " moves at " +
+           detail::format_number(speed) + " m/s with its surface at " + detail::format_number(surface) +
+           " m/s from its spin, above " + bound + ", " + detail::format_number(limit) + " m/s, at step " +
+           std::to_string(step_) + " (t = " + detail::format_number(time_) + " s); the time step " +
+           detail::format_number(dt_) + " s may be too large (critical now " +
+           detail::format_number(timestep_limits().critical()) +
+           " s), or a law or a load creates energy (set_speed_limit changes the bound)";
+  }
+
+  /// Stops a run whose step has come to exceed twice the smallest drag relaxation time the fluid model
+  /// found at its last solve (the explicit drag update is unstable there).
+  void check_drag_step() const {
+    const auto relaxation = fluid_.drag_relaxation();
+    if (dt_ > 2.0 * relaxation.time) {
+      throw InstabilityError(
+          "breccia: time step " + detail::format_number(dt_) + " s exceeds the stability bound of the explicit drag, 2 tau_p = " +
+              detail::format_number(2.0 * relaxation.time) + " s: particle " + std::to_string(relaxation.id) +
+              " has a drag relaxation time tau_p = m/(V beta) = " + detail::format_number(relaxation.time) +
+              " s at the fluid solve before step " + std::to_string(step_) + " (t = " + detail::format_number(time_) +
+              " s); reduce the time step to at most " + detail::format_number(2.0 * relaxation.time) + " s (recommended " +
+              detail::format_number(relaxation.time) + " s)",
+          step_, relaxation.id);
+    }
+  }
+
+  /// The energy audit's books (set_energy_check). At each check the energy is taken as the integrator
+  /// keeps it: symplectic Euler's kinetic energy 1/2 m v_{n-1/2}.v_{n+1/2} with the elastic energies and
+  /// the work of the state x_n the step evaluated, velocity Verlet's 1/2 m v^2 - dt^2 |F|^2 / (8 m) at the
+  /// step's end (both the leapfrog's own energy, which it conserves exactly for a linear system).
+  struct Audit {
+    EnergyCheck check;
+    bool active = false;
+    bool started = false;
+    std::uint64_t steps = 0;   // steps audited
+    double start = 0.0;        // E_0 (J)
+    double work = 0.0;         // work of the loads and walls summed over the steps audited (J)
+    double work_in = 0.0;      // its positive part, step by step, plus gravity's, check by check (J)
+    double origin = 0.0;       // work (loads, walls) and gravitational energy at the start
+    double gravity_start = 0.0;
+    double gravity_last = 0.0;
+    // at a check's step, before it: the velocities, the contact energy and the work and gravitational
+    // energy of x_n (symplectic Euler)
+    std::vector<Vec3> velocity, spin;
+    double contact = 0.0, work_before = 0.0, gravity = 0.0;
+    std::vector<Vec3> load_point;        // each load's point of application before the step
+    std::vector<Quaternion> load_turn;   // and its particle's orientation
+    std::vector<Vec3> wall_point;        // each wall's reference point before the step
+  };
+
+  [[nodiscard]] bool audit_due() const noexcept {
+    return !audit_.started || (audit_.steps + 1) % audit_.check.interval == 0;
+  }
+
+  void audit_before_step() {
+    const auto x = particles_.position();
+    const auto q = particles_.orientation();
+    audit_.load_point.resize(loads_.size());
+    audit_.load_turn.resize(loads_.size());
+    for (std::size_t k = 0; k < loads_.size(); ++k) {
+      audit_.load_point[k] = x[load_index_[k]] + q[load_index_[k]] * loads_[k].arm;
+      audit_.load_turn[k] = q[load_index_[k]];
+    }
+    audit_.wall_point.resize(walls_.size());
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      audit_.wall_point[w] = walls_[w].point();
+    }
+    if (audit_due()) {
+      for (const Motion m : particles_.motion()) {
+        if (m == Motion::prescribed) {
+          throw InputError("breccia: energy check: a prescribed particle's driven motion does work the audit does "
+                           "not book; the check is not available with prescribed particles (clear_energy_check)");
+        }
+      }
+      if constexpr (Method::drift_phase == DriftPhase::after_forces) {
+        audit_.velocity.assign(particles_.velocity().begin(), particles_.velocity().end());
+        audit_.spin.assign(particles_.angular_velocity().begin(), particles_.angular_velocity().end());
+        audit_.contact = Contact::enabled ? contact_energy() : 0.0;
+        audit_.work_before = audit_.work;
+        audit_.gravity = energies().gravitational;
+      }
+    }
+  }
+
+  void audit_after_step() {
+    const auto x = particles_.position();
+    const auto q = particles_.orientation();
+    double step_work = 0.0;
+    for (std::size_t k = 0; k < loads_.size(); ++k) {
+      const std::uint32_t a = load_index_[k];
+      const Eigen::AngleAxisd turn(q[a] * audit_.load_turn[k].conjugate());
+      step_work += loads_[k].force.dot(x[a] + q[a] * loads_[k].arm - audit_.load_point[k]) +
+                   loads_[k].torque.dot(turn.angle() * turn.axis());
+    }
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      step_work -= walls_[w].force().dot(walls_[w].point() - audit_.wall_point[w]);  // the wall pushes with -force()
+    }
+    const bool due = audit_due();
+    audit_.work += step_work;
+    audit_.work_in += std::max(step_work, 0.0);
+    ++audit_.steps;
+    if (!due) {
+      return;
+    }
+    // The energy, the work of the loads and walls, and the gravitational energy, all of one state.
+    double energy = 0.0, work = 0.0, gravity = 0.0;
+    const auto mass = particles_.mass();
+    const auto inertia = particles_.inertia();
+    const auto motion = particles_.motion();
+    const auto v = particles_.velocity();
+    const auto w = particles_.angular_velocity();
+    if constexpr (Method::drift_phase == DriftPhase::after_forces) {
+      for (std::size_t a = 0; a < particles_.size(); ++a) {
+        if (motion[a] != Motion::fixed) {
+          energy += 0.5 * mass[a] * audit_.velocity[a].dot(v[a]) + 0.5 * inertia[a] * audit_.spin[a].dot(w[a]);
+        }
+      }
+      energy += audit_.contact;
+      work = audit_.work_before;
+      gravity = audit_.gravity;
+    } else {
+      const auto f = particles_.force();
+      const auto t = particles_.torque();
+      for (std::size_t a = 0; a < particles_.size(); ++a) {
+        if (motion[a] != Motion::fixed) {
+          energy += 0.5 * mass[a] * v[a].squaredNorm() - dt_ * dt_ * f[a].squaredNorm() / (8.0 * mass[a]) +
+                    0.5 * inertia[a] * w[a].squaredNorm() - dt_ * dt_ * t[a].squaredNorm() / (8.0 * inertia[a]);
+        }
+      }
+      energy += Contact::enabled ? contact_energy() : 0.0;
+      work = audit_.work;
+      gravity = energies().gravitational;
+    }
+    if constexpr (Bond::enabled) {
+      for (const BondRecord& b : bonds_) {
+        if (b.intact) {
+          energy += bond_.strain_energy(b.state);
+        }
+      }
+    }
+    if (!audit_.started) {
+      audit_.started = true;
+      audit_.start = energy;
+      audit_.origin = work;
+      audit_.gravity_start = audit_.gravity_last = gravity;
+      audit_.work_in = 0.0;
+      return;
+    }
+    audit_.work_in += std::max(audit_.gravity_last - gravity, 0.0);  // gravity's work is the fall of its potential
+    audit_.gravity_last = gravity;
+    const double given = work - audit_.origin - (gravity - audit_.gravity_start);
+    const double excess = energy - (audit_.start + given);
+    const double allowed = (audit_.check.factor - 1.0) * (audit_.start + audit_.work_in);
+    if (excess > allowed) {
+      std::size_t fastest = 0;
+      double most = -1.0;
+      for (std::size_t a = 0; a < particles_.size(); ++a) {
+        const double k = mass[a] * v[a].squaredNorm() + inertia[a] * w[a].squaredNorm();
+        if (k > most) {
+          most = k;
+          fastest = a;
+        }
+      }
+      const ParticleId id = particles_.empty() ? 0 : particles_.id()[fastest];
+      throw InstabilityError(
+          "breccia: unstable run: the kinetic and elastic energy " + detail::format_number(energy) + " J at step " +
+              std::to_string(step_) + " (t = " + detail::format_number(time_) + " s) exceeds what the run was given, " +
+              detail::format_number(audit_.start) + " J at the start of the energy check plus " +
+              detail::format_number(given) + " J of work by gravity, loads and walls, by " +
+              detail::format_number(excess) + " J, more than the allowed (factor - 1) x " +
+              detail::format_number(audit_.start + audit_.work_in) + " J = " + detail::format_number(allowed) +
+              " J; the most energetic particle is " + std::to_string(id) + " (kinetic energy " +
+              detail::format_number(0.5 * most) + " J); a law, a load or the time step creates energy",
+          step_, id);
+    }
   }
 
   void rebuild_neighbors() {
@@ -2092,6 +2421,10 @@ class Simulation {
   std::vector<WallOverlap> wall_overlap_;  // per thread range: its first contact overlapping too far
   std::vector<PointLoad> loads_;
   std::vector<std::uint32_t> load_index_;
+  double speed_limit_ = 0.0;  // 0: each particle's P-wave speed
+  std::uint64_t speed_limit_version_ = ~std::uint64_t{0};
+  std::vector<double> speed_squared_, surface_squared_;
+  Audit audit_;
 
   VerletList neighbors_;
   bool skin_set_ = false;

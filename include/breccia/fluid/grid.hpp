@@ -275,6 +275,20 @@ class Grid {
   [[nodiscard]] std::span<const Vec3> velocity() const noexcept { return velocity_; }
   /// Beta-weighted solid velocity per cell (m/s).
   [[nodiscard]] std::span<const Vec3> solid_velocity() const noexcept { return solid_velocity_; }
+  /// The particle whose drag relaxes its velocity fastest at the coefficients now held: its id and its
+  /// relaxation time tau_p = m_p / (V_p beta_p) (s; infinite when no particle feels drag). The explicit
+  /// drag update is stable only for dt < 2 tau_p; the Simulation takes it into its time-step limits and
+  /// stops a run whose step exceeds it (core/timestep.hpp).
+  struct DragRelaxation {
+    double time = infinity;
+    ParticleId id = 0;
+    template <class Archive, class Self>
+    static void fields(Archive& a, Self& s) {
+      a(s.time, s.id);
+    }
+  };
+  [[nodiscard]] const DragRelaxation& drag_relaxation() const noexcept { return relaxation_; }
+
   /// Momentum-exchange coefficient K = sum_p w V_p beta_p / V_cell per cell (kg m^-3 s^-1).
   [[nodiscard]] std::span<const double> drag_coefficient() const noexcept { return drag_; }
   /// Pressure gradient per cell (Pa/m), as the particles feel it.
@@ -309,7 +323,7 @@ class Grid {
     }
     a(s.pressure_, s.fluid_fraction_, s.old_fraction_, s.solid_volume_, s.drag_, s.mobility_, s.inlet_share_,
       s.solid_velocity_, s.velocity_, s.gradient_, s.exchange_, s.carry_, s.fixed_, s.inlet_cells_, s.weights_, s.carried_,
-      s.slip_, s.history_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_, s.last_time_, s.initialised_,
+      s.slip_, s.history_, s.relaxation_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_, s.last_time_, s.initialised_,
       s.exchange_due_);
     if constexpr (!std::is_const_v<Self>) {
       s.check_restored(a);
@@ -543,6 +557,9 @@ class Grid {
     const std::size_t n = particles.size();
     const auto v = particles.velocity();
     const auto radius = particles.radius();
+    const auto mass = particles.mass();
+    const auto id = particles.id();
+    relaxation_ = DragRelaxation{};
     carried_.resize(n);
     std::fill(drag_.begin(), drag_.end(), 0.0);
     std::vector<Vec3>& momentum = momentum_;
@@ -562,6 +579,9 @@ class Grid {
                                                      .fluid_density = p_.fluid.density,
                                                      .fluid_viscosity = p_.fluid.viscosity});
       carried_[p].coefficient = volume * beta;
+      if (volume * beta > 0.0 && mass[p] < relaxation_.time * volume * beta) {
+        relaxation_ = {mass[p] / (volume * beta), id[p]};
+      }
       const double share = volume * beta / cell;
       const Vec3 carried_momentum = share * v[p];
       for_cells(w, [&](std::size_t c, double weight) {
@@ -910,6 +930,7 @@ class Grid {
   std::vector<Carried> carried_;
   std::vector<double> slip_;
   std::vector<CouplingRecord> history_;
+  DragRelaxation relaxation_;
   Vec3 force_sum_ = Vec3::Zero();
   /// Eigen's solvers cannot be copied; a copied Grid analyses its pattern afresh.
   struct Factorisation {

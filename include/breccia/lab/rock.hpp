@@ -124,6 +124,25 @@ using RockSimulation =
 inline constexpr MaterialIndex rock_material = 0;
 inline constexpr MaterialIndex plate_material = 1;
 
+/// The laboratory's contact law for a table whose material 0 is the rock: the damping that restitutes
+/// the rock's e exactly between its particles (the calibrated sets' e = 0.5), and EDEM's closed form for
+/// every pair with a plate or wall material (index >= 1). The study's particle-plate e = 1e-4 with F_n >= 0
+/// would need a damping ratio of 45.6, which an explicit step resolves only below 1.1 % of the undamped
+/// contact step (core/timestep.hpp); EDEM's zeta = 0.946 keeps the step and, with F_n >= 0, restitutes
+/// 0.146: a plate that takes up nearly all of an impact, which in a quasi-static test is what matters.
+[[nodiscard]] inline contact::HertzMindlin laboratory_contact(const MaterialTable& materials) {
+  contact::HertzMindlinOptions options;
+  for (std::size_t a = 0; a < materials.size(); ++a) {
+    for (std::size_t b = a; b < materials.size(); ++b) {
+      if (b != rock_material) {
+        options.pair_damping.push_back({static_cast<MaterialIndex>(a), static_cast<MaterialIndex>(b),
+                                        contact::DampingCalibration::closed_form});
+      }
+    }
+  }
+  return contact::HertzMindlin(options);
+}
+
 namespace detail {
 /// The rock's particles (density times density_scale) and its plates, with their interaction.
 [[nodiscard]] inline MaterialTable rock_materials(const RockParameters& rock, double density_scale) {
@@ -142,7 +161,8 @@ template <class Sim>
 [[nodiscard]] Sim bonded(std::span<const specimen::Sphere> spheres, MaterialTable materials, const RockParameters& rock,
                          typename Sim::drag_law_type drag, typename Sim::integrator_type integrator,
                          typename Sim::fluid_model_type fluid) {
-  Sim sim(std::move(materials), contact::HertzMindlin{}, bond::TimoshenkoBeam(rock.bond), std::move(drag),
+  contact::HertzMindlin contact = laboratory_contact(materials);
+  Sim sim(std::move(materials), std::move(contact), bond::TimoshenkoBeam(rock.bond), std::move(drag),
           std::move(integrator), std::move(fluid));
   sim.reserve_particles(spheres.size());
   for (const specimen::Sphere& s : spheres) {
