@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -247,6 +248,40 @@ void BM_BondedSlabStepBalance(benchmark::State& state) {
 }
 void BM_GranularSlabStepBalance(benchmark::State& state) { step_with_balance<Simulation<>>(state, granular_slab); }
 
+// What the speed check costs (each particle's speed and spin against its bound, in the scan of the state
+// before the forces, every fourth step; Simulation::set_speed_limit): two copies of a slab stepped in
+// turn, 20 steps each, one with the check and one without, in one process so that the machine's drift
+// cancels (and in alternating order). The counter with_over_without is the ratio of their times.
+template <class Sim, class Make>
+void speed_check_cost(benchmark::State& state, Make make) {
+  Sim with = make(static_cast<std::size_t>(state.range(0)));
+  Sim without = make(static_cast<std::size_t>(state.range(0)));
+  without.set_speed_limit(infinity);
+  double checked = 0.0, unchecked = 0.0;
+  bool with_first = true;  // the order alternates, so that neither copy always finds the other's data in cache
+  const auto timed = [](Sim& sim) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run(20);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  for (auto _ : state) {
+    if (with_first) {
+      checked += timed(with);
+      unchecked += timed(without);
+    } else {
+      unchecked += timed(without);
+      checked += timed(with);
+    }
+    with_first = !with_first;
+  }
+  state.SetItemsProcessed(state.iterations() * 40 * static_cast<std::int64_t>(with.particles().size()));
+  state.counters["with_over_without"] = checked / unchecked;
+}
+void BM_BondedSlabSpeedCheck(benchmark::State& state) {
+  speed_check_cost<BondedSim>(state, [](std::size_t count) { return bench::bonded_slab<BondedSim>(count); });
+}
+void BM_GranularSlabSpeedCheck(benchmark::State& state) { speed_check_cost<Simulation<>>(state, granular_slab); }
+
 // The integrator alone (symplectic Euler: kick with the rolling limiter, drift) on the slab's particles.
 void BM_Integrator(benchmark::State& state) {
   BondedSim sim = bonded_slab(static_cast<std::size_t>(state.range(0)));
@@ -287,6 +322,8 @@ BENCHMARK(BM_BondedSlabStepBalance)->Args({42162, 0})->Args({42162, 1})->Args({4
 BENCHMARK(BM_GranularSlabStepBalance)->Args({42162, 0})->Args({42162, 1})->Args({42162, 0})->Args({42162, 1})
     ->Args({42162, 0})->Args({42162, 1})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BondedSlabSpeedCheck)->Arg(42162)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GranularSlabSpeedCheck)->Arg(42162)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Integrator)->Arg(2000)->Arg(42162)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

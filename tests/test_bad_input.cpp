@@ -288,7 +288,9 @@ Simulation<contact::HertzMindlin, Law> loaded_cantilever(const Law& law) {
   return sim;
 }
 
-bond::TimoshenkoBeam rock_bond() { return bond::TimoshenkoBeam({.youngs_modulus = 2.25e10, .poisson_ratio = 0.2}); }
+bond::TimoshenkoBeam rock_bond() {
+  return bond::TimoshenkoBeam({.youngs_modulus = 2.25e10, .poisson_ratio = 0.2});
+}
 
 }  // namespace
 
@@ -298,12 +300,13 @@ TEST_CASE("a run whose law creates energy stops when a particle outruns its mate
   const Material rock = good();
   const double nu = rock.poisson_ratio;
   const double p_wave = std::sqrt(rock.youngs_modulus * (1 - nu) / (rock.density * (1 + nu) * (1 - 2 * nu)));
-  const InstabilityError error = expect_instability([&] { sim.run(10000000); },
-                                                    {"particle 1", "above the P-wave speed of its material 'rock'",
-                                                     detail::format_number(p_wave) + " m/s", "at step"});
+  const InstabilityError error =
+      expect_instability([&] { sim.run(10000000); }, {"particle 1", "above the P-wave speed of its material 'rock'",
+                                                      detail::format_number(p_wave) + " m/s", "at step"});
   CHECK(error.particle_id() == 1);
   MESSAGE("stopped at step " << error.step() << " (P-wave speed " << p_wave << " m/s): " << std::string(error.what()));
-  const double speed = std::max(sim.particles().velocity()[1].norm(), sim.particles().angular_velocity()[1].norm() * 1e-3);
+  const double speed =
+      std::max(sim.particles().velocity()[1].norm(), sim.particles().angular_velocity()[1].norm() * 1e-3);
   CHECK(speed > p_wave);
   CHECK(speed < 2 * p_wave);  // caught as soon as it passed the bound, not at 1e150 m/s
   // The real law under the same load stays bounded for as long.
@@ -317,13 +320,13 @@ TEST_CASE("the energy check stops an energy-creating law long before the speed b
   const std::uint64_t by_speed = expect_instability([&] { fast.run(10000000); }, {"P-wave speed"}).step();
   auto sim = loaded_cantilever(testing::CirculatoryBeam{rock_bond(), 0.05});
   sim.set_energy_check({.interval = 100, .factor = 2.0});
-  const InstabilityError error =
-      expect_instability([&] { sim.run(10000000); }, {"kinetic and elastic energy", "exceeds what the run was given",
-                                                      "work by gravity, loads and walls", "most energetic particle is 1"});
+  const InstabilityError error = expect_instability(
+      [&] { sim.run(10000000); }, {"kinetic and elastic energy", "exceeds what the run was given",
+                                   "work by gravity, loads and walls", "most energetic particle is 1"});
   CHECK(error.particle_id() == 1);
-  MESSAGE("energy check (factor 2) stopped it at step " << error.step() << " with the tip at "
-                                                       << sim.particles().velocity()[1].norm() << " m/s; the speed bound at step "
-                                                       << by_speed << ": " << std::string(error.what()));
+  MESSAGE("energy check (factor 2) stopped it at step "
+          << error.step() << " with the tip at " << sim.particles().velocity()[1].norm()
+          << " m/s; the speed bound at step " << by_speed << ": " << std::string(error.what()));
   CHECK(error.step() < by_speed / 4);
   // The sound law, loaded, under gravity and against a moving wall, for 2e5 steps with a tight factor.
   auto sound = loaded_cantilever(rock_bond());
@@ -343,13 +346,16 @@ TEST_CASE("set_speed_limit: a user's bound, off, and the default") {
   sim.add_particle({.position = Vec3(0, 0, 0), .radius = 1e-3, .velocity = Vec3(12, 0, 0)});
   sim.set_timestep(1e-9);
   sim.set_speed_limit(10.0);
-  const InstabilityError error = expect_instability([&] { sim.step(); }, {"particle 0 moves at 12 m/s", "the speed limit set, 10 m/s"});
+  const InstabilityError error =
+      expect_instability([&] { sim.step(); }, {"particle 0 moves at 12 m/s", "the speed limit set, 10 m/s"});
   CHECK(error.step() == 0);
   sim.set_speed_limit(infinity);
   sim.particles().velocity()[0].x() = 1e5;  // faster than any wave in rock, but the check is off
-  sim.run(3);
-  sim.set_speed_limit(0.0);  // each particle's P-wave speed again
-  expect_instability([&] { sim.step(); }, {"particle 0 moves at 100000 m/s", "P-wave speed"});
+  sim.run(4);
+  sim.set_speed_limit(0.0);  // each particle's P-wave speed again, checked every fourth step
+  const InstabilityError again =
+      expect_instability([&] { sim.run(4); }, {"particle 0 moves at 100000 m/s", "P-wave speed"});
+  CHECK(again.step() == 4);
   expect_input_error([&] { sim.set_speed_limit(-1.0); }, {"speed limit = -1", "[0, inf]"});
   expect_input_error([&] { sim.set_energy_check({.interval = 0}); }, {"energy check interval = 0"});
   expect_input_error([&] { sim.set_energy_check({.factor = 1.0}); }, {"energy check factor = 1", "(1, inf)"});

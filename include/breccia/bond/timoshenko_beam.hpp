@@ -146,7 +146,7 @@ class TimoshenkoBeam {
   struct state_type {
     Frame rest_i = Frame::Identity();  ///< the bond's frame at creation in i's body frame (q_i rest_i: end i now)
     Frame rest_j = Frame::Identity();  ///< the same in j's body frame
-    Vec3 force = Vec3::Zero();     ///< elastic load on node j in local components (F_x = axial, tension > 0); node i carries -force
+    Vec3 force = Vec3::Zero();     ///< elastic load on node j, local components (F_x axial, tension > 0); i: -force
     Vec3 moment_i = Vec3::Zero();  ///< elastic moment on node i, local components
     Vec3 moment_j = Vec3::Zero();  ///< elastic moment on node j, local components
     StoredCoefficients k;          ///< unpack(k, length) gives all six
@@ -155,7 +155,7 @@ class TimoshenkoBeam {
     double tensile_strength = infinity;      ///< this bond's S_t (Pa)
     double compressive_strength = infinity;  ///< S_c
     double shear_strength = infinity;        ///< S_s
-    double damping_time = 0.0;     ///< beta (s): damping loads beta K d(deformation)/dt
+    double damping_time = 0.0;               ///< beta (s): damping loads beta K d(deformation)/dt
 
     template <class Archive, class Self>
     static void fields(Archive& a, Self& s) {
@@ -355,7 +355,9 @@ class TimoshenkoBeam {
   [[nodiscard]] double strain_energy(const state_type& s) const noexcept {
     const Coefficients k = unpack(s.k, s.length);
     const double det = k.d * k.d - k.e * k.e;
-    const auto plane = [&](double mi, double mj) { return (k.d * mi * mi - 2.0 * k.e * mi * mj + k.d * mj * mj) / det; };
+    const auto plane = [&](double mi, double mj) {
+      return (k.d * mi * mi - 2.0 * k.e * mi * mj + k.d * mj * mj) / det;
+    };
     return 0.5 * (s.force.x() * s.force.x() / k.a + s.moment_j.x() * s.moment_j.x() / k.t +
                   plane(s.moment_i.y(), s.moment_j.y()) + plane(s.moment_i.z(), s.moment_j.z()));
   }

@@ -231,7 +231,8 @@ class ParticleStore {
   void check_index(std::string_view what, std::size_t index) const {
     if (index >= size()) {
       throw InputError("breccia: ParticleStore::" + std::string(what) + ": storage index = " + std::to_string(index) +
-                       " is outside the allowed range [0, " + std::to_string(size()) + ") (find(id) gives an id's index)");
+                       " is outside the allowed range [0, " + std::to_string(size()) +
+                       ") (find(id) gives an id's index)");
     }
   }
 

@@ -214,6 +214,7 @@ class Simulation {
   /// particle's own P-wave speed sqrt(E (1 - nu) / (rho (1 + nu) (1 - 2 nu))) at its density (m / V):
   /// no elastic disturbance in its material travels faster, and in a sound run no grain comes near it.
   /// speed > 0 sets one bound for all particles; infinity turns the check off; 0 restores the default.
+  /// The check is made every fourth step (steps 0, 4, 8 ...), in the scan of the state before the forces.
   void set_speed_limit(double speed) {
     if (!(speed >= 0.0)) {
       detail::fail_range("speed limit", speed, "[0, inf] (0: each particle's P-wave speed)");
@@ -404,7 +405,8 @@ class Simulation {
   void set_load(std::size_t k, const Vec3& force, const Vec3& torque = Vec3::Zero()) {
     if (k >= loads_.size()) {
       throw InputError("breccia: set_load: load index = " + std::to_string(k) + " is outside the allowed range [0, " +
-                       std::to_string(loads_.size()) + ") of loads added (the index add_load returned, not a particle id)");
+                       std::to_string(loads_.size()) +
+                       ") of loads added (the index add_load returned, not a particle id)");
     }
     PointLoad& load = loads_[k];
     check_load(force, torque, load.arm);
@@ -488,8 +490,9 @@ class Simulation {
       const auto relaxation = fluid_.drag_relaxation();
       if (std::isfinite(relaxation.time)) {
         limits.drag = 2.0 * relaxation.time;
-        limits.drag_source = "particle " + std::to_string(relaxation.id) + ", drag relaxation time tau_p = m/(V beta) = " +
-                             detail::format_number(relaxation.time) + " s at the last fluid solve";
+        limits.drag_source = "particle " + std::to_string(relaxation.id) +
+                             ", drag relaxation time tau_p = m/(V beta) = " + detail::format_number(relaxation.time) +
+                             " s at the last fluid solve";
       }
     }
     return limits;
@@ -893,14 +896,20 @@ class Simulation {
     const bool measure = Contact::enabled && !rebuild && reference.size() == n;
     // In parallel: a maximum and the first non-finite or too fast particle's index do not depend on the
     // threads.
-    update_speed_limits();
-    const bool check_speed = std::isfinite(speed_limit_);
+    // The speed bound every speed_check_interval steps: a diverging run grows by orders of magnitude in
+    // that many steps still, and the check costs a quarter as much (it adds 16 instructions a particle,
+    // 1.1 % of a bonded step and 1.5 % of an unbonded one, when made every step).
+    const bool check_speed = std::isfinite(speed_limit_) && step_ % speed_check_interval == 0;
+    if (check_speed) {
+      update_speed_limits();
+    }
     const double* speed_squared = speed_squared_.data();
     const double* surface_squared = surface_squared_.data();
     double farthest = 0.0;
     std::size_t first_bad = n;
     std::size_t first_fast = n;
-    BRECCIA_OMP(parallel for schedule(static) reduction(max : farthest) reduction(min : first_bad, first_fast) if (n > parallel_threshold()))
+    BRECCIA_OMP(parallel for schedule(static) reduction(max : farthest) reduction(min : first_bad, first_fast) \
+                if (n > parallel_threshold()))
     for (std::size_t a = 0; a < n; ++a) {
       if (!std::isfinite(x[a].sum() + v[a].sum() + w[a].sum())) {
         first_bad = std::min(first_bad, a);
@@ -978,9 +987,9 @@ class Simulation {
     const double limit = std::sqrt(speed_squared_[a]);
     const double speed = particles_.velocity()[a].norm();
     const double surface = particles_.angular_velocity()[a].norm() * particles_.radius()[a];
-    const std::string bound = speed_limit_ > 0.0 ? "the speed limit set" : "the P-wave speed of its material '" +
-                                                                                 materials_[particles_.material()[a]].name +
-                                                                                 "' at its density";
+    const std::string bound = speed_limit_ > 0.0 ? std::string("the speed limit set")
+                                                 : "the P-wave speed of its material '" +
+                                                       materials_[particles_.material()[a]].name + "' at its density";
     return "breccia: unstable run: particle " + std::to_string(particles_.id()[a]) + " moves at " +
            detail::format_number(speed) + " m/s with its surface at " + detail::format_number(surface) +
            " m/s from its spin, above " + bound + ", " + detail::format_number(limit) + " m/s, at step " +
@@ -996,12 +1005,13 @@ class Simulation {
     const auto relaxation = fluid_.drag_relaxation();
     if (dt_ > 2.0 * relaxation.time) {
       throw InstabilityError(
-          "breccia: time step " + detail::format_number(dt_) + " s exceeds the stability bound of the explicit drag, 2 tau_p = " +
+          "breccia: time step " + detail::format_number(dt_) +
+              " s exceeds the stability bound of the explicit drag, 2 tau_p = " +
               detail::format_number(2.0 * relaxation.time) + " s: particle " + std::to_string(relaxation.id) +
               " has a drag relaxation time tau_p = m/(V beta) = " + detail::format_number(relaxation.time) +
               " s at the fluid solve before step " + std::to_string(step_) + " (t = " + detail::format_number(time_) +
-              " s); reduce the time step to at most " + detail::format_number(2.0 * relaxation.time) + " s (recommended " +
-              detail::format_number(relaxation.time) + " s)",
+              " s); reduce the time step to at most " + detail::format_number(2.0 * relaxation.time) +
+              " s (recommended " + detail::format_number(relaxation.time) + " s)",
           step_, relaxation.id);
     }
   }
@@ -1266,9 +1276,10 @@ class Simulation {
     if (index == particles_.size()) {
       std::string message = "breccia: ";
       message += what;
+      const std::string ids =
+          particles_.empty() ? std::string("none: no particles yet") : std::to_string(particles_.next_id() - 1);
       message += ": particle id = " + std::to_string(id) + " is not a particle of this simulation (ids are 0 to " +
-                 (particles_.empty() ? std::string("none: no particles yet") : std::to_string(particles_.next_id() - 1)) +
-                 ", in the order particles were added)";
+                 ids + ", in the order particles were added)";
       throw InputError(message);
     }
     return index;
@@ -2421,6 +2432,7 @@ class Simulation {
   std::vector<WallOverlap> wall_overlap_;  // per thread range: its first contact overlapping too far
   std::vector<PointLoad> loads_;
   std::vector<std::uint32_t> load_index_;
+  static constexpr std::uint64_t speed_check_interval = 4;
   double speed_limit_ = 0.0;  // 0: each particle's P-wave speed
   std::uint64_t speed_limit_version_ = ~std::uint64_t{0};
   std::vector<double> speed_squared_, surface_squared_;

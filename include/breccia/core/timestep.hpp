@@ -58,8 +58,8 @@ namespace breccia {
 
 /// Largest overlap of an undamped head-on Hertz impact at speed v (Johnson, "Contact Mechanics", sec. 11.4):
 ///     delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5}.
-[[nodiscard]] inline double hertz_impact_overlap(double effective_mass, double effective_radius, double effective_youngs,
-                                                 double impact_speed) {
+[[nodiscard]] inline double hertz_impact_overlap(double effective_mass, double effective_radius,
+                                                 double effective_youngs, double impact_speed) {
   return std::pow(15.0 * effective_mass * impact_speed * impact_speed /
                       (16.0 * effective_youngs * std::sqrt(effective_radius)),
                   0.4);

@@ -323,8 +323,8 @@ class Grid {
     }
     a(s.pressure_, s.fluid_fraction_, s.old_fraction_, s.solid_volume_, s.drag_, s.mobility_, s.inlet_share_,
       s.solid_velocity_, s.velocity_, s.gradient_, s.exchange_, s.carry_, s.fixed_, s.inlet_cells_, s.weights_, s.carried_,
-      s.slip_, s.history_, s.relaxation_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_, s.last_time_, s.initialised_,
-      s.exchange_due_);
+      s.slip_, s.history_, s.relaxation_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_,
+      s.last_time_, s.initialised_, s.exchange_due_);
     if constexpr (!std::is_const_v<Self>) {
       s.check_restored(a);
       s.pattern_ready_ = false;  // the free-cell numbering and the factorisation's analysis are redone
