@@ -27,7 +27,6 @@ namespace {
 constexpr double r = 1e-3;
 constexpr double length = 2 * r;
 
-
 // Particle 0 fixed at the origin, particle 1 at L e_x, bonded.
 template <class Sim, class Law>
 Sim cantilever(const Law& law, Motion tip = Motion::free) {
@@ -81,7 +80,8 @@ LoopResult drive_loop(const Law& law, std::vector<Leg> legs, int steps) {
       sim.step();
       const BondLoads after = sim.bond_loads(0);
       // The bond does work F.dx + T.dphi on particle 1; the particle does the opposite on the bond.
-      out.work -= 0.5 * (before.force_j + after.force_j).dot(v * dt) + 0.5 * (before.torque_j + after.torque_j).dot(w * dt);
+      out.work -=
+          0.5 * (before.force_j + after.force_j).dot(v * dt) + 0.5 * (before.torque_j + after.torque_j).dot(w * dt);
       out.peak_energy = std::max(out.peak_energy, sim.bond_law().strain_energy(sim.bonds()[0].state));
       out.peak_force = std::max(out.peak_force, after.force_j.norm());
       out.peak_torque = std::max(out.peak_torque, after.torque_j.norm());
@@ -118,9 +118,12 @@ TEST_CASE("closed loops of stretch, shear, bend and twist leave no load and no n
   // the twist, the shear undone last, ...): a non-conservative law does work round the second kind.
   const std::vector<std::pair<std::string, std::vector<Leg>>> loops{
       {"stretch, shear, bend, twist, then back in reverse", {stretch, shear, bend_y, twist}},
-      {"twist, bend y, bend z, shear; undo bend y, undo twist", {twist, bend_y, bend_z, shear, back(bend_y), back(twist)}},
-      {"shear, bend z, stretch; undo shear, twist, undo bend z", {shear, bend_z, stretch, back(shear), twist, back(bend_z)}},
-      {"bend y, bend z, undo bend y (a cone of the axis), stretch, shear", {bend_y, bend_z, back(bend_y), stretch, shear}},
+      {"twist, bend y, bend z, shear; undo bend y, undo twist",
+       {twist, bend_y, bend_z, shear, back(bend_y), back(twist)}},
+      {"shear, bend z, stretch; undo shear, twist, undo bend z",
+       {shear, bend_z, stretch, back(shear), twist, back(bend_z)}},
+      {"bend y, bend z, undo bend y (a cone of the axis), stretch, shear",
+       {bend_y, bend_z, back(bend_y), stretch, shear}},
   };
   for (const auto& [name, legs] : loops) {
     const LoopResult ok = drive_loop(law, legs, 2000);
@@ -136,7 +139,8 @@ TEST_CASE("closed loops of stretch, shear, bend and twist leave no load and no n
   // enclose a lateral area.
   const CirculatoryBeam circulatory{law, 0.01};
   const LoopResult bad = drive_loop(circulatory, loops[2].second, 2000);
-  MESSAGE("the same third loop with a circulatory law: net work " << bad.work / bad.peak_energy << " of the peak strain energy");
+  MESSAGE("the same third loop with a circulatory law: net work " << bad.work / bad.peak_energy
+                                                                  << " of the peak strain energy");
   CHECK(std::abs(bad.work) > 1e-4 * bad.peak_energy);
 }
 
@@ -228,12 +232,12 @@ struct TipEnergy {
 };
 
 struct CombinedRun {
-  double first_amplitude = 0.0;  // largest tip displacement in the first window
-  double last_amplitude = 0.0;   // and in the last
-  double energy_deviation = 0.0; // largest |E - E_0| over the run, relative to the peak strain energy
-  double energy_drift = 0.0;     // mean E over the last window minus over the first, relative
+  double first_amplitude = 0.0;   // largest tip displacement in the first window
+  double last_amplitude = 0.0;    // and in the last
+  double energy_deviation = 0.0;  // largest |E - E_0| over the run, relative to the peak strain energy
+  double energy_drift = 0.0;      // mean E over the last window minus over the first, relative
   double peak_strain = 0.0;
-  std::vector<Vec3> end_state;   // position and spin of the tip at the end, for the thread comparison
+  std::vector<Vec3> end_state;  // position and spin of the tip at the end, for the thread comparison
 };
 
 template <class Sim>
@@ -290,15 +294,15 @@ CombinedRun combined_run(const TipLoads& loads, bool couples, long steps, double
 TEST_CASE("one end fixed, constant shear + twist + bending on the other, no damping, 1e6 steps: bounded, energy kept") {
   const TipLoads loads = combined_loads(1.0);
   const auto report = [](const std::string& name, const CombinedRun& run) {
-    MESSAGE(name << ": tip amplitude (rms) over the last tenth of the run / over the first: " << run.last_amplitude / run.first_amplitude
-                 << "; energy within " << run.energy_deviation << " of the peak strain energy "
-                 << run.peak_strain << " J, drift of its mean " << run.energy_drift);
+    MESSAGE(name << ": tip amplitude (rms) over the last tenth of the run / over the first: "
+                 << run.last_amplitude / run.first_amplitude << "; energy within " << run.energy_deviation
+                 << " of the peak strain energy " << run.peak_strain << " J, drift of its mean " << run.energy_drift);
   };
-  const CombinedRun euler =
-      combined_run<Simulation<contact::HertzMindlin, Beam>>(loads, true, 1000000, 0.3);
+  const CombinedRun euler = combined_run<Simulation<contact::HertzMindlin, Beam>>(loads, true, 1000000, 0.3);
   report("symplectic Euler, 0.3 x critical", euler);
   const CombinedRun verlet =
-      combined_run<Simulation<contact::HertzMindlin, Beam, drag::None, integrate::VelocityVerlet>>(loads, true, 1000000, 0.3);
+      combined_run<Simulation<contact::HertzMindlin, Beam, drag::None, integrate::VelocityVerlet>>(loads, true, 1000000,
+                                                                                                   0.3);
   report("velocity Verlet, 0.3 x critical", verlet);
   for (const CombinedRun* run : {&euler, &verlet}) {
     CHECK(std::abs(run->last_amplitude / run->first_amplitude - 1.0) < 0.01);
@@ -307,7 +311,9 @@ TEST_CASE("one end fixed, constant shear + twist + bending on the other, no damp
   }
 }
 
-TEST_CASE("a fixed-direction twisting torque is not conservative: the cantilever flutters at the rate of its linearised equations") {
+TEST_CASE(
+    "a fixed-direction twisting torque is not conservative: the cantilever flutters at the rate of its linearised "
+    "equations") {
   // Ziegler (1977, ch. 2 and 4): a torque of fixed direction does work round closed paths of orientation;
   // a shaft of circular section under an axial torque of fixed direction has no stable equilibrium.
   // Linearised at the loaded equilibrium, M q'' = J q has a J that is not symmetric: the load turns the
@@ -396,7 +402,8 @@ TEST_CASE("a fixed-direction twisting torque is not conservative: the cantilever
     Vec6 q, rate_of_q;
     q << run.particles().position()[1] - x_eq, rotation_vector(run.particles().orientation()[1] * q_eq.conjugate());
     rate_of_q << run.particles().velocity()[1], run.particles().angular_velocity()[1];
-    const std::complex<double> eta = chi.conjugate().dot(rate * q.cast<std::complex<double>>() + rate_of_q.cast<std::complex<double>>());
+    const std::complex<double> eta =
+        chi.conjugate().dot(rate * q.cast<std::complex<double>>() + rate_of_q.cast<std::complex<double>>());
     const double magnitude = std::abs(eta);
     const double t = run.time(), l = std::log(magnitude);
     st += t, sl += l, stt += t * t, stl += t * l, count += 1;
@@ -406,8 +413,8 @@ TEST_CASE("a fixed-direction twisting torque is not conservative: the cantilever
   const double measured = (count * stl - st * sl) / (count * stt - st * st);
   MESSAGE("dead twist 2e-4 rad with shear and bending: J's rotational block has an antisymmetric part of "
           << asymmetry << "; growth rate " << measured << " 1/s measured, " << predicted
-          << " 1/s from the linearised equations; the growing mode grew x" << last / first << " in "
-          << run.time() << " s");
+          << " 1/s from the linearised equations; the growing mode grew x" << last / first << " in " << run.time()
+          << " s");
   CHECK(asymmetry > 1e-4);
   CHECK(std::abs(measured / predicted - 1.0) < 0.05);
 }
@@ -457,7 +464,8 @@ SpinResult spin(const std::vector<Vec3>& shape, const Vec3& n, double turns, int
   for (const Vec3& x : shape) {
     sim.add_particle({.position = x, .radius = r});
   }
-  REQUIRE(sim.create_bonds() == (shape.size() == 3 && (shape[2] - shape[0]).cross(shape[1] - shape[0]).norm() > 0 ? 3 : shape.size() - 1));
+  REQUIRE(sim.create_bonds() ==
+          (shape.size() == 3 && (shape[2] - shape[0]).cross(shape[1] - shape[0]).norm() > 0 ? 3 : shape.size() - 1));
   const double a = sim.bonds()[0].state.k.a;
   const double m = sim.particles().mass()[0];
   const double rho = (shape[0] - shape[0].dot(n) * n).norm();

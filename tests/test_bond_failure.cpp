@@ -45,10 +45,14 @@ Outcome drive(const bond::TimoshenkoBeamParameters& p, const Loading& load, std:
     sim.particles().angular_velocity()[1] = load.spin_1;
     const Beam::state_type before = sim.bonds()[0].state;
     // The configuration the step evaluates (symplectic Euler: before its drift).
-    const BondKinematics k{sim.particles().position()[0],    sim.particles().position()[1],
-                           sim.particles().orientation()[0], sim.particles().orientation()[1],
-                           Vec3::Zero(),                      load.velocity,
-                           load.spin_0,                       load.spin_1};
+    const BondKinematics k{sim.particles().position()[0],
+                           sim.particles().position()[1],
+                           sim.particles().orientation()[0],
+                           sim.particles().orientation()[1],
+                           Vec3::Zero(),
+                           load.velocity,
+                           load.spin_0,
+                           load.spin_1};
     sim.step();
     if (!sim.bonds()[0].intact) {
       out.before = measure(Beam::stresses(before));
@@ -209,7 +213,8 @@ TEST_CASE("a broken bond hands its pair to Hertz-Mindlin with a fresh history, a
     const double hertz = sim.contact_law().parameters(0, 0).effective_youngs * 4.0 / 3.0 * std::sqrt(0.5 * r) *
                          std::pow(1e-6, 1.5);
     // Only the contact pushes at rest: the bond is stress-free.
-    CHECK(sim.particles().force()[1].x() == Relative(parallel ? hertz : 0.0).epsilon(1e-9).scale(parallel ? 0.0 : 1e-6));
+    CHECK(sim.particles().force()[1].x() ==
+          Relative(parallel ? hertz : 0.0).epsilon(1e-9).scale(parallel ? 0.0 : 1e-6));
     CHECK(sim.contact_count() == (parallel ? 1U : 0U));
     // Pull the pair apart until the bond breaks, then let them fly together again.
     sim.particles().velocity()[0] = Vec3(-0.5, 0, 0);

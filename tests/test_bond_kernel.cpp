@@ -46,8 +46,7 @@ struct Oblique {
   Quaternion qi = Quaternion(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
   Quaternion qj = Quaternion(Eigen::AngleAxisd(-2.1, Vec3(-0.2, 1, 0.4).normalized()));
   Eigen::Matrix3d frame = Quaternion::FromTwoVectors(Vec3::UnitX(), axis).toRotationMatrix();
-  Beam::state_type state = sample.law.create(
-      {xi, xi + 2.4e-3 * axis, qi, qj, 1e-3, 1.5e-3, 1e-5, 3.4e-5, 0, 0, 0, 1});
+  Beam::state_type state = sample.law.create({xi, xi + 2.4e-3 * axis, qi, qj, 1e-3, 1.5e-3, 1e-5, 3.4e-5, 0, 0, 0, 1});
 
   [[nodiscard]] BondKinematics at(const Vec12& du) const {
     return {xi + frame * du.segment<3>(0),
@@ -273,7 +272,17 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   double low = infinity;
   double high = 0.0;
   for (int b = 0; b < n; ++b) {
-    const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, static_cast<ParticleId>(b),
+    const BondCandidate c{Vec3::Zero(),
+                          Vec3(2e-3, 0, 0),
+                          Quaternion::Identity(),
+                          Quaternion::Identity(),
+                          1e-3,
+                          1e-3,
+                          1e-5,
+                          1e-5,
+                          0,
+                          0,
+                          static_cast<ParticleId>(b),
                           static_cast<ParticleId>(b + 1)};
     const double strength = law.create(c).tensile_strength;
     sum += strength;
@@ -295,13 +304,24 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   // A different seed gives different strengths; truncation at |N| <= 1/cv keeps [0, 2S] with a large cv.
   parameters.seed = 2025;
   const Beam other(parameters);
-  const BondCandidate c{Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, 3, 4};
+  const BondCandidate c{Vec3::Zero(),
+                        Vec3(2e-3, 0, 0),
+                        Quaternion::Identity(),
+                        Quaternion::Identity(),
+                        1e-3,
+                        1e-3,
+                        1e-5,
+                        1e-5,
+                        0,
+                        0,
+                        3,
+                        4};
   CHECK(other.create(c).tensile_strength != law.create(c).tensile_strength);
   parameters.tensile_cv = 0.9;
   const Beam wide(parameters);
   for (ParticleId b = 0; b < 2000; ++b) {
-    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3,
-                                  1e-5, 1e-5, 0, 0, b, b + 1})
+    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3,
+                                  1e-3, 1e-5, 1e-5, 0, 0, b, b + 1})
                          .tensile_strength;
     CHECK((s >= 0.0 && s <= 2 * 67.5e6));
   }
@@ -326,6 +346,37 @@ TEST_CASE("bad bond parameters are refused with the parameter's name, value and 
   bad([](auto& p) { p.tensile_strength = 0; }, "bond tensile_strength = 0 is outside the allowed range (0, inf]");
   bad([](auto& p) { p.shear_cv = 1.0; }, "bond shear_cv = 1 is outside the allowed range [0, 1)");
   bad([](auto& p) { p.damping_ratio = -0.1; }, "bond damping_ratio = -0.1");
+  bad([](auto& p) { p.shear_coefficient = 0; }, "bond shear_coefficient = 0 is outside the allowed range (0, 1]");
+  bad([](auto& p) { p.shear_coefficient = 1.2; }, "bond shear_coefficient = 1.2 is outside the allowed range (0, 1]");
+}
+
+TEST_CASE("the shear coefficient: 0.9 by default, Cowper's 6(1 + nu)/(7 + 6 nu) on request, and what it changes") {
+  // Timoshenko's cantilever: delta = P L^3/(3EI) + P L/(kappa G A) = P L^3/(3EI) (1 + Phi/4),
+  // Phi = 12 EI/(kappa G A L^2); the element's flexibility (its j-block inverted) gives it exactly.
+  CHECK(bond::cowper_shear_coefficient(0.25) == Relative(7.5 / 8.5).epsilon(1e-15));
+  CHECK(bond::cowper_shear_coefficient(0.2) == Relative(7.2 / 8.2).epsilon(1e-15));
+  const double r = 1e-3, length = 2e-3;  // r_b / L = 0.5
+  const auto deflection = [&](double kappa) {
+    auto p = rock_bond();
+    p.poisson_ratio = 0.25;
+    p.shear_coefficient = kappa;
+    const Beam law(p);
+    const Beam::Section s = law.section(r, length);
+    const Eigen::Matrix<double, 12, 12> K = Beam::stiffness_matrix(law.coefficients(s));
+    const Eigen::Matrix2d jj = (Eigen::Matrix2d() << K(7, 7), K(7, 11), K(11, 7), K(11, 11)).finished();
+    const double tip = (jj.inverse() * Eigen::Vector2d(1.0, 0.0))(0);
+    const double ei = p.youngs_modulus * s.inertia;
+    const double ga = law.shear_modulus() * s.area;
+    CHECK(tip == Relative(length * length * length / (3 * ei) + length / (kappa * ga)).epsilon(1e-12));
+    return tip;
+  };
+  CHECK(Beam(rock_bond()).parameters().shear_coefficient == 0.9);
+  const double ebpm = deflection(0.9);
+  const double cowper = deflection(bond::cowper_shear_coefficient(0.25));
+  MESSAGE("r_b/L = 0.5, nu = 0.25: Cowper's kappa " << bond::cowper_shear_coefficient(0.25)
+                                                    << " deflects the cantilever " << 100 * (cowper / ebpm - 1)
+                                                    << " % more than kappa = 0.9");
+  CHECK(cowper / ebpm - 1 == Relative(0.0069).epsilon(0.02));
 }
 
 namespace {
@@ -344,16 +395,22 @@ struct RandomBonds {
     for (std::size_t k = 0; k < count; ++k) {
       const Vec3 xj = Vec3(2.2e-3, 0.0, 0.0) + random(3e-4);
       const Quaternion qi = turn(random(1.0)), qj = turn(random(1.0));
-      const BondCandidate c{Vec3::Zero(), xj, qi, qj, 1e-3, 1.2e-3, 1e-5, 1.7e-5, 0, 0, 0, static_cast<ParticleId>(k + 1)};
+      const BondCandidate c{Vec3::Zero(), xj,     qi, qj, 1e-3, 1.2e-3,
+                            1e-5,         1.7e-5, 0,  0,  0,    static_cast<ParticleId>(k + 1)};
       Beam::state_type s = law.create(c);
       if (k % 3 == 0) {
         s.damping_time = 0.0;
       }
       states.push_back(s);
       const double stretch = k % 5 == 0 ? 3e-5 : 0.0;  // 1.4 % strain: 300 MPa against S_t = 67.5 MPa
-      BondKinematics m{c.position_i + random(2e-7), xj * (1.0 + stretch / xj.norm()) + random(2e-7),
-                       turn(random(1e-4)) * qi, turn(random(1e-4)) * qj, random(1.0), random(1.0),
-                       random(1e3), random(1e3)};
+      BondKinematics m{c.position_i + random(2e-7),
+                       xj * (1.0 + stretch / xj.norm()) + random(2e-7),
+                       turn(random(1e-4)) * qi,
+                       turn(random(1e-4)) * qj,
+                       random(1.0),
+                       random(1.0),
+                       random(1e3),
+                       random(1e3)};
       if (k % 7 == 3) {
         std::swap(m.position_i, m.position_j);
       }
@@ -438,7 +495,10 @@ TEST_CASE("the kernel's division-free failure criteria agree with the bond stres
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   std::normal_distribution<double> g(0.0, 1.0);
-  const auto random = [&](double scale) -> Vec3 { const double a = g(rng), b = g(rng), c = g(rng); return Vec3(a, b, c) * scale; };
+  const auto random = [&](double scale) -> Vec3 {
+    const double a = g(rng), b = g(rng), c = g(rng);
+    return Vec3(a, b, c) * scale;
+  };
   std::size_t by_mode[4] = {0, 0, 0, 0};
   std::size_t count = 0;
   for (Beam::state_type s : bonds.states) {

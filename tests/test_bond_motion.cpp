@@ -247,7 +247,8 @@ TEST_CASE("a bond created between moving particles is stress-free until they mov
       rock_table(), {}, bond::TimoshenkoBeam(rock_bond())));
 }
 
-TEST_CASE("create_bond bonds two named particles as create_bonds would, at any distance, and keeps the list in key order") {
+TEST_CASE(
+    "create_bond bonds two named particles as create_bonds would, at any distance, and keeps the list in key order") {
   const std::vector<Vec3> x{Vec3(0, 0, 0), Vec3(2 * r, 0, 0), Vec3(0, 5 * r, 0), Vec3(2 * r, 5 * r, 0.1 * r)};
   const auto build = [&] {
     BondedSim sim(rock_table(), {}, bond::TimoshenkoBeam(rock_bond()));

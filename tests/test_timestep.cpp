@@ -41,8 +41,13 @@ TEST_CASE("an explicit damped oscillator is stable exactly up to omega dt = 2 (s
 namespace {
 
 Material glass(double restitution) {
-  return {.name = "glass", .youngs_modulus = 7e10, .poisson_ratio = 0.25, .density = 2500, .restitution = restitution,
-          .sliding_friction = 0.3, .rolling_friction = 0.0};
+  return {.name = "glass",
+          .youngs_modulus = 7e10,
+          .poisson_ratio = 0.25,
+          .density = 2500,
+          .restitution = restitution,
+          .sliding_friction = 0.3,
+          .rolling_friction = 0.0};
 }
 
 // A 1 mm sphere dropped on a fixed wall of its own material at 0.5 m/s, at the recommended step (the
@@ -69,7 +74,8 @@ Bounce bounce(double e, const contact::HertzMindlinOptions& options = {}) {
     REQUIRE(sim.step_count() < 10000000);
   }
   const double out = sim.particles().velocity()[0].z();
-  const double energy_out = sim.particles().velocity()[0].squaredNorm() + 0.4 * 1e-6 * sim.particles().angular_velocity()[0].squaredNorm();
+  const double energy_out =
+      sim.particles().velocity()[0].squaredNorm() + 0.4 * 1e-6 * sim.particles().angular_velocity()[0].squaredNorm();
   return {out / v, energy_out / (v * v), sim.timestep(), sim.timestep_limits().governing()};
 }
 
@@ -80,8 +86,9 @@ TEST_CASE("restitution on a wall at the recommended step: within 2 % of e, or a 
   // ratios 0.23, 1.13 and 4.39: the stable step shrinks to 0.79, 0.38 and 0.11 of the undamped one).
   for (const double e : {0.5, 0.1, 1e-2}) {
     const Bounce b = bounce(e);
-    MESSAGE("e = " << e << ": rebound " << b.restitution << " (" << 100 * (b.restitution / e - 1) << " %), energy out/in "
-                   << b.energy_ratio << ", dt " << b.dt << " s (the critical step set by " << b.governing << ")");
+    MESSAGE("e = " << e << ": rebound " << b.restitution << " (" << 100 * (b.restitution / e - 1)
+                   << " %), energy out/in " << b.energy_ratio << ", dt " << b.dt << " s (the critical step set by "
+                   << b.governing << ")");
     CHECK(b.restitution == Relative(e).epsilon(0.02));
     CHECK(b.energy_ratio <= 1.0);
   }
@@ -96,7 +103,8 @@ TEST_CASE("restitution on a wall at the recommended step: within 2 % of e, or a 
     } catch (const InputError& error) {
       const std::string message = error.what();
       MESSAGE(message);
-      CHECK(message.find("restitution = " + detail::format_number(e) + " of materials 'glass' and 'glass'") != std::string::npos);
+      CHECK(message.find("restitution = " + detail::format_number(e) + " of materials 'glass' and 'glass'") !=
+            std::string::npos);
       CHECK(message.find("damping ratio") != std::string::npos);
       CHECK(message.find("DampingCalibration::closed_form") != std::string::npos);
       CHECK(message.find("allow_small_step") != std::string::npos);
@@ -104,7 +112,8 @@ TEST_CASE("restitution on a wall at the recommended step: within 2 % of e, or a 
     // ... and, when accepted, resolved: the limits then follow the damping.
     const Bounce b = bounce(e, {.allow_small_step = true});
     MESSAGE("e = " << e << " accepted: rebound " << b.restitution << " (" << 100 * (b.restitution / e - 1)
-                   << " %), energy out/in " << b.energy_ratio << ", dt " << b.dt << " s (the critical step set by " << b.governing << ")");
+                   << " %), energy out/in " << b.energy_ratio << ", dt " << b.dt << " s (the critical step set by "
+                   << b.governing << ")");
     CHECK(b.restitution == Relative(e).epsilon(0.02));
     CHECK(b.energy_ratio <= 1.0);
     CHECK(b.governing.find("contact damping") != std::string::npos);
@@ -120,7 +129,8 @@ TEST_CASE("restitution on a wall at the recommended step: within 2 % of e, or a 
 TEST_CASE("a step above the contact damping's bound is refused, naming the materials, restitution and damping ratio") {
   MaterialTable table;
   const MaterialIndex ball = table.add(glass(0.5));
-  const MaterialIndex plate = table.add({.name = "plate", .youngs_modulus = 2e11, .poisson_ratio = 0.3, .density = 7850});
+  const MaterialIndex plate =
+      table.add({.name = "plate", .youngs_modulus = 2e11, .poisson_ratio = 0.3, .density = 7850});
   table.set_interaction(ball, plate, {.restitution = 0.01, .sliding_friction = 0.3, .rolling_friction = 0.0});
   Simulation<> sim(table);
   sim.add_particle({.position = Vec3(0, 0, 2e-3), .radius = 1e-3, .material = ball});
@@ -164,7 +174,8 @@ TEST_CASE("bond damping shortens the bond's step by the same factor") {
     const auto& k = sim.bonds()[0].state.k;
     const double m = sim.particles().mass()[1];
     const double inertia = sim.particles().inertia()[1];
-    const double expected = 0.8 * damped_step_factor(zeta) * std::min(std::sqrt(m / k.a), std::sqrt(inertia / std::max(k.d, k.t)));
+    const double expected =
+        0.8 * damped_step_factor(zeta) * std::min(std::sqrt(m / k.a), std::sqrt(inertia / std::max(k.d, k.t)));
     CHECK(sim.timestep_limits().bond == Relative(expected).epsilon(1e-12));
   }
 }
@@ -205,7 +216,9 @@ SettlingSim settling(double mu) {
 
 }  // namespace
 
-TEST_CASE("a sphere settling in a viscous liquid: the drag limit is known after the first coupling, and the recommended step reaches terminal velocity") {
+TEST_CASE(
+    "a sphere settling in a viscous liquid: the drag limit is known after the first coupling, and the recommended step "
+    "reaches terminal velocity") {
   const double mu = 1.0;
   const double tau_stokes = 2500.0 * 1e-6 / (18.0 * mu);  // m / (3 pi mu d): 1.39e-4 s
   SettlingSim sim = settling(mu);

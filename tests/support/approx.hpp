@@ -8,7 +8,9 @@
 
 namespace breccia::testing {
 
-[[nodiscard]] inline doctest::Approx Relative(double value) { return doctest::Approx(value).scale(0.0); }
+[[nodiscard]] inline doctest::Approx Relative(double value) {
+  return doctest::Approx(value).scale(0.0);
+}
 
 }  // namespace breccia::testing
 
