@@ -421,27 +421,6 @@ TEST_CASE(
 
 namespace {
 
-// Symplectic Euler's time-centred energy of a whole assembly: strain energy at x_n (what the bonds
-// stored in the step) and the kinetic energy 1/2 m v_{n-1/2}.v_{n+1/2}.
-struct CentredEnergy {
-  std::vector<Vec3> v, w;
-  void before(const BondedSim& sim) {
-    v.assign(sim.particles().velocity().begin(), sim.particles().velocity().end());
-    w.assign(sim.particles().angular_velocity().begin(), sim.particles().angular_velocity().end());
-  }
-  [[nodiscard]] double after(const BondedSim& sim) const {
-    double e = 0.0;
-    for (const auto& b : sim.bonds()) {
-      e += sim.bond_law().strain_energy(b.state);
-    }
-    for (std::size_t a = 0; a < v.size(); ++a) {
-      e += 0.5 * sim.particles().mass()[a] * v[a].dot(sim.particles().velocity()[a]) +
-           0.5 * sim.particles().inertia()[a] * w[a].dot(sim.particles().angular_velocity()[a]);
-    }
-    return e;
-  }
-};
-
 struct SpinResult {
   double spurious = 0.0;     // largest shear force of any bond over the 0.1 %-strain load F0 = 1e-3 a L, and
                              // largest bending moment over F0 L, whichever is larger

@@ -39,24 +39,6 @@ double bonded_energy(const BondedSim& sim) {
   return e.kinetic() + e.bond_strain;
 }
 
-// Symplectic Euler's velocities live at half steps: the energy it conserves (exactly for a linear
-// system) pairs the strain energy at x_n with the kinetic energy 1/2 m v_{n-1/2} . v_{n+1/2}.
-struct CentredEnergy {
-  std::vector<Vec3> v, w;
-  void before(const BondedSim& sim) {
-    v.assign(sim.particles().velocity().begin(), sim.particles().velocity().end());
-    w.assign(sim.particles().angular_velocity().begin(), sim.particles().angular_velocity().end());
-  }
-  [[nodiscard]] double after(const BondedSim& sim) const {
-    double e = sim.energies().bond_strain;
-    for (std::size_t a = 0; a < v.size(); ++a) {
-      e += 0.5 * sim.particles().mass()[a] * v[a].dot(sim.particles().velocity()[a]) +
-           0.5 * sim.particles().inertia()[a] * w[a].dot(sim.particles().angular_velocity()[a]);
-    }
-    return e;
-  }
-};
-
 }  // namespace
 
 TEST_CASE("an undamped bonded lattice conserves kinetic + bond strain energy over 1e4 steps") {

@@ -80,6 +80,11 @@ Vec12 random_du(std::mt19937_64& rng, double translation = 1e-6, double rotation
   return du;
 }
 
+// Two touching 1 mm spheres along x with these ids, unturned.
+BondCandidate touching_pair(ParticleId a, ParticleId b) {
+  return {Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3, 1e-3, 1e-5, 1e-5, 0, 0, a, b};
+}
+
 }  // namespace
 
 TEST_CASE("the law's Jacobian at rest is the 12 x 12 K, for an oblique bond between turned particles") {
@@ -272,18 +277,7 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   double low = infinity;
   double high = 0.0;
   for (int b = 0; b < n; ++b) {
-    const BondCandidate c{Vec3::Zero(),
-                          Vec3(2e-3, 0, 0),
-                          Quaternion::Identity(),
-                          Quaternion::Identity(),
-                          1e-3,
-                          1e-3,
-                          1e-5,
-                          1e-5,
-                          0,
-                          0,
-                          static_cast<ParticleId>(b),
-                          static_cast<ParticleId>(b + 1)};
+    const BondCandidate c = touching_pair(static_cast<ParticleId>(b), static_cast<ParticleId>(b + 1));
     const double strength = law.create(c).tensile_strength;
     sum += strength;
     sum2 += strength * strength;
@@ -304,25 +298,12 @@ TEST_CASE("strengths S(1 + cv N): 1e5 draws have the mean and coefficient of var
   // A different seed gives different strengths; truncation at |N| <= 1/cv keeps [0, 2S] with a large cv.
   parameters.seed = 2025;
   const Beam other(parameters);
-  const BondCandidate c{Vec3::Zero(),
-                        Vec3(2e-3, 0, 0),
-                        Quaternion::Identity(),
-                        Quaternion::Identity(),
-                        1e-3,
-                        1e-3,
-                        1e-5,
-                        1e-5,
-                        0,
-                        0,
-                        3,
-                        4};
+  const BondCandidate c = touching_pair(3, 4);
   CHECK(other.create(c).tensile_strength != law.create(c).tensile_strength);
   parameters.tensile_cv = 0.9;
   const Beam wide(parameters);
   for (ParticleId b = 0; b < 2000; ++b) {
-    const double s = wide.create({Vec3::Zero(), Vec3(2e-3, 0, 0), Quaternion::Identity(), Quaternion::Identity(), 1e-3,
-                                  1e-3, 1e-5, 1e-5, 0, 0, b, b + 1})
-                         .tensile_strength;
+    const double s = wide.create(touching_pair(b, b + 1)).tensile_strength;
     CHECK((s >= 0.0 && s <= 2 * 67.5e6));
   }
 }

@@ -26,6 +26,30 @@ inline bond::TimoshenkoBeamParameters rock_bond() {
 
 using BondedSim = Simulation<contact::HertzMindlin, bond::TimoshenkoBeam>;
 
+/// Symplectic Euler's velocities live at half steps: the energy it conserves (exactly for a linear
+/// system) pairs the strain energy at x_n (what the bonds stored in the step) with the kinetic energy
+/// 1/2 m v_{n-1/2}.v_{n+1/2}. before() before a step, after() after it.
+struct CentredEnergy {
+  std::vector<Vec3> v, w;
+  template <class Sim>
+  void before(const Sim& sim) {
+    v.assign(sim.particles().velocity().begin(), sim.particles().velocity().end());
+    w.assign(sim.particles().angular_velocity().begin(), sim.particles().angular_velocity().end());
+  }
+  template <class Sim>
+  [[nodiscard]] double after(const Sim& sim) const {
+    double e = 0.0;
+    for (const auto& b : sim.bonds()) {
+      e += b.intact ? sim.bond_law().strain_energy(b.state) : 0.0;
+    }
+    for (std::size_t a = 0; a < v.size(); ++a) {
+      e += 0.5 * sim.particles().mass()[a] * v[a].dot(sim.particles().velocity()[a]) +
+           0.5 * sim.particles().inertia()[a] * w[a].dot(sim.particles().angular_velocity()[a]);
+    }
+    return e;
+  }
+};
+
 /// Rotation of v by angle about a unit axis.
 inline Vec3 rotate(const Vec3& v, const Vec3& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()) * v;

@@ -1995,7 +1995,8 @@ class Simulation {
           out[k] = BondForces{.broken = true};  // no loads (and not a new break: it is not intact)
           continue;
         }
-        batch.template add<Advance>(bond_kinematics(b), none, b.state, k);
+        batch.template add<Advance>(BondKinematics{x[b.i], x[b.j], q[b.i], q[b.j], v[b.i], v[b.j], w[b.i], w[b.j]}, none,
+                                    b.state, k);
         if (batch.full()) {
           batch.flush(law, put);
         }
