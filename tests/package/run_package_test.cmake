@@ -18,6 +18,8 @@ if(NOT EXISTS "${prefix}/share/cmake/breccia/breccia-config.cmake" OR
   message(FATAL_ERROR "the install tree lacks the config, version file or headers")
 endif()
 
+# The consumer is built without a build type (no optimisation flags): its one collision runs in a blink,
+# and the wide SIMD paths are checked without optimisation too, where calling conventions once broke them.
 foreach(mode find_package add_subdirectory)
   set(build "${WORK_DIR}/${mode}")
   run(${CMAKE_COMMAND} -S "${BRECCIA_SOURCE_DIR}/tests/package" -B "${build}"
@@ -25,7 +27,7 @@ foreach(mode find_package add_subdirectory)
       -DBRECCIA_CONSUMER_MODE=${mode}
       -DCMAKE_PREFIX_PATH=${prefix}
       -DBRECCIA_SOURCE_DIR=${BRECCIA_SOURCE_DIR}
-      -DCMAKE_BUILD_TYPE=Release)
+      -DCMAKE_BUILD_TYPE=)
   run(${CMAKE_COMMAND} --build "${build}" -j2)
   run("${build}/consumer")
 endforeach()
