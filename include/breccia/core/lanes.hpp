@@ -206,7 +206,7 @@ template <std::size_t N>
 }
 /// Correctly rounded, lane by lane, on one whole register, for the kernels compiled for AVX-512F (Wide)
 /// and AVX2 (Wide4), where alone these types appear (the vector extensions have no square root). In
-/// two-lane SSE2 pieces, as before stop 30, each cost extractions and insertions besides its four
+/// two-lane SSE2 pieces (an earlier version) each cost extractions and insertions besides its four
 /// instructions. Marked with their instruction set (the builtins need it) and so not forced
 /// inline: GCC will not force a function of a wider target into the generic kernel before that kernel
 /// has reached the function of the same target; there it inlines them (objdump: no calls), and unoptimised

@@ -239,7 +239,7 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
       peak_breaks = pb;
       finished = done;
       started -= std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-          std::chrono::duration<double>(result.seconds));  // wall time accumulates over the sessions
+          std::chrono::duration<double>(result.seconds));  // wall time accumulates over resumed runs
       say("resumed " + checkpoints->path.string() + (finished ? " (finished)" : "") + " at step " +
           std::to_string(sim.step_count()));
     } catch (const CheckpointError& e) {
