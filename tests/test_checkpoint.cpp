@@ -155,8 +155,8 @@ TEST_CASE("a checkpoint that cannot be used gives a CheckpointError naming what 
   CHECK(contains(restore_error(target, flipped), "is corrupted: the checksum"));
 
   std::string version = good;
-  version[8] = 1;  // the format before bonds held their frames in their particles' body frames
-  CHECK(contains(restore_error(target, version), "has format version 1; this breccia reads version 2 only"));
+  version[8] = 1;  // an older format (1: before bonds held their frames in their particles' body frames)
+  CHECK(contains(restore_error(target, version), "has format version 1; this breccia reads version 3 only"));
 
   // Two particles with one id, with a checksum that fits: the content is checked, not only the sum.
   std::string twin = good;

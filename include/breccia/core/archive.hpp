@@ -51,7 +51,7 @@ static_assert(std::endian::native == std::endian::little, "breccia checkpoints a
 /// The file's first eight bytes.
 inline constexpr std::array<char, 8> magic{'B', 'R', 'E', 'C', 'K', 'P', 'T', '\n'};
 /// Version of the layout; a reader accepts only its own.
-inline constexpr std::uint32_t format_version = 2;
+inline constexpr std::uint32_t format_version = 3;
 /// Bytes before the payload: magic, version (u32), reserved (u32), payload length, checksum (u64 each),
 /// then the type tag as a length-prefixed string.
 inline constexpr std::size_t fixed_header_bytes = 8 + 4 + 4 + 8 + 8;

@@ -36,7 +36,24 @@
 ///     the opposite force, cell by cell with the same weights (momentum_exchange()).
 /// Boundaries: each face of the box is no-flow or at a fixed pressure; cells can be held at a fixed
 /// pressure (a drained region); an inlet feeds a volumetric rate Q(t) (v_in A_in) into chosen cells,
-/// split by cell volume or by given shares. Inflow, outflow and stored volume are booked every solve (history()).
+/// split by cell volume or by given shares. Inflow, outflow (each face of the box and the fixed cells
+/// apart) and stored volume are booked every solve (history()).
+///
+/// Intact rock and boreholes (set_cell_flow, add_node; docs/fluid.md):
+///  - A cell given a matrix permeability k_m is intact rock: its liquid flows by Darcy's law through the
+///    rock's own pores, alpha_l u_l = -(k / mu_l)(grad p - rho_l g) with k = k_m plus the cell's fracture
+///    permeability along each axis (cracks smeared over the cell), and it stores phi_m V / K_f per pascal
+///    (phi_m: the matrix porosity; the matrix's pores are rigid, so the rock's motion does not pump its
+///    liquid). Its particles feel no drag; they carry the whole seepage force of the cell, -V_cell grad p,
+///    shared by their volume (V_p / V_solid of the cell: Terzaghi's effective stress, Biot coefficient 1),
+///    so the force is the one the flux that flows through the cell needs, and the drag law is not asked.
+///  - A node is a set of cells with one pressure: a borehole, whose liquid is one compressible volume,
+///    with an extra volume V_x stored at the same pressure (the injection system's lines and pump):
+///      (V_liquid + V_x) / K_f dp/dt = Q_in - Q_out - dV_liquid/dt,
+///    one unknown of the implicit solve. Its pressure gradient is zero, and so is the gradient a
+///    neighbouring cell takes from their common face: the drop from the node's pressure to the rock's at
+///    the wall is the wall's load (the wall's particles carry it; lab/borehole.hpp), and is not counted a
+///    second time as a seepage force.
 
 #include "breccia/core/archive.hpp"
 #include "breccia/core/concepts.hpp"
@@ -97,6 +114,49 @@ struct GridParameters {
   double min_fluid_fraction = 0.05;      ///< alpha_l is clipped here (overlapping particles)
   double initial_pressure = 0.0;         ///< Pa
   bool steady = false;                   ///< drop storage and porosity change (needs a fixed pressure)
+  /// Pa: cracks opening in matrix cells at or below this pressure fill with vapour, not liquid (CellFlow)
+  double cavitation_pressure = 0.0;
+  /// Whether a matrix cell's cracks draw liquid as they open (CellFlow::crack_volume's growth). Off by
+  /// default: the opening of a cell's cracks then changes its pressure by K_f dV / (phi_m V), a spring
+  /// far stiffer than the bonds it pushes on in tight rock, which this explicit coupling (the cracks are
+  /// measured between solves) cannot hold stable (docs/fluid.md).
+  bool crack_storage = false;
+};
+
+/// How the liquid crosses one cell (set_cell_flow). The default is a packing: the liquid flows through the
+/// particles' pore space against the drag law.
+struct CellFlow {
+  /// m^2; > 0 makes the cell intact rock (Darcy's law through its own pores, no drag law); 0: a packing.
+  double matrix_permeability = 0.0;
+  /// The matrix's pore fraction, in (0, 1]: its storage phi_m V / K_f per pascal (matrix cells only).
+  double matrix_porosity = 0.0;
+  /// m^2 added to a matrix cell's permeability along x, y and z: its cracks, smeared over the cell.
+  Vec3 fracture_permeability = Vec3::Zero();
+  /// m^3 of open cracks in a matrix cell: stored liquid beside the pores; its growth since the last solve
+  /// takes liquid as the packing's growth of pore volume does.
+  double crack_volume = 0.0;
+
+  [[nodiscard]] bool matrix() const noexcept { return matrix_permeability > 0.0; }
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.matrix_permeability, s.matrix_porosity, s.fracture_permeability, s.crack_volume);
+  }
+};
+
+/// A node (add_node): cells that share one pressure, with an extra volume stored at it, and its balance.
+struct Node {
+  std::vector<std::size_t> cells;
+  double extra_volume = 0.0;  ///< V_x (m^3)
+  double pressure = 0.0;      ///< after the last solve (Pa)
+  double inflow = 0.0;        ///< the inlet's rate into the node's cells at the last solve (m^3/s)
+  double leak_rate = 0.0;     ///< out of the node's cells into the others and out of the box at the last solve (m^3/s)
+  double injected = 0.0;      ///< cumulative inflow (m^3)
+  double leaked = 0.0;        ///< cumulative leak (m^3)
+  double stored = 0.0;        ///< cumulative: compression of the node's liquid and of V_x, plus its gain of volume (m^3)
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.cells, s.extra_volume, s.pressure, s.inflow, s.leak_rate, s.injected, s.leaked, s.stored);
+  }
 };
 
 /// What one solve booked.
@@ -106,6 +166,8 @@ struct CouplingRecord {
   double inlet_pressure = 0.0;  ///< mean over the inlet cells, weighted by their shares of the inflow (Pa)
   double inflow = 0.0;          ///< Q at time (m^3/s)
   double outflow = 0.0;         ///< through fixed-pressure faces and into fixed cells (m^3/s)
+  std::array<double, 6> face_outflow{};  ///< the part through each face of the box, by Face (m^3/s)
+  double fixed_cell_outflow = 0.0;       ///< the part into fixed cells (m^3/s)
   double injected = 0.0;        ///< cumulative (m^3)
   double drained = 0.0;         ///< cumulative outflow (m^3)
   double stored = 0.0;          ///< cumulative: compression of the liquid plus gain of pore volume (m^3)
@@ -113,7 +175,8 @@ struct CouplingRecord {
 
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.time, s.interval, s.inlet_pressure, s.inflow, s.outflow, s.injected, s.drained, s.stored, s.picard_iterations);
+    a(s.time, s.interval, s.inlet_pressure, s.inflow, s.outflow, s.face_outflow, s.fixed_cell_outflow, s.injected,
+      s.drained, s.stored, s.picard_iterations);
   }
 };
 
@@ -122,6 +185,7 @@ class Grid {
   static constexpr bool enabled = true;
   static constexpr int max_span = 3;  ///< cells a particle may cover along one axis
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  static constexpr std::uint32_t no_node = std::numeric_limits<std::uint32_t>::max();
 
   explicit Grid(GridParameters p) : p_(std::move(p)) {
     for (int a = 0; a < 3; ++a) {
@@ -147,6 +211,7 @@ class Grid {
     require_non_negative("GridParameters.open_permeability", p_.open_permeability);
     require_in_range("GridParameters.min_fluid_fraction", p_.min_fluid_fraction, 0.0, 1.0, false, false);
     require_finite("GridParameters.initial_pressure", p_.initial_pressure);
+    require_finite("GridParameters.cavitation_pressure", p_.cavitation_pressure);
     for (std::size_t f = 0; f < 6; ++f) {
       require_finite("GridParameters.faces[" + std::to_string(f) + "].pressure", p_.faces[f].pressure);
     }
@@ -163,6 +228,11 @@ class Grid {
     gradient_.assign(cells, Vec3::Zero());
     exchange_.assign(cells, Vec3::Zero());
     inlet_share_.assign(cells, 0.0);
+    cell_flow_.assign(cells, CellFlow{});
+    node_of_.assign(cells, no_node);
+    raw_solid_.assign(cells, 0.0);
+    old_held_.assign(cells, 1.0);
+    old_matrix_.assign(cells, 0);
     for (std::size_t c = 0; c < cells; ++c) {
       gradient_[c] = p_.fluid.density * p_.gravity;  // hydrostatic until the first solve
     }
@@ -259,11 +329,90 @@ class Grid {
       if (inlet_share_[c] > 0.0) {
         throw InputError("breccia: Grid::fix_pressure: cell " + std::to_string(c) + " is an inlet cell");
       }
+      if (node_of_[c] != no_node) {
+        throw InputError("breccia: Grid::fix_pressure: cell " + std::to_string(c) + " belongs to node " +
+                         std::to_string(node_of_[c]));
+      }
       fixed_[c] = 1;
       pressure_[c] = pressure;
     }
     pattern_ready_ = false;
   }
+
+
+  /// How the liquid crosses each cell from the next solve on (CellFlow: a packing, or intact rock with its
+  /// matrix and fracture permeabilities), one entry per cell. A program that follows the rock's damage
+  /// calls it again as bonds break (lab::RockFlow does).
+  void set_cell_flow(std::vector<CellFlow> flow) {
+    if (flow.size() != cell_count()) {
+      throw InputError("breccia: Grid::set_cell_flow: " + std::to_string(flow.size()) + " entries for " +
+                       std::to_string(cell_count()) + " cells");
+    }
+    for (std::size_t c = 0; c < flow.size(); ++c) {
+      const CellFlow& f = flow[c];
+      const std::string at = "Grid::set_cell_flow cell " + std::to_string(c);
+      require_non_negative(at + " matrix_permeability", f.matrix_permeability);
+      require_finite(at + " matrix_permeability", f.matrix_permeability);
+      for (int a = 0; a < 3; ++a) {
+        require_non_negative(at + " fracture_permeability." + std::string(1, static_cast<char>('x' + a)),
+                             f.fracture_permeability[a]);
+        require_finite(at + " fracture_permeability." + std::string(1, static_cast<char>('x' + a)),
+                       f.fracture_permeability[a]);
+      }
+      require_non_negative(at + " crack_volume", f.crack_volume);
+      require_finite(at + " crack_volume", f.crack_volume);
+      if (f.matrix()) {
+        require_in_range(at + " matrix_porosity", f.matrix_porosity, 0.0, 1.0, false, true);
+        if (f.crack_volume > cell_volume()) {
+          throw InputError("breccia: " + at + " crack_volume = " + detail::format_number(f.crack_volume) +
+                           " m^3 exceeds the cell's volume " + detail::format_number(cell_volume()) + " m^3");
+        }
+      }
+    }
+    cell_flow_ = std::move(flow);
+  }
+  [[nodiscard]] std::span<const CellFlow> cell_flow() const noexcept { return cell_flow_; }
+
+  /// Makes cells one node (a borehole): one pressure for all of them, set to their mean volume-weighted
+  /// pressure now, and an extra volume V_x (m^3, >= 0; the injection system) stored at it. A cell belongs to
+  /// one node at most and is not fixed. Returns the node's index (nodes()).
+  std::size_t add_node(std::vector<std::size_t> cells, double extra_volume) {
+    check_cells("add_node", cells);
+    require_non_negative("Grid::add_node extra_volume", extra_volume);
+    require_finite("Grid::add_node extra_volume", extra_volume);
+    if (cells.empty()) {
+      throw InputError("breccia: Grid::add_node: a node needs at least one cell");
+    }
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    double mean = 0.0;
+    for (const std::size_t c : cells) {
+      if (fixed_[c] != 0) {
+        throw InputError("breccia: Grid::add_node: cell " + std::to_string(c) + " is held at a fixed pressure");
+      }
+      if (node_of_[c] != no_node) {
+        throw InputError("breccia: Grid::add_node: cell " + std::to_string(c) + " belongs to node " +
+                         std::to_string(node_of_[c]) + " already");
+      }
+      mean += pressure_[c] / static_cast<double>(cells.size());
+    }
+    const auto index = static_cast<std::uint32_t>(nodes_.size());
+    for (const std::size_t c : cells) {
+      node_of_[c] = index;
+      pressure_[c] = mean;
+    }
+    Node node;
+    node.cells = std::move(cells);
+    node.extra_volume = extra_volume;
+    node.pressure = mean;
+    nodes_.push_back(std::move(node));
+    pattern_ready_ = false;
+    return index;
+  }
+  /// The nodes, in the order add_node made them, with their pressures and balances after the last solve.
+  [[nodiscard]] std::span<const Node> nodes() const noexcept { return nodes_; }
+  /// The node of each cell (no_node for most).
+  [[nodiscard]] std::span<const std::uint32_t> node_of() const noexcept { return node_of_; }
 
   // ------------------------------------------------------------ state
 
@@ -297,6 +446,12 @@ class Grid {
   [[nodiscard]] std::span<const Vec3> momentum_exchange() const noexcept { return exchange_; }
   /// Sum of the fluid forces on the particles at the last solve (N).
   [[nodiscard]] const Vec3& particle_force_sum() const noexcept { return force_sum_; }
+  /// Volume flux out of each cell through each of its faces at the last solve, by Face order (m^3/s;
+  /// a face inside the box has the same flux with opposite signs in its two cells; no-flow faces 0).
+  [[nodiscard]] std::span<const std::array<double, 6>> face_flux() const noexcept { return face_flux_; }
+  /// The mobility of each cell along x, y and z: alpha_l^2 / (K + R) in a packing, k / mu_l in a matrix
+  /// cell (m^2 Pa^-1 s^-1); empty before the first solve.
+  [[nodiscard]] std::span<const Vec3> mobility() const noexcept { return mobility_; }
   [[nodiscard]] std::span<const std::uint8_t> fixed_cells() const noexcept { return fixed_; }
   [[nodiscard]] std::span<const std::size_t> inlet_cells() const noexcept { return inlet_cells_; }
   [[nodiscard]] const std::vector<CouplingRecord>& history() const noexcept { return history_; }
@@ -321,10 +476,10 @@ class Grid {
                std::to_string(s.n_[1]) + " x " + std::to_string(s.n_[2]));
       }
     }
-    a(s.pressure_, s.fluid_fraction_, s.old_fraction_, s.solid_volume_, s.drag_, s.mobility_, s.inlet_share_,
-      s.solid_velocity_, s.velocity_, s.gradient_, s.exchange_, s.carry_, s.fixed_, s.inlet_cells_, s.weights_, s.carried_,
-      s.slip_, s.history_, s.relaxation_, s.force_sum_, s.deposited_version_, s.steps_since_, s.uncoupled_,
-      s.last_time_, s.initialised_, s.exchange_due_);
+    a(s.pressure_, s.fluid_fraction_, s.old_fraction_, s.solid_volume_, s.raw_solid_, s.drag_, s.mobility_,
+      s.inlet_share_, s.solid_velocity_, s.velocity_, s.gradient_, s.exchange_, s.carry_, s.fixed_, s.inlet_cells_,
+      s.weights_, s.carried_, s.slip_, s.history_, s.relaxation_, s.force_sum_, s.cell_flow_, s.old_held_, s.old_matrix_, s.node_of_, s.nodes_,
+      s.deposited_version_, s.steps_since_, s.uncoupled_, s.last_time_, s.initialised_, s.exchange_due_);
     if constexpr (!std::is_const_v<Self>) {
       s.check_restored(a);
       s.pattern_ready_ = false;  // the free-cell numbering and the factorisation's analysis are redone
@@ -340,6 +495,7 @@ class Grid {
     if (!initialised_) {
       deposit(particles);
       old_fraction_ = fluid_fraction_;
+      hold_now();
       slip_.assign(particles.size(), 0.0);
       coefficients(particles, drag);
       last_time_ = time;
@@ -401,7 +557,8 @@ class Grid {
     const std::size_t cells = cell_count();
     const std::size_t sizes[] = {pressure_.size(), fluid_fraction_.size(), old_fraction_.size(), solid_volume_.size(), drag_.size(),
                                  inlet_share_.size(), solid_velocity_.size(), velocity_.size(), gradient_.size(),
-                                 exchange_.size(), fixed_.size()};
+                                 exchange_.size(), fixed_.size(), raw_solid_.size(), cell_flow_.size(), node_of_.size(),
+                                 old_held_.size(), old_matrix_.size()};
     for (const std::size_t size : sizes) {
       if (size != cells) {
         a.fail("is inconsistent: a fluid array holds " + std::to_string(size) + " cells of " + std::to_string(cells));
@@ -417,6 +574,18 @@ class Grid {
     for (const std::size_t c : inlet_cells_) {
       if (c >= cells) {
         a.fail("is inconsistent: inlet cell " + std::to_string(c) + " is outside the grid");
+      }
+    }
+    for (std::size_t k = 0; k < nodes_.size(); ++k) {
+      for (const std::size_t c : nodes_[k].cells) {
+        if (c >= cells || node_of_[c] != k) {
+          a.fail("is inconsistent: node " + std::to_string(k) + " lists a cell that is not its own");
+        }
+      }
+    }
+    for (const std::uint32_t k : node_of_) {
+      if (k != no_node && k >= nodes_.size()) {
+        a.fail("is inconsistent: a cell belongs to node " + std::to_string(k) + " of " + std::to_string(nodes_.size()));
       }
     }
     for (const Weights& w : weights_) {
@@ -507,6 +676,7 @@ class Grid {
       const double volume = 4.0 / 3.0 * pi * r * r * r;
       for_cells(w, [&](std::size_t c, double weight) { solid_volume_[c] += volume * weight; });
     }
+    raw_solid_ = solid_volume_;  // the matrix cells share their seepage force by this
     smooth(solid_volume_);
     const double v = cell_volume();
     for (std::size_t c = 0; c < cell_count(); ++c) {
@@ -571,6 +741,13 @@ class Grid {
         carried_[p] = Carried{};
         continue;
       }
+      // the part of the particle in packing cells feels the drag law; matrix cells have none
+      double packing = 0.0;
+      for_cells(w, [&](std::size_t c, double weight) { packing += cell_flow_[c].matrix() ? 0.0 : weight; });
+      if (packing <= 0.0) {
+        carried_[p].coefficient = 0.0;
+        continue;
+      }
       const double alpha = interpolate(w, fluid_fraction_);
       const double volume = 4.0 / 3.0 * pi * radius[p] * radius[p] * radius[p];
       const double beta = drag.coefficient(DragInput{.fluid_fraction = alpha,
@@ -578,26 +755,68 @@ class Grid {
                                                      .slip_speed = slip_[p],
                                                      .fluid_density = p_.fluid.density,
                                                      .fluid_viscosity = p_.fluid.viscosity});
-      carried_[p].coefficient = volume * beta;
-      if (volume * beta > 0.0 && mass[p] < relaxation_.time * volume * beta) {
-        relaxation_ = {mass[p] / (volume * beta), id[p]};
+      const double coefficient = packing * volume * beta;
+      carried_[p].coefficient = coefficient;
+      if (coefficient > 0.0 && mass[p] < relaxation_.time * coefficient) {
+        relaxation_ = {mass[p] / coefficient, id[p]};
       }
       const double share = volume * beta / cell;
       const Vec3 carried_momentum = share * v[p];
       for_cells(w, [&](std::size_t c, double weight) {
-        drag_[c] += weight * share;
-        momentum[c] += weight * carried_momentum;
+        if (!cell_flow_[c].matrix()) {
+          drag_[c] += weight * share;
+          momentum[c] += weight * carried_momentum;
+        }
       });
     }
     mobility_.resize(cell_count());
     carry_.resize(cell_count());
     for (std::size_t c = 0; c < cell_count(); ++c) {
       const double alpha = fluid_fraction_[c];
+      solid_velocity_[c] = drag_[c] > 0.0 ? Vec3(momentum[c] / drag_[c]) : Vec3::Zero();
+      const CellFlow& flow = cell_flow_[c];
+      if (flow.matrix()) {  // Darcy through the rock's pores, relative to the grid (rigid pores, no drag)
+        mobility_[c] = (Vec3::Constant(flow.matrix_permeability) + flow.fracture_permeability) / p_.fluid.viscosity;
+        carry_[c] = Vec3::Zero();
+        continue;
+      }
       const double friction = alpha * p_.fluid.viscosity / k_open_;
       const double total = drag_[c] + friction;
-      mobility_[c] = alpha * alpha / total;
-      solid_velocity_[c] = drag_[c] > 0.0 ? Vec3(momentum[c] / drag_[c]) : Vec3::Zero();
+      mobility_[c] = Vec3::Constant(alpha * alpha / total);
       carry_[c] = drag_[c] / total * alpha * solid_velocity_[c];  // chi alpha_l v_s
+    }
+  }
+
+  /// The share of a cell that stores liquid under pressure: alpha_l, or a matrix cell's pores and cracks.
+  [[nodiscard]] double stored_fraction(std::size_t c) const noexcept {
+    const CellFlow& f = cell_flow_[c];
+    return f.matrix() ? f.matrix_porosity + f.crack_volume / cell_volume() : fluid_fraction_[c];
+  }
+  /// The cell's gain of room for liquid since the last solve, as a fraction of the cell: the particles'
+  /// motion in a packing (alpha_l - alpha_l,old), the cracks' opening in a matrix cell when
+  /// GridParameters::crack_storage is on (its pores are rigid). A cell that turned from one to the other
+  /// since takes none: a packing's alpha_l is the pore space of the spheres, not of the rock, and the
+  /// room that rock coming apart gains is its cracks'. Cracks that open in a matrix cell whose liquid was
+  /// at or below the cavitation pressure take none either: they open as vapour (the lag of the liquid
+  /// behind a crack's tip), where a liquid's compressibility alone would make them suck at thousands of
+  /// atmospheres.
+  [[nodiscard]] double volume_change(std::size_t c, double old_pressure) const noexcept {
+    if ((old_matrix_[c] != 0) != cell_flow_[c].matrix()) {
+      return 0.0;
+    }
+    if (cell_flow_[c].matrix() && !p_.crack_storage) {
+      return 0.0;
+    }
+    const double change = stored_fraction(c) - old_held_[c];
+    return cell_flow_[c].matrix() && change > 0.0 && old_pressure <= p_.cavitation_pressure ? 0.0 : change;
+  }
+
+  void hold_now() {
+    old_held_.resize(cell_count());
+    old_matrix_.resize(cell_count());
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      old_held_[c] = stored_fraction(c);
+      old_matrix_[c] = cell_flow_[c].matrix() ? 1 : 0;
     }
   }
 
@@ -605,12 +824,20 @@ class Grid {
     return c + (axis == 0 ? 1 : axis == 1 ? n_[0] : n_[0] * n_[1]);
   }
 
+  /// Numbers the unknowns: one per free cell outside the nodes, then one per node for all its cells.
   void build_pattern() {
     free_index_.assign(cell_count(), none);
     std::size_t count = 0;
     for (std::size_t c = 0; c < cell_count(); ++c) {
-      if (fixed_[c] == 0) {
+      if (fixed_[c] == 0 && node_of_[c] == no_node) {
         free_index_[c] = count++;
+      }
+    }
+    node_index_.resize(nodes_.size());
+    for (std::size_t k = 0; k < nodes_.size(); ++k) {
+      node_index_[k] = count++;
+      for (const std::size_t c : nodes_[k].cells) {
+        free_index_[c] = node_index_[k];
       }
     }
     free_count_ = count;
@@ -622,22 +849,40 @@ class Grid {
     return axis == 0 ? h_.y() * h_.z() : axis == 1 ? h_.x() * h_.z() : h_.x() * h_.y();
   }
 
+  /// A matrix cell's fracture mobility along axis (0 elsewhere).
+  [[nodiscard]] double fracture_mobility(std::size_t c, int axis) const noexcept {
+    return cell_flow_[c].matrix() ? cell_flow_[c].fracture_permeability[axis] / p_.fluid.viscosity : 0.0;
+  }
+  /// The mobility of the face between c and n along axis: the harmonic mean of the two cells' own (the
+  /// series of two media), plus the mean of their fracture mobilities. Cracks are smeared over a band of
+  /// cells along them, and a band carries its flow in parallel, not in series: the harmonic mean of a
+  /// band's varying fracture mobilities would choke an oblique band at every step of its staircase.
+  [[nodiscard]] double face_mobility(std::size_t c, std::size_t n, int axis) const noexcept {
+    const double fc = fracture_mobility(c, axis), fn = fracture_mobility(n, axis);
+    const double l = mobility_[c][axis] - fc, r = mobility_[n][axis] - fn;
+    return 2.0 * l * r / (l + r) + 0.5 * (fc + fn);
+  }
+
   /// Flux from c to its + neighbour n along axis, split into T (p_c - p_n) + constant.
   [[nodiscard]] std::pair<double, double> face_terms(std::size_t c, std::size_t n, int axis) const noexcept {
-    const double l = mobility_[c], r = mobility_[n];
-    const double lambda = 2.0 * l * r / (l + r);
+    const double lambda = face_mobility(c, n, axis);
     const double area = face_area(axis);
     const double t = lambda * area / h_[axis];
-    const double constant =
-        lambda * area * p_.fluid.density * p_.gravity[axis] + area * 0.5 * (carry_[c][axis] + carry_[n][axis]);
+    // liquid carried with the solid crosses a face between two packing cells only: the matrix's liquid is
+    // not carried (rigid pores), and the solid of a packing moving against rock does not push its liquid
+    // into the rock's pores (it squeezes its own pore space, which the pressure drains)
+    const bool carried = !cell_flow_[c].matrix() && !cell_flow_[n].matrix();
+    const double constant = lambda * area * p_.fluid.density * p_.gravity[axis] +
+                            (carried ? area * 0.5 * (carry_[c][axis] + carry_[n][axis]) : 0.0);
     return {t, constant};
   }
 
   /// Outward flux through a fixed-pressure boundary face of c: T (p_c - p_b) + constant.
   [[nodiscard]] std::pair<double, double> boundary_terms(std::size_t c, int axis, double sign) const noexcept {
     const double area = face_area(axis);
-    const double t = mobility_[c] * area / (0.5 * h_[axis]);
-    const double constant = sign * (mobility_[c] * area * p_.fluid.density * p_.gravity[axis] + area * carry_[c][axis]);
+    const double t = mobility_[c][axis] * area / (0.5 * h_[axis]);
+    const double constant =
+        sign * (mobility_[c][axis] * area * p_.fluid.density * p_.gravity[axis] + area * carry_[c][axis]);
     return {t, constant};
   }
 
@@ -669,10 +914,9 @@ class Grid {
       const std::size_t fc = free_index_[c];
       if (fc != none) {
         if (!p_.steady) {
-          const double storage = v * fluid_fraction_[c] / (p_.fluid.bulk_modulus * dt_f);
+          const double storage = v * stored_fraction(c) / (p_.fluid.bulk_modulus * dt_f);
           diagonal[fc] += storage;
-          rhs[static_cast<Eigen::Index>(fc)] +=
-              storage * old_pressure[c] - v * (fluid_fraction_[c] - old_fraction_[c]) / dt_f;
+          rhs[static_cast<Eigen::Index>(fc)] += storage * old_pressure[c] - v * volume_change(c, old_pressure[c]) / dt_f;
         }
         rhs[static_cast<Eigen::Index>(fc)] += inflow * inlet_share_[c];
         for_boundary_faces(c, [&](int axis, double sign, double pb) {
@@ -688,8 +932,8 @@ class Grid {
         }
         const std::size_t n = neighbour(c, a);
         const std::size_t fn = free_index_[n];
-        if (fc == none && fn == none) {
-          continue;
+        if ((fc == none && fn == none) || (node_of_[c] != no_node && node_of_[c] == node_of_[n])) {
+          continue;  // a face inside a node has one pressure on both sides: no term (and no round-off)
         }
         const auto [t, constant] = face_terms(c, n, a);
         if (fc != none) {
@@ -710,6 +954,13 @@ class Grid {
             rhs[static_cast<Eigen::Index>(fn)] += t * pressure_[c];
           }
         }
+      }
+    }
+    if (!p_.steady) {
+      for (std::size_t k = 0; k < nodes_.size(); ++k) {  // the extra volume, at the node's pressure
+        const double storage = nodes_[k].extra_volume / (p_.fluid.bulk_modulus * dt_f);
+        diagonal[node_index_[k]] += storage;
+        rhs[static_cast<Eigen::Index>(node_index_[k])] += storage * old_pressure[nodes_[k].cells.front()];
       }
     }
     for (std::size_t fc = 0; fc < free_count_; ++fc) {
@@ -748,6 +999,11 @@ class Grid {
     q.assign(cell_count(), std::array<double, 6>{});
     face_pressure.assign(cell_count(), std::array<double, 6>{});
     double outflow = 0.0;
+    face_outflow_.fill(0.0);
+    fixed_cell_outflow_ = 0.0;
+    for (Node& node : nodes_) {
+      node.leak_rate = 0.0;
+    }
     const double rho = p_.fluid.density;
     for (std::size_t c = 0; c < cell_count(); ++c) {
       const auto at = ijk(c);
@@ -769,9 +1025,21 @@ class Grid {
           q[n][2 * axis] = -flux;
           if (fixed_[c] != fixed_[n]) {
             outflow += fixed_[n] != 0 ? flux : -flux;
+            fixed_cell_outflow_ += fixed_[n] != 0 ? flux : -flux;
+          }
+          if (node_of_[c] != node_of_[n]) {  // a node's wall: each side keeps its own pressure
+            if (node_of_[c] != no_node) {
+              nodes_[node_of_[c]].leak_rate += flux;
+            }
+            if (node_of_[n] != no_node) {
+              nodes_[node_of_[n]].leak_rate -= flux;
+            }
+            face_pressure[c][2 * axis + 1] = pressure_[c] + rho * p_.gravity[a] * half;
+            face_pressure[n][2 * axis] = pressure_[n] - rho * p_.gravity[a] * half;
+            continue;
           }
           // face pressure from flux continuity (potential p - rho g x, mobility-weighted)
-          const double l = mobility_[c], r = mobility_[n];
+          const double l = mobility_[c][a], r = mobility_[n][a];
           const double potential = (l * (pressure_[c] + rho * p_.gravity[a] * half) +
                                     r * (pressure_[n] - rho * p_.gravity[a] * half)) / (l + r);
           face_pressure[c][2 * axis + 1] = potential;
@@ -783,9 +1051,13 @@ class Grid {
         const auto [t, constant] = boundary_terms(c, a, sign);
         const double flux = t * (pressure_[c] - pb) + constant;
         q[c][2 * axis + (sign > 0 ? 1 : 0)] = flux;
-        face_pressure[c][2 * axis + (sign > 0 ? 1 : 0)] = pb;
+        face_pressure[c][2 * axis + (sign > 0 ? 1 : 0)] = node_of_[c] != no_node ? pressure_[c] : pb;
         if (fixed_[c] == 0) {
           outflow += flux;
+          face_outflow_[2 * axis + (sign > 0 ? 1 : 0)] += flux;
+          if (node_of_[c] != no_node) {
+            nodes_[node_of_[c]].leak_rate += flux;
+          }
         }
       });
     }
@@ -828,7 +1100,7 @@ class Grid {
     double outflow = 0.0;
     int iterations = 0;
     coefficients(particles, drag);  // at the slips of the last solve
-    std::vector<double> used;
+    std::vector<Vec3> used;
     for (int it = 1;; ++it) {
       outflow = linear_solve(dt_f, inflow, old_pressure);
       iterations = it;
@@ -846,7 +1118,7 @@ class Grid {
       coefficients(particles, drag);
       double change = 0.0;
       for (std::size_t c = 0; c < cell_count(); ++c) {
-        change = std::max(change, std::abs(mobility_[c] - used[c]) / used[c]);
+        change = std::max(change, ((mobility_[c] - used[c]).cwiseAbs().cwiseQuotient(used[c])).maxCoeff());
       }
       if (change <= p_.picard_tolerance) {
         break;  // the solve just made used mobilities within the tolerance of these
@@ -858,18 +1130,41 @@ class Grid {
     r.interval = dt_f;
     r.inflow = inflow;
     r.outflow = outflow;
+    r.face_outflow = face_outflow_;
+    r.fixed_cell_outflow = fixed_cell_outflow_;
     r.picard_iterations = iterations;
     double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0;
     const double cell = cell_volume();
+    std::vector<double> node_stored(nodes_.size(), 0.0), node_inflow(nodes_.size(), 0.0);
     for (std::size_t c = 0; c < cell_count(); ++c) {
       if (fixed_[c] == 0 && !p_.steady) {
-        stored += cell * (fluid_fraction_[c] / p_.fluid.bulk_modulus * (pressure_[c] - old_pressure[c]) +
-                          fluid_fraction_[c] - old_fraction_[c]);
+        const double gain = cell * (stored_fraction(c) / p_.fluid.bulk_modulus * (pressure_[c] - old_pressure[c]) +
+                                    volume_change(c, old_pressure[c]));
+        stored += gain;
+        if (node_of_[c] != no_node) {
+          node_stored[node_of_[c]] += gain;
+        }
+      }
+      if (node_of_[c] != no_node) {
+        node_inflow[node_of_[c]] += inflow * inlet_share_[c];
       }
       if (inlet_share_[c] > 0.0) {
         share_sum += inlet_share_[c];
         inlet_pressure += inlet_share_[c] * pressure_[c];
       }
+    }
+    for (std::size_t k = 0; k < nodes_.size(); ++k) {
+      Node& node = nodes_[k];
+      const double p_new = pressure_[node.cells.front()];
+      if (!p_.steady) {
+        node_stored[k] += node.extra_volume / p_.fluid.bulk_modulus * (p_new - node.pressure);
+        stored += node.extra_volume / p_.fluid.bulk_modulus * (p_new - node.pressure);
+      }
+      node.pressure = p_new;
+      node.inflow = node_inflow[k];
+      node.injected += node_inflow[k] * dt_f;
+      node.leaked += node.leak_rate * dt_f;
+      node.stored += node_stored[k];
     }
     r.inlet_pressure = share_sum > 0.0 ? inlet_pressure / share_sum : 0.0;
     const CouplingRecord previous = history_.empty() ? CouplingRecord{} : history_.back();
@@ -884,9 +1179,19 @@ class Grid {
       }
       carried_[p].fluid_velocity = interpolate(weights_[p], velocity_);
       const double r = particles.radius()[p];
-      carried_[p].pressure_force = -(4.0 / 3.0 * pi * r * r * r) * interpolate(weights_[p], gradient_);
+      // a packing's particles feel -V_p grad p (with the drag, the rest); a matrix cell's its whole
+      // seepage force, -V_cell grad p + V_liquid rho_l g (the liquid's own weight stays with the liquid),
+      // shared by their volume
+      Vec3 gradient = Vec3::Zero();
+      const Vec3 weight_density = p_.fluid.density * p_.gravity;
+      for_cells(weights_[p], [&](std::size_t c, double weight) {
+        const double scale = cell_flow_[c].matrix() && raw_solid_[c] > 0.0 ? cell / raw_solid_[c] : 1.0;
+        gradient += weight * (scale * gradient_[c] - (scale - 1.0) * weight_density);
+      });
+      carried_[p].pressure_force = -(4.0 / 3.0 * pi * r * r * r) * gradient;
     }
     old_fraction_ = fluid_fraction_;
+    hold_now();
     last_time_ = time;
     exchange_due_ = true;
   }
@@ -919,11 +1224,17 @@ class Grid {
   Eigen::Array<std::size_t, 3, 1> n_;
   Vec3 h_;
   double k_open_ = 0.0;
-  std::vector<double> pressure_, fluid_fraction_, old_fraction_, solid_volume_, drag_, mobility_, inlet_share_;
-  std::vector<Vec3> solid_velocity_, velocity_, gradient_, exchange_, carry_, momentum_;
-  std::vector<std::uint8_t> fixed_;
+  std::vector<double> pressure_, fluid_fraction_, old_fraction_, solid_volume_, raw_solid_, drag_, inlet_share_,
+      old_held_;
+  std::vector<Vec3> mobility_, solid_velocity_, velocity_, gradient_, exchange_, carry_, momentum_;
+  std::vector<CellFlow> cell_flow_;
+  std::vector<std::uint32_t> node_of_;
+  std::vector<Node> nodes_;
+  std::vector<std::uint8_t> fixed_, old_matrix_;
   std::vector<std::array<double, 6>> face_flux_, face_pressure_;  // scratch of fluxes(), kept between passes
-  std::vector<std::size_t> inlet_cells_, free_index_;
+  std::vector<std::size_t> inlet_cells_, free_index_, node_index_;
+  std::array<double, 6> face_outflow_{};
+  double fixed_cell_outflow_ = 0.0;
   std::size_t free_count_ = 0;
   std::function<double(double)> rate_;
   std::vector<Weights> weights_;

@@ -1,0 +1,207 @@
+// Boreholes and intact rock on the fluid grid against closed forms: a sealed compressible borehole
+// (dp/dt = K_f Q / (V_hole + V_x), and its volume balance), steady radial Darcy flow from a borehole
+// through intact rock (p(r) = p_w ln(R/r) / ln(R/a), Q = 2 pi k t p_w / (mu ln(R/a))), the outflow of each
+// face of the box apart, and the seepage force of a matrix cell (-V_cell grad p on its particles, nothing
+// across a borehole's wall).
+#include "breccia/core/particles.hpp"
+#include "breccia/drag/gidaspow.hpp"
+#include "breccia/fluid/grid.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+using namespace breccia;
+
+namespace {
+
+// |a / b - 1|: doctest's Approx adds 1 to its scale, which makes it blind below magnitudes of 1.
+double relative_error(double a, double b) { return std::abs(a / b - 1.0); }
+
+constexpr double water_viscosity = 1e-3;
+
+// A square slab of n x n cells of side h, one cell through its thickness t, centred on the origin.
+fluid::GridParameters slab(int n, double h, double t) {
+  fluid::GridParameters g;
+  g.lower = Vec3(-0.5 * n * h, -0.5 * n * h, 0.0);
+  g.upper = Vec3(0.5 * n * h, 0.5 * n * h, t);
+  g.cells = {n, n, 1};
+  return g;
+}
+
+// Every cell intact rock of permeability k and porosity phi.
+std::vector<fluid::CellFlow> rock(const fluid::Grid& grid, double k, double phi) {
+  return std::vector<fluid::CellFlow>(grid.cell_count(),
+                                      fluid::CellFlow{.matrix_permeability = k, .matrix_porosity = phi});
+}
+
+std::vector<std::size_t> within(const fluid::Grid& grid, double radius) {
+  return grid.cells_where([&](const Vec3& c) { return std::hypot(c.x(), c.y()) < radius; });
+}
+
+}  // namespace
+
+TEST_CASE("sealed compressible borehole in rigid impermeable rock: dp/dt = K_f Q / (V_hole + V_x)") {
+  const double h = 2e-3, t = 0.01, a = 12.5e-3;
+  fluid::Grid grid(slab(31, h, t));
+  grid.set_cell_flow(rock(grid, 1e-30, 0.01));
+  std::vector<std::size_t> hole = within(grid, a);
+  std::vector<fluid::CellFlow> flow = rock(grid, 1e-30, 0.01);
+  for (const std::size_t c : hole) {
+    flow[c] = fluid::CellFlow{};  // the hole: open liquid
+  }
+  grid.set_cell_flow(flow);
+  const double extra = 2e-4;  // m^3: the injection system
+  const std::size_t node = grid.add_node(hole, extra);
+  const double q = 1e-4;  // m^3/s
+  grid.set_inlet(hole, [=](double) { return q; });
+  ParticleStore none;
+  const double v_hole = static_cast<double>(hole.size()) * grid.cell_volume();
+  const double k_f = grid.parameters().fluid.bulk_modulus;
+  const double expected = k_f * q / (v_hole + extra);
+  grid.solve_now(none, drag::Gidaspow{}, 0.0);
+  const double end = 1e-3;
+  const int solves = 100;
+  for (int s = 1; s <= solves; ++s) {
+    grid.solve_now(none, drag::Gidaspow{}, end * s / solves);
+  }
+  const fluid::Node& n = grid.nodes()[node];
+  const double rate = n.pressure / end;
+  const double imbalance = std::abs(n.injected - n.stored - n.leaked) / n.injected;
+  std::printf("sealed borehole: dp/dt %.6g Pa/s against K_f Q / (V_hole + V_x) = %.6g (%+.4f %%); injected %.6g m^3, "
+              "stored %.6g, leaked %.3g, imbalance %.2g of the injected\n",
+              rate, expected, 100.0 * (rate / expected - 1.0), n.injected, n.stored, n.leaked, imbalance);
+  CHECK(relative_error(rate, expected) <= 0.01);
+  CHECK(imbalance <= 1e-6);
+  CHECK(relative_error(n.injected, q * end) <= 1e-12);
+  for (const std::size_t c : hole) {
+    CHECK(grid.pressure()[c] == n.pressure);  // one pressure
+  }
+  const fluid::CouplingRecord& last = grid.history().back();
+  CHECK(std::abs(last.injected - last.stored - last.drained) <= 1e-6 * last.injected);
+}
+
+TEST_CASE("steady radial Darcy flow from a borehole through intact rock: p = p_w ln(R/r) / ln(R/a)") {
+  const int n = 161;
+  const double h = 1e-3, t = 0.01, a = 10e-3, outer = 70e-3, k = 1e-15;
+  fluid::GridParameters g = slab(n, h, t);
+  g.steady = true;
+  fluid::Grid grid(g);
+  std::vector<std::size_t> hole = within(grid, a);
+  std::vector<fluid::CellFlow> flow = rock(grid, k, 0.01);
+  for (const std::size_t c : hole) {
+    flow[c] = fluid::CellFlow{};
+  }
+  grid.set_cell_flow(flow);
+  grid.fix_pressure(grid.cells_where([&](const Vec3& c) { return std::hypot(c.x(), c.y()) > outer; }), 0.0);
+  grid.add_node(hole, 0.0);
+  const double q = 1e-9;
+  grid.set_inlet(hole, [=](double) { return q; });
+  ParticleStore none;
+  grid.solve_now(none, drag::Gidaspow{}, 0.0);
+  grid.solve_now(none, drag::Gidaspow{}, 1.0);
+  const double p_w = grid.nodes()[0].pressure;
+  const double q_theory = 2.0 * pi * k * t * p_w / (water_viscosity * std::log(outer / a));
+  double worst = 0.0;
+  int count = 0;
+  for (std::size_t c = 0; c < grid.cell_count(); ++c) {
+    const Vec3 x = grid.centre(c);
+    const double r = std::hypot(x.x(), x.y());
+    if (r >= 1.5 * a && r <= 0.8 * outer) {
+      const double expected = p_w * std::log(outer / r) / std::log(outer / a);
+      worst = std::max(worst, std::abs(grid.pressure()[c] - expected) / p_w);
+      ++count;
+    }
+  }
+  std::printf("radial Darcy: borehole pressure %.6g Pa; Q %.6g m^3/s against 2 pi k t p_w / (mu ln(R/a)) = %.6g "
+              "(%+.2f %%); p(r) within %.2f %% of p_w of p_w ln(R/r)/ln(R/a) over %d cells, 1.5 a <= r <= 0.8 R\n",
+              p_w, q, q_theory, 100.0 * (q / q_theory - 1.0), 100.0 * worst, count);
+  CHECK(relative_error(q, q_theory) <= 0.03);
+  CHECK(worst <= 0.02);
+  // the node leaks what it takes; the fixed cells drain it
+  const fluid::CouplingRecord& last = grid.history().back();
+  CHECK(relative_error(grid.nodes()[0].leak_rate, q) <= 1e-9);
+  CHECK(relative_error(last.fixed_cell_outflow, q) <= 1e-9);
+}
+
+TEST_CASE("the outflow of each face of the box apart: a column driven by a pressure difference") {
+  fluid::GridParameters g;
+  g.lower = Vec3(0, 0, 0);
+  g.upper = Vec3(0.1, 0.01, 0.01);
+  g.cells = {20, 1, 1};
+  g.steady = true;
+  g.faces[static_cast<std::size_t>(fluid::Face::x_minus)] = {fluid::FaceCondition::fixed_pressure, 1e5};
+  g.faces[static_cast<std::size_t>(fluid::Face::x_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  fluid::Grid grid(g);
+  const double k = 1e-12;
+  grid.set_cell_flow(rock(grid, k, 0.1));
+  ParticleStore none;
+  grid.solve_now(none, drag::Gidaspow{}, 0.0);
+  grid.solve_now(none, drag::Gidaspow{}, 1.0);
+  const fluid::CouplingRecord& r = grid.history().back();
+  const double darcy = k / water_viscosity * 1e5 / 0.1 * (0.01 * 0.01);
+  const double out = r.face_outflow[static_cast<std::size_t>(fluid::Face::x_plus)];
+  const double in = -r.face_outflow[static_cast<std::size_t>(fluid::Face::x_minus)];
+  std::printf("column: out of x+ %.6g m^3/s, into x- %.6g, Darcy k A dp / (mu L) = %.6g; net outflow %.2g\n", out, in,
+              darcy, r.outflow);
+  CHECK(relative_error(out, darcy) <= 1e-9);
+  CHECK(relative_error(in, darcy) <= 1e-9);
+  CHECK(std::abs(r.outflow) <= 1e-9 * darcy);
+  // the flux through every face inside: the same Q
+  for (std::size_t c = 0; c + 1 < grid.cell_count(); ++c) {
+    CHECK(relative_error(grid.face_flux()[c][1], darcy) <= 1e-9);
+  }
+}
+
+TEST_CASE("a matrix cell's particles carry its whole seepage force, and nothing crosses a borehole's wall") {
+  // 7 x 7 cells of 4 mm; a node in the middle cell; one particle wholly inside each cell's centre
+  const double h = 4e-3, t = 4e-3;
+  fluid::GridParameters g = slab(7, h, t);
+  g.smoothing_passes = 0;
+  g.faces[static_cast<std::size_t>(fluid::Face::x_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  fluid::Grid grid(g);
+  MaterialTable table;
+  table.add({.name = "grain", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500.0});
+  ParticleStore store;
+  for (std::size_t c = 0; c < grid.cell_count(); ++c) {
+    store.add({.position = grid.centre(c), .radius = 1e-3, .motion = Motion::fixed}, table);
+  }
+  std::vector<fluid::CellFlow> flow = rock(grid, 1e-14, 0.05);
+  const std::size_t middle = grid.cell_of(Vec3::Zero() + Vec3(0, 0, 0.5 * t));
+  flow[middle] = fluid::CellFlow{};
+  grid.set_cell_flow(flow);
+  grid.add_node({middle}, 1e-6);
+  grid.set_inlet({middle}, [](double) { return 1e-7; });
+  grid.solve_now(store, drag::Gidaspow{}, 0.0);
+  grid.solve_now(store, drag::Gidaspow{}, 1e-3);
+  std::fill(store.force().begin(), store.force().end(), Vec3::Zero());
+  grid.solve_now(store, drag::Gidaspow{}, 2e-3);
+  // the force on each matrix cell's particle is -V_cell grad p of that cell
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t c = 0; c < grid.cell_count(); ++c) {
+    if (c == middle) {
+      continue;
+    }
+    const Vec3 expected = -grid.cell_volume() * grid.pressure_gradient()[c];
+    scale = std::max(scale, expected.norm());
+    worst = std::max(worst, (store.force()[c] - expected).norm());
+  }
+  // Across the wall the neighbour takes its own pressure at the common face: its x-gradient comes from
+  // its far face alone, at the mean of its and the next cell's pressures (equal mobilities).
+  const std::size_t right = middle + 1;
+  const double p_node = grid.nodes()[0].pressure;
+  const double p_right = grid.pressure()[right], p_next = grid.pressure()[right + 1];
+  const double expected_gradient = (p_next - p_right) / (2.0 * h);
+  const double g_right = grid.pressure_gradient()[right].x();
+  std::printf("matrix seepage: the particles' forces within %.2g of -V_cell grad p (largest %.3g N); borehole "
+              "%.5g Pa, its right neighbour %.5g Pa; the neighbour's gradient %.5g Pa/m against (p_next - p) / 2h = "
+              "%.5g (the wall's drop would add %.5g)\n",
+              worst / scale, scale, p_node, p_right, g_right, expected_gradient, (p_right - p_node) / h);
+  CHECK(worst <= 1e-12 * scale);
+  CHECK(relative_error(g_right, expected_gradient) <= 1e-12);
+  CHECK(p_node - p_right > 0.2 * p_node);  // a real drop at the wall, which the wall's particles carry
+  CHECK(grid.pressure_gradient()[middle].norm() == 0.0);
+}
