@@ -71,6 +71,7 @@ breccia_add_test(test_bond_conservation SLOW_CASES "for 1000 turns|on one thread
 breccia_add_test(test_timestep)
 breccia_add_test(test_fluid)
 breccia_add_test(test_borehole)
+breccia_add_test(test_rock_flow SLOW)
 breccia_add_test(test_parallel)
 breccia_add_test(test_packing)
 breccia_add_test(test_calibration)
