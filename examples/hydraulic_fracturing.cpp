@@ -2,8 +2,12 @@
 // slab of bonded rock (300 x 300 x 10 mm, radii uniform in [0.5, 2] mm) with one or two holes through
 // its thickness is confined by frictionless walls on its four edges, moved by a stress controller to
 // sigma_x, sigma_y, between two fixed frictionless walls on its faces; then water is injected into the
-// holes at the inlet velocity through a fluid grid coupled to the particles (Gidaspow drag, the
-// pressure's gradient; the holes' pressure on their walls' particles), the slab's edges drained. The run
+// holes at the inlet velocity through a fluid grid coupled to the particles, the slab's edges drained.
+// The case's "flow" picks the liquid's model (docs/fluid.md): "rock" (the default) keeps the liquid out
+// of intact rock (matrix permeability), makes each borehole one compressible node with the injection
+// system's volume, gives broken bonds cubic-law cracks, and loads the walls' particles with the drop from
+// the borehole into the rock; "packing" is the study's (Gidaspow drag through the particle packing, the
+// pressure's gradient, the holes' whole pressure on their walls' particles). The run
 // stops a tenth of its injection window after a fracture from a hole has reached the slab's edge (so
 // that the pressure's fall is recorded), or at the case's max_time.
 //
@@ -40,6 +44,7 @@
 #include <breccia/io/fluid_output.hpp>
 #include <breccia/io/progress.hpp>
 #include <breccia/io/vtk_bonds.hpp>
+#include <breccia/lab/borehole.hpp>
 #include <breccia/lab/calibration.hpp>
 #include <breccia/lab/fractures.hpp>
 #include <breccia/lab/fracturing.hpp>
@@ -253,9 +258,12 @@ class CaseRun {
   /// The program's state beside the simulation's, in the order a checkpoint holds it.
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.lining_, s.sx_, s.sy_, s.broken_in_confinement_,
-      s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_, s.frames_,
-      s.reached_edge_, s.edge_time_, s.wall_at_checkpoint_);
+    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.lining_, s.walls_, s.sx_, s.sy_,
+      s.broken_in_confinement_, s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_,
+      s.frames_, s.reached_edge_, s.edge_time_, s.wall_at_checkpoint_);
+    if (s.rock_flow_) {
+      a(*s.rock_flow_);
+    }
   }
 
   json run() {
@@ -329,10 +337,12 @@ class CaseRun {
       g.faces[static_cast<std::size_t>(f)] = {fluid::FaceCondition::fixed_pressure, 0.0};
     }
     lab::FracturingSimulation sim = lab::make_fracturing_simulation(pk.spheres, rock, fluid::Grid(g));
-    for (const specimen::Hole& h : holes_) {
-      boreholes_.push_back(lab::borehole_cells(sim.fluid(), h));
-    }
-    lab::inject_into_boreholes(sim.fluid(), boreholes_, holes_, c_.injection_velocity, confinement_time_);
+    // the edge walls' controller: a time constant of four P-wave transits of the half-width
+    modulus_ = laboratory(c_.rock).youngs;
+    const double wave = std::sqrt(modulus_ / (rock.particle.density * (1.0 - pk.report.porosity)));
+    const double transit = 0.5 * std::max(width_, height_) / wave;
+    tau_ = 4.0 * transit;
+    set_up_flow(sim, transit);
     const lab::BondingReport bonding = lab::bonding_report(sim);
     const double half[2] = {width_ / 2, height_ / 2};
     for (int axis = 0; axis < 2; ++axis) {
@@ -347,11 +357,7 @@ class CaseRun {
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
     const double dt = o_.timestep_fraction * sim.timestep_limits().critical();
     sim.set_timestep(dt);
-    // the edge walls' controller: a time constant of four P-wave transits of the half-width, the stress
-    // averaged over a twentieth of it
-    modulus_ = laboratory(c_.rock).youngs;
-    const double wave = std::sqrt(modulus_ / (rock.particle.density * (1.0 - pk.report.porosity)));
-    tau_ = 4.0 * 0.5 * std::max(width_, height_) / wave;
+    // the controller's stress is averaged over a twentieth of its time constant
     control_steps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt)));
     std::printf("  %zu bonds (%.2f per particle), %zu x %zu fluid cells, time step %.3g s\n", bonding.bonds,
                 bonding.coordination, sim.fluid().dimensions()[0], sim.fluid().dimensions()[1], dt);
@@ -436,8 +442,8 @@ class CaseRun {
       injection_start_ = sim.time();
       phase_ = injecting;
     }
-    std::printf("  confined for %.3g ms: sigma_x %.3f MPa (target %.3f), sigma_y %.3f MPa (target %.3f)\n",
-                confinement_time_ * 1e3, sx_ / 1e6, c_.sigma_x / 1e6, sy_ / 1e6, c_.sigma_y / 1e6);
+    std::printf("  confined for %.3g ms: sigma_x %.3f MPa (target %.3f), sigma_y %.3f MPa (target %.3f); %zu bonds broken\n",
+                confinement_time_ * 1e3, sx_ / 1e6, c_.sigma_x / 1e6, sy_ / 1e6, c_.sigma_y / 1e6, broken_in_confinement_);
     std::fflush(stdout);
     sim.integrator().set_global_damping(0.0);
 
@@ -560,6 +566,23 @@ class CaseRun {
     j["bonds_broken_in_confinement"] = broken_in_confinement_;
     j["hole_lining_particles"] = lining_.size();
     j["injection_velocity_m_s"] = c_.injection_velocity;
+    j["flow"] = c_.flow;
+    j["inlet"] = c_.inlet;
+    if (rock_flow_) {
+      j["matrix_permeability_m2"] = c_.matrix_permeability;
+      j["matrix_porosity"] = c_.matrix_porosity;
+      j["residual_aperture_um"] = c_.residual_aperture * 1e6;
+      j["crack_area_per_bond_mm2"] = rock_flow_->isotropic_area_per_bond() * 1e6;
+      j["system_volume_l"] = json::array();
+      for (const double v : system_volume_) {
+        j["system_volume_l"].push_back(v * 1e3);
+      }
+      j["pressurisation_time_ms"] = pressurisation_time_ * 1e3;
+      const fluid::Node& node = sim.fluid().nodes().front();
+      j["borehole_injected_m3"] = node.injected;
+      j["borehole_stored_m3"] = node.stored;
+      j["borehole_leaked_m3"] = node.leaked;
+    }
     j["injection_rate_m3_s"] = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().inflow;
     j["breakdown_pressure_MPa"] = breakdown / 1e6;
     j["breakdown_time_ms"] = samples_.empty() ? 0.0 : samples_[peak].time * 1e3;
@@ -628,6 +651,13 @@ class CaseRun {
   /// particle first hit by a ray from the hole's axis through a patch's centre carries that patch, so
   /// the loads add up to the pressure on the whole wall, p 2 pi R t, each along its patches' normals.
   void line_holes(lab::FracturingSimulation& sim) {
+    if (rock_flow_) {
+      for (const specimen::Hole& h : holes_) {
+        walls_.emplace_back(sim, h, 0.0, c_.thickness);
+      }
+      press_hole_walls(sim);
+      return;
+    }
     const auto x = sim.particles().position();
     const auto r = sim.particles().radius();
     const auto id = sim.particles().id();
@@ -670,15 +700,83 @@ class CaseRun {
     press_hole_walls(sim);
   }
 
-  /// Sets the lining particles' loads from the boreholes' present pressures.
+  /// Sets the lining particles' loads from the boreholes' present pressures: in the rock model the drop
+  /// from the borehole into the rock behind each, in the packing model the whole pressure.
   void press_hole_walls(lab::FracturingSimulation& sim) const {
-    std::vector<double> p;
-    for (const lab::BoreholeCells& b : boreholes_) {
-      p.push_back(b.pressure(sim.fluid()));
+    for (std::size_t h = 0; h < walls_.size(); ++h) {
+      walls_[h].press(sim, hole_pressure(sim, h), true);
     }
     for (const Lining& l : lining_) {
-      sim.set_load(l.load, p[l.hole] * l.area);
+      sim.set_load(l.load, hole_pressure(sim, l.hole) * l.area);
     }
+  }
+
+  /// Borehole h's pressure: its node's (rock), or the mean over the cells its section crosses (packing).
+  [[nodiscard]] double hole_pressure(const lab::FracturingSimulation& sim, std::size_t h) const {
+    return rock_flow_ ? sim.fluid().nodes()[h].pressure : boreholes_[h].pressure(sim.fluid());
+  }
+
+  /// The liquid's model: the inlet's rate per hole (v_in times the hole's section or wall) from the end of
+  /// the confinement; in the rock model each borehole one node of the grid with the injection system's
+  /// volume, and the cells' flows from the bonds; in the packing model the borehole's cells fed by the
+  /// fraction of its section in each.
+  void set_up_flow(lab::FracturingSimulation& sim, double transit) {
+    fluid::Grid& grid = sim.fluid();
+    std::vector<double> rates;
+    for (const specimen::Hole& h : holes_) {
+      rates.push_back(c_.injection_velocity * (c_.inlet == "section" ? pi * h.radius * h.radius : 2.0 * pi * h.radius * c_.thickness));
+    }
+    std::vector<std::size_t> cells;
+    std::vector<double> shares;
+    double total = 0.0;
+    for (const double q : rates) {
+      total += q;
+    }
+    if (c_.flow == "packing") {
+      for (std::size_t h = 0; h < holes_.size(); ++h) {
+        boreholes_.push_back(lab::borehole_cells(grid, holes_[h]));
+        for (std::size_t k = 0; k < boreholes_[h].cells.size(); ++k) {
+          cells.push_back(boreholes_[h].cells[k]);
+          shares.push_back(rates[h] * boreholes_[h].fractions[k]);
+        }
+      }
+    } else {
+      // quasi-static pressurisation: Hubbert-Willis's pressure (at least T) in 10 times the longer of the
+      // P-wave transit and the controller's time constant
+      const double tensile = laboratory(c_.rock).tensile;
+      const double target = std::max(lab::hubbert_willis(sigma1_, sigma3_, tensile), tensile);
+      const double slow = 10.0 * std::max(transit, tau_);
+      std::vector<std::size_t> all;
+      for (std::size_t h = 0; h < holes_.size(); ++h) {
+        const std::vector<std::size_t> node = lab::borehole_node_cells(grid, holes_[h]);
+        const double liquid = pi * holes_[h].radius * holes_[h].radius * c_.thickness;
+        const double extra = std::isfinite(c_.system_volume)
+                                 ? c_.system_volume
+                                 : lab::system_volume_for(slow, rates[h], target, c_.fluid_bulk_modulus, liquid);
+        system_volume_.push_back(extra);
+        grid.add_node(node, extra);
+        pressurisation_time_ = std::max(pressurisation_time_, target * (liquid + extra) / (c_.fluid_bulk_modulus * rates[h]));
+        for (const std::size_t c : node) {
+          cells.push_back(c);
+          shares.push_back(rates[h] / static_cast<double>(node.size()));
+          all.push_back(c);
+        }
+      }
+      lab::RockFlowParameters rp;
+      rp.matrix_permeability = c_.matrix_permeability;
+      rp.matrix_porosity = c_.matrix_porosity;
+      rp.residual_aperture = c_.residual_aperture;
+      rock_flow_.emplace(sim, rp, all);
+      std::printf("  rock flow: k_m %.3g m^2, phi_m %.3g, crack area per broken bond %.3g mm^2; system volume %.3g l per "
+                  "hole; the borehole reaches %.2f MPa (Hubbert-Willis, or T) in %.3f ms without leaking: %.1f times "
+                  "the P-wave transit (%.1f us), %.1f times the edge controller's time constant (%.1f us)\n",
+                  rp.matrix_permeability, rp.matrix_porosity, rock_flow_->isotropic_area_per_bond() * 1e6, system_volume_.front() * 1e3,
+                  target / 1e6, pressurisation_time_ * 1e3, pressurisation_time_ / transit, transit * 1e6,
+                  pressurisation_time_ / tau_, tau_ * 1e6);
+    }
+    const double start = confinement_time_;
+    grid.set_inlet(std::move(cells), std::move(shares), [total, start](double t) { return t > start ? total : 0.0; });
+    std::printf("  flow model %s; inlet v_in x the hole's %s: %.4g m^3/s\n", c_.flow.c_str(), c_.inlet.c_str(), total);
   }
 
   /// Mean stress on the two edge walls of an axis over the last control interval (Pa).
@@ -697,6 +795,9 @@ class CaseRun {
         e.sum += sim.walls()[e.wall].normal_force() / e.area;
       }
       if (++since_control_ == control_steps_) {
+        if (rock_flow_) {
+          rock_flow_->update(sim);
+        }
         press_hole_walls(sim);
         for (EdgeWall& e : edges_) {
           e.mean = e.sum / static_cast<double>(since_control_);
@@ -749,9 +850,9 @@ class CaseRun {
     Sample s;
     s.time = t;
     s.pressure = 0.0;
-    for (const lab::BoreholeCells& b : boreholes_) {
-      s.hole_pressure.push_back(b.pressure(sim.fluid()));
-      s.pressure += s.hole_pressure.back() / static_cast<double>(boreholes_.size());
+    for (std::size_t h = 0; h < holes_.size(); ++h) {
+      s.hole_pressure.push_back(hole_pressure(sim, h));
+      s.pressure += s.hole_pressure.back() / static_cast<double>(holes_.size());
     }
     s.sigma_x = wall_stress(0);
     s.sigma_y = wall_stress(1);
@@ -916,7 +1017,11 @@ class CaseRun {
       a(s.load, s.hole, s.area);
     }
   };
-  std::vector<Lining> lining_;
+  std::vector<Lining> lining_;                                  // the packing model's
+  std::vector<lab::BoreholeWall<lab::FracturingSimulation>> walls_;  // the rock model's
+  std::optional<lab::RockFlow<lab::FracturingSimulation>> rock_flow_;
+  std::vector<double> system_volume_;
+  double pressurisation_time_ = 0.0;
   double modulus_ = 0.0, tau_ = 0.0;
   std::uint64_t control_steps_ = 1, since_control_ = 0;
 };

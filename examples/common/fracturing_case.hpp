@@ -12,13 +12,23 @@
 //     "holes": [{"x": "0 mm", "y": "0 mm", "diameter": "25 mm"}],
 //     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa"},
 //     "fluid": {"density": "1000 kg/m^3", "viscosity": "1 mPa s", "bulk_modulus": "2.2 GPa", "cell": "6.6 mm"},
-//     "injection": {"velocity": "16 m/s"},
+//     "injection": {"velocity": "16 m/s", "inlet": "section", "system_volume": "20 l"},
+//     "flow": "rock",
+//     "rock_flow": {"matrix_permeability": "1e-17 m^2", "matrix_porosity": 0.01, "residual_aperture": "5 um"},
 //     "run": {"confinement_time": "5 ms", "max_time": "40 ms", "stop_at_edge": true},
 //     "study": {"breakdown_pressure": "11.37 MPa", "pattern": "one fracture along sigma1 (Fig. 7)"}
 //   }
 //
 // "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); "study" (the
 // study's own figures, for the tables) is optional, and so are its keys; the others are required.
+// "flow" is the model of the liquid in the rock (docs/fluid.md): "rock" (the default) gives intact rock
+// its matrix permeability, cracks their cubic-law conductance, and the borehole one compressible node;
+// "packing" is the study's: the Ergun/Gidaspow resistance of the particle packing everywhere. "inlet":
+// Q = v_in times the hole's section ("section", the default with "rock") or times its wall ("wall", the
+// default with "packing"). "system_volume" (rock only) is the injection system's volume at the
+// borehole's pressure; without it, one that makes the pressure reach Hubbert-Willis's in 10 times the
+// longer of the slab's P-wave transit and the edge controller's time constant. "rock_flow" (rock only)
+// may leave out any key.
 // read_fracturing_case checks every field (type, unit, range), the geometry across fields (radii, holes
 // inside the slab and apart, cells at least as large as the largest radius), and rejects unknown keys
 // with the nearest valid name (examples/common/input.hpp).
@@ -51,7 +61,13 @@ struct FracturingCase {
   double fluid_viscosity = 1e-3;        ///< Pa s
   double fluid_bulk_modulus = 2.2e9;    ///< Pa
   double cell = 6.6e-3;                 ///< fluid cell size, m
-  double injection_velocity = 0.0;      ///< m/s at the hole wall
+  double injection_velocity = 0.0;      ///< m/s through the inlet
+  std::string inlet;                    ///< section or wall: the area v_in crosses
+  double system_volume = std::numeric_limits<double>::quiet_NaN();  ///< m^3 per hole; NaN: quasi-static default
+  std::string flow = "rock";            ///< rock or packing
+  double matrix_permeability = 1e-17;   ///< m^2 (rock)
+  double matrix_porosity = 0.01;        ///< (rock)
+  double residual_aperture = 5e-6;      ///< m (rock)
   double confinement_time = 5e-3;       ///< s of confinement before the injection starts
   double max_time = 40e-3;              ///< s, injection included
   bool stop_at_edge = true;             ///< stop when a fracture reaches the slab's edge
@@ -130,9 +146,23 @@ struct FracturingCase {
                    " mm (the unresolved coupling needs cells at least as large)");
   }
 
+  c.flow = root.choice("flow", {"rock", "packing"}, "rock");
   InputObject injection = root.object("injection");
   c.injection_velocity = injection.quantity("velocity", speed, above(0.0, 1000.0));
+  c.inlet = injection.choice("inlet", {"section", "wall"}, c.flow == "rock" ? "section" : "wall");
+  c.system_volume = injection.quantity("system_volume", volume, between(0.0, 1e3), std::numeric_limits<double>::quiet_NaN());
   injection.finish();
+  if (c.flow == "packing" && std::isfinite(c.system_volume)) {
+    injection.fail(injection.path() + ".system_volume", "is for \"flow\": \"rock\" only (the packing model has no borehole node)");
+  }
+  InputObject rock_flow = root.object("rock_flow", false);
+  c.matrix_permeability = rock_flow.quantity("matrix_permeability", permeability, above(0.0, 1e-6), 1e-17);
+  c.matrix_porosity = rock_flow.number("matrix_porosity", above(0.0, 1.0), 0.01);
+  c.residual_aperture = rock_flow.quantity("residual_aperture", length, above(0.0, 1e-2), 5e-6);
+  rock_flow.finish();
+  if (c.flow == "packing" && j.contains("rock_flow")) {
+    rock_flow.fail(rock_flow.path(), "is for \"flow\": \"rock\" only");
+  }
 
   InputObject run = root.object("run", false);
   c.confinement_time = run.quantity("confinement_time", duration, between(0.0, 10.0), 5e-3);

@@ -58,6 +58,8 @@ inline const Dimension duration{"time", {{"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}}
 inline const Dimension density{"density", {{"kg/m^3", 1.0}, {"g/cm^3", 1e3}}};
 inline const Dimension viscosity{"viscosity", {{"Pa s", 1.0}, {"mPa s", 1e-3}}};
 inline const Dimension angle{"angle", {{"deg", 3.14159265358979323846 / 180.0}, {"rad", 1.0}}};
+inline const Dimension volume{"volume", {{"m^3", 1.0}, {"l", 1e-3}, {"ml", 1e-6}}};
+inline const Dimension permeability{"permeability", {{"m^2", 1.0}, {"darcy", 9.869233e-13}, {"mD", 9.869233e-16}}};
 inline const Dimension volume_rate{"volume rate", {{"m^3/s", 1.0}, {"l/s", 1e-3}, {"ml/s", 1e-6}}};
 
 /// The range a value must lie in; lo or hi open when the flags say so.
