@@ -112,7 +112,7 @@ TEST_CASE("mass scaling by 25 against none: what it changes in E, T and the UCS 
               u1.youngs_modulus / 1e9, u25.youngs_modulus / 1e9, 100 * de, u1.peak_stress / 1e6, u25.peak_stress / 1e6,
               100 * du, t1.peak_stress / 1e6, t25.peak_stress / 1e6, 100 * dt, u1.steps, u25.steps);
   // Measured here: E -0.08 %, UCS +2.8 %, T +9.8 %. E, from strains measured on the specimen, meets
-  // the 2 % the issue asks for; the two peaks do not: a failing specimen's peak scatters by a few per
+  // the 2 % asked of it; the two peaks do not: a failing specimen's peak scatters by a few per
   // cent under any perturbation, round-off included (README, "Specimens and the virtual laboratory"),
   // so the bounds on them are what this factor is known to keep.
   CHECK(u25.steps * 4 < u1.steps);  // the step grew by sqrt(25)
