@@ -260,7 +260,8 @@ class CaseRun {
   static void fields(Archive& a, Self& s) {
     a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.lining_, s.walls_, s.sx_, s.sy_,
       s.broken_in_confinement_, s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_,
-      s.frames_, s.reached_edge_, s.edge_time_, s.wall_at_checkpoint_);
+      s.frames_, s.reached_edge_, s.edge_time_, s.initiated_, s.initiation_time_, s.initiation_pressure_,
+      s.wall_at_checkpoint_);
     if (s.rock_flow_) {
       a(*s.rock_flow_);
     }
@@ -490,6 +491,15 @@ class CaseRun {
           reached_edge_ = true;
           edge_time_ = t;
         }
+        if (!initiated_ && !fractures.fractures.empty()) {  // the first crack from a hole of 10 mm
+          initiated_ = true;
+          initiation_time_ = t;
+          double p = 0.0;
+          for (std::size_t h = 0; h < holes_.size(); ++h) {
+            p += hole_pressure(sim, h) / static_cast<double>(holes_.size());
+          }
+          initiation_pressure_ = p;
+        }
       }
       record(sim, t, fractures, *csv);
       fluid_history->write(sim.fluid());
@@ -536,8 +546,12 @@ class CaseRun {
       }
     }
     double after = samples_.empty() ? 0.0 : samples_[peak].pressure;
+    std::size_t lowest = peak;
     for (std::size_t k = peak; k < samples_.size(); ++k) {
-      after = std::min(after, samples_[k].pressure);
+      if (samples_[k].pressure < after) {
+        after = samples_[k].pressure;
+        lowest = k;
+      }
     }
     const double breakdown = samples_.empty() ? 0.0 : samples_[peak].pressure;
     const double drop = breakdown > 0.0 ? 1.0 - after / breakdown : 0.0;
@@ -587,6 +601,10 @@ class CaseRun {
     j["breakdown_pressure_MPa"] = breakdown / 1e6;
     j["breakdown_time_ms"] = samples_.empty() ? 0.0 : samples_[peak].time * 1e3;
     j["pressure_drop_after_peak"] = drop;
+    j["pressure_after_fall_MPa"] = after / 1e6;  // the lowest after the peak, and when
+    j["fall_time_ms"] = samples_.empty() ? 0.0 : samples_[lowest].time * 1e3;
+    j["initiation_pressure_MPa"] = initiated_ ? json(initiation_pressure_ / 1e6) : json(nullptr);
+    j["initiation_time_ms"] = initiated_ ? json(initiation_time_ * 1e3) : json(nullptr);
     const bool detected = drop >= breakdown_drop && !fractures.fractures.empty();
     j["breakdown_detected"] = detected;
     j["hubbert_willis_MPa"] = lab::hubbert_willis(sigma1_, sigma3_, laboratory(c_.rock).tensile) / 1e6;
@@ -634,6 +652,11 @@ class CaseRun {
                 detected ? "breakdown pressure" : "no breakdown (no fall with a fracture from a hole): the borehole pressure peaked at",
                 breakdown / 1e6, j["breakdown_time_ms"].get<double>(), 100 * drop, study.c_str(),
                 j["hubbert_willis_MPa"].get<double>());
+    if (initiated_) {
+      std::printf("  initiation (the first main fracture from a hole, 10 mm): %.2f MPa at %.3f ms; the pressure's "
+                  "lowest after the peak %.2f MPa at %.3f ms\n",
+                  initiation_pressure_ / 1e6, initiation_time_ * 1e3, after / 1e6, j["fall_time_ms"].get<double>());
+    }
     std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
     for (const lab::Fracture& f : fractures.fractures) {
       std::printf(" [%.0f mm at %.0f deg to sigma1]", f.length * 1e3, f.angle_to_sigma1 * 180 / pi);
@@ -992,6 +1015,8 @@ class CaseRun {
   std::vector<ex::Image> frames_;  // the pictures so far, at half size
   bool reached_edge_ = false;
   double edge_time_ = 0.0;  // s of injection, when a fracture first reached the edge
+  bool initiated_ = false;
+  double initiation_time_ = 0.0, initiation_pressure_ = 0.0;  // when the first main fracture (10 mm) appeared
   double wall_at_checkpoint_ = 0.0, wall_before_ = 0.0;  // s of wall time before this process's piece
   std::optional<io::ProgressLine> progress_;
   double width_ = 0.0, height_ = 0.0, confinement_time_ = 0.0, max_time_ = 0.0;

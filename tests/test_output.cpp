@@ -331,8 +331,13 @@ TEST_CASE("the fluid grid as .vti image data in the particles' .pvd series, and 
   history.csv().flush();
   const std::string csv = slurp(history.path());
   CHECK(csv.rfind("time_s,interval_s,inlet_pressure_Pa,inflow_m3_s,outflow_m3_s,injected_m3,drained_m3,stored_m3,"
-                  "imbalance_m3,picard_iterations\n0.001,0.001,",
+                  "imbalance_m3,picard_iterations,outflow_x_minus_m3_s,outflow_x_plus_m3_s,outflow_y_minus_m3_s,"
+                  "outflow_y_plus_m3_s,outflow_z_minus_m3_s,outflow_z_plus_m3_s,outflow_fixed_cells_m3_s\n0.001,0.001,",
                   0) == 0);
+  // all the outflow leaves through x+, the one drained face
+  CHECK(grid.history().back().face_outflow[static_cast<std::size_t>(fluid::Face::x_plus)] == grid.history().back().outflow);
+  CHECK(as<double>(arrays.at("node")) == std::vector<double>(6, -1.0));
+  CHECK(as<double>(arrays.at("matrix_permeability_m2")) == std::vector<double>(6, 0.0));
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
   CHECK(grid.history().back().injected == doctest::Approx(1e-9).epsilon(1e-12));
 }

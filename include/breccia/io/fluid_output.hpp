@@ -6,9 +6,12 @@
 ///
 /// Image data, per cell: porosity (alpha_l), pressure_Pa, velocity_m_s (interstitial liquid velocity),
 /// solid_velocity_m_s, drag_coefficient (K, kg m^-3 s^-1), pressure_gradient_Pa_m, fixed (1: held at a
-/// fixed pressure), inlet (1: fed by the inlet).
+/// fixed pressure), inlet (1: fed by the inlet), matrix_permeability_m2 (0: a packing),
+/// fracture_permeability_m2 (along x, y, z), node (the cell's node, -1 for none).
 /// CSV columns: time_s, interval_s, inlet_pressure_Pa, inflow_m3_s, outflow_m3_s, injected_m3, drained_m3,
-/// stored_m3, imbalance_m3 (injected - drained - stored), picard_iterations.
+/// stored_m3, imbalance_m3 (injected - drained - stored), picard_iterations, then the outflow through
+/// each face of the box (outflow_x_minus_m3_s ... outflow_z_plus_m3_s) and into fixed cells
+/// (outflow_fixed_cells_m3_s).
 
 #include "breccia/fluid/grid.hpp"
 #include "breccia/io/csv.hpp"
@@ -33,6 +36,17 @@ namespace breccia::io {
     inlet[c] = 1;
   }
   image.add_cell_data("inlet", std::span<const std::uint8_t>(inlet));
+  std::vector<double> matrix(grid.cell_count(), 0.0);
+  std::vector<Vec3> fracture(grid.cell_count(), Vec3::Zero());
+  std::vector<double> node(grid.cell_count(), -1.0);
+  for (std::size_t c = 0; c < grid.cell_count(); ++c) {
+    matrix[c] = grid.cell_flow()[c].matrix_permeability;
+    fracture[c] = grid.cell_flow()[c].fracture_permeability;
+    node[c] = grid.node_of()[c] == fluid::Grid::no_node ? -1.0 : static_cast<double>(grid.node_of()[c]);
+  }
+  image.add_cell_data("matrix_permeability_m2", std::span<const double>(matrix));
+  image.add_cell_data("fracture_permeability_m2", std::span<const Vec3>(fracture));
+  image.add_cell_data("node", std::span<const double>(node));
   return image;
 }
 
@@ -50,15 +64,19 @@ class FluidHistory {
     for (; written_ < history.size(); ++written_) {
       const fluid::CouplingRecord& r = history[written_];
       csv_.write_row({r.time, r.interval, r.inlet_pressure, r.inflow, r.outflow, r.injected, r.drained, r.stored,
-                      r.injected - r.drained - r.stored, static_cast<double>(r.picard_iterations)});
+                      r.injected - r.drained - r.stored, static_cast<double>(r.picard_iterations), r.face_outflow[0],
+                      r.face_outflow[1], r.face_outflow[2], r.face_outflow[3], r.face_outflow[4], r.face_outflow[5],
+                      r.fixed_cell_outflow});
     }
   }
   [[nodiscard]] const std::filesystem::path& path() const noexcept { return csv_.path(); }
   /// The CSV writer (to flush it before a checkpoint, and count its rows).
   [[nodiscard]] CsvWriter& csv() noexcept { return csv_; }
   [[nodiscard]] static std::vector<std::string> columns() {
-    return {"time_s",      "interval_s", "inlet_pressure_Pa", "inflow_m3_s", "outflow_m3_s",
-            "injected_m3", "drained_m3", "stored_m3",         "imbalance_m3", "picard_iterations"};
+    return {"time_s",        "interval_s",           "inlet_pressure_Pa",    "inflow_m3_s",          "outflow_m3_s",
+            "injected_m3",   "drained_m3",           "stored_m3",            "imbalance_m3",         "picard_iterations",
+            "outflow_x_minus_m3_s", "outflow_x_plus_m3_s", "outflow_y_minus_m3_s", "outflow_y_plus_m3_s",
+            "outflow_z_minus_m3_s", "outflow_z_plus_m3_s", "outflow_fixed_cells_m3_s"};
   }
 
  private:
