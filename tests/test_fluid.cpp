@@ -5,6 +5,8 @@
 #include "breccia/breccia.hpp"
 #include "breccia/specimen/packing.hpp"
 
+#include "approx.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -200,7 +202,7 @@ TEST_CASE("Ergun: pressure drop through a fixed packed bed at three superficial 
                 u, eps, measured, expected, 100.0 * (measured / expected - 1.0), grid.particle_force_sum().z(),
                 cells_force, grid.history().back().picard_iterations);
     CHECK(measured == doctest::Approx(expected).epsilon(0.02));
-    CHECK(grid.particle_force_sum().z() == doctest::Approx(cells_force).epsilon(0.02));
+    CHECK(grid.particle_force_sum().z() == testing::Relative(cells_force).epsilon(0.02));
   }
 }
 
@@ -250,7 +252,7 @@ TEST_CASE("terminal settling velocity of one sphere: Stokes and Schiller-Naumann
     const double v = settle(d, 2500.0, 1000.0, mu, 12.0 * tau, tau / 100.0);
     std::printf("settling, Stokes regime (Re %.1e): %.6g m/s against %.6g (%+.2f %%)\n", 1000.0 * d * stokes / mu, v,
                 stokes, 100.0 * (v / stokes - 1.0));
-    CHECK(v == doctest::Approx(stokes).epsilon(0.03));
+    CHECK(v == testing::Relative(stokes).epsilon(0.03));
   }
   {
     // 0.3 mm sphere in water: Re ~ 12
@@ -259,7 +261,7 @@ TEST_CASE("terminal settling velocity of one sphere: Stokes and Schiller-Naumann
     const double v = settle(d, 2500.0, 1000.0, water_viscosity, 0.05, 2e-6);
     std::printf("settling, Schiller-Naumann regime (Re %.1f): %.6g m/s against %.6g (%+.2f %%)\n",
                 1000.0 * d * expected / water_viscosity, v, expected, 100.0 * (v / expected - 1.0));
-    CHECK(v == doctest::Approx(expected).epsilon(0.03));
+    CHECK(v == testing::Relative(expected).epsilon(0.03));
   }
 }
 

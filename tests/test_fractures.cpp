@@ -3,6 +3,8 @@
 #include "breccia/lab/fractures.hpp"
 #include "breccia/lab/fracturing.hpp"
 
+#include "approx.hpp"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -33,8 +35,8 @@ TEST_CASE("fractures: a straight fracture through a hole along sigma1 is two, ea
   REQUIRE(r.fractures.size() == 2);
   CHECK(r.attached.size() == points.size());
   // by decreasing length: the upper wing first
-  CHECK(r.fractures[0].length == doctest::Approx(60e-3 - 10e-3).epsilon(0.02));
-  CHECK(r.fractures[1].length == doctest::Approx(45e-3 - 10e-3).epsilon(0.03));
+  CHECK(r.fractures[0].length == testing::Relative(60e-3 - 10e-3).epsilon(0.02));
+  CHECK(r.fractures[1].length == testing::Relative(45e-3 - 10e-3).epsilon(0.03));
   CHECK(r.fractures[0].azimuth == doctest::Approx(90 * deg).epsilon(1e-9));
   CHECK(r.fractures[1].azimuth == doctest::Approx(-90 * deg).epsilon(1e-9));
   CHECK(r.fractures[0].angle_to_sigma1 == doctest::Approx(0.0).epsilon(1e-9));
@@ -117,11 +119,11 @@ TEST_CASE("boreholes: a hole's cells carry the fractions of its section, which a
   for (std::size_t k = 0; k < b.cells.size(); ++k) {
     const Vec3 c = grid.centre(b.cells[k]);
     if (std::abs(std::abs(c.x() - hole.x) - 0.5 * h) < 1e-9 && std::abs(std::abs(c.y() - hole.y) - 0.5 * h) < 1e-9) {
-      CHECK(b.fractions[k] == doctest::Approx(h * h / (pi * 1e-4)).epsilon(0.01));
+      CHECK(b.fractions[k] == testing::Relative(h * h / (pi * 1e-4)).epsilon(0.01));
       corner += b.fractions[k];
     }
   }
-  CHECK(corner == doctest::Approx(4 * h * h / (pi * 1e-4)).epsilon(0.01));
+  CHECK(corner == testing::Relative(4 * h * h / (pi * 1e-4)).epsilon(0.01));
   // the inlet then feeds v pi d t, split by those fractions
   const std::vector<lab::BoreholeCells> bs{b};
   const std::vector<specimen::Hole> hs{hole};
