@@ -258,7 +258,7 @@ class CaseRun {
   /// The program's state beside the simulation's, in the order a checkpoint holds it.
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.lining_, s.walls_, s.sx_, s.sy_,
+    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.walls_, s.sx_, s.sy_,
       s.broken_in_confinement_, s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_,
       s.frames_, s.reached_edge_, s.edge_time_, s.initiated_, s.initiation_time_, s.initiation_pressure_,
       s.wall_at_checkpoint_);
@@ -578,7 +578,11 @@ class CaseRun {
     j["confined_sigma_x_MPa"] = sx_ / 1e6;
     j["confined_sigma_y_MPa"] = sy_ / 1e6;
     j["bonds_broken_in_confinement"] = broken_in_confinement_;
-    j["hole_lining_particles"] = lining_.size();
+    std::size_t lining = 0;
+    for (const auto& wall : walls_) {
+      lining += wall.lining().size();
+    }
+    j["hole_lining_particles"] = lining;
     j["injection_velocity_m_s"] = c_.injection_velocity;
     j["flow"] = c_.flow;
     j["inlet"] = c_.inlet;
@@ -669,56 +673,12 @@ class CaseRun {
   }
 
  private:
-  /// The particles that line the holes, each given a load: the borehole's pressure on the part of the
-  /// hole's wall it covers. The wall (radius R, thickness t) is cut into patches of about 1 x 1 mm; the
-  /// particle first hit by a ray from the hole's axis through a patch's centre carries that patch, so
-  /// the loads add up to the pressure on the whole wall, p 2 pi R t, each along its patches' normals.
+  /// The particles that line the holes (lab::BoreholeWall: the wall cut into patches of about 1 x 1 mm,
+  /// each carried by the particle a ray from the hole's axis through it meets first, so that the loads add
+  /// up to the pressure on the whole wall, p 2 pi R t).
   void line_holes(lab::FracturingSimulation& sim) {
-    if (rock_flow_) {
-      for (const specimen::Hole& h : holes_) {
-        walls_.emplace_back(sim, h, 0.0, c_.thickness);
-      }
-      press_hole_walls(sim);
-      return;
-    }
-    const auto x = sim.particles().position();
-    const auto r = sim.particles().radius();
-    const auto id = sim.particles().id();
-    for (std::size_t h = 0; h < holes_.size(); ++h) {
-      const Vec3 axis(holes_[h].x, holes_[h].y, 0.0);
-      std::vector<std::size_t> near;
-      for (std::size_t a = 0; a < sim.particles().size(); ++a) {
-        if (std::hypot(x[a].x() - axis.x(), x[a].y() - axis.y()) < holes_[h].radius + 3.0 * c_.radius_max) {
-          near.push_back(a);
-        }
-      }
-      const int around = std::max(8, static_cast<int>(std::ceil(2 * pi * holes_[h].radius / 1e-3)));
-      const int up = std::max(1, static_cast<int>(std::ceil(c_.thickness / 1e-3)));
-      const double patch = 2 * pi * holes_[h].radius / around * c_.thickness / up;
-      std::map<std::size_t, Vec3> carried;  // particle -> its patches' area vectors
-      for (int i = 0; i < around; ++i) {
-        const double angle = 2 * pi * (i + 0.5) / around;
-        const Vec3 u(std::cos(angle), std::sin(angle), 0.0);
-        for (int k = 0; k < up; ++k) {
-          const Vec3 origin = axis + Vec3(0.0, 0.0, c_.thickness * (k + 0.5) / up);
-          double first = std::numeric_limits<double>::infinity();
-          std::size_t hit = near.size();
-          for (std::size_t m = 0; m < near.size(); ++m) {
-            const Vec3 d = x[near[m]] - origin;
-            const double along = d.dot(u), across2 = d.squaredNorm() - along * along, rr = r[near[m]] * r[near[m]];
-            if (along > 0.0 && across2 < rr && along - std::sqrt(rr - across2) < first) {
-              first = along - std::sqrt(rr - across2);
-              hit = m;
-            }
-          }
-          if (hit < near.size()) {
-            carried.try_emplace(near[hit], Vec3::Zero()).first->second += patch * u;  // (Eigen leaves a new Vec3 unset)
-          }
-        }
-      }
-      for (const auto& [a, area] : carried) {
-        lining_.push_back({sim.add_load(PointLoad{.id = id[a]}), h, area});
-      }
+    for (const specimen::Hole& h : holes_) {
+      walls_.emplace_back(sim, h, 0.0, c_.thickness);
     }
     press_hole_walls(sim);
   }
@@ -727,10 +687,7 @@ class CaseRun {
   /// from the borehole into the rock behind each, in the packing model the whole pressure.
   void press_hole_walls(lab::FracturingSimulation& sim) const {
     for (std::size_t h = 0; h < walls_.size(); ++h) {
-      walls_[h].press(sim, hole_pressure(sim, h), true);
-    }
-    for (const Lining& l : lining_) {
-      sim.set_load(l.load, hole_pressure(sim, l.hole) * l.area);
+      walls_[h].press(sim, hole_pressure(sim, h), rock_flow_.has_value());
     }
   }
 
@@ -1034,16 +991,7 @@ class CaseRun {
     }
   };
   std::vector<EdgeWall> edges_;
-  struct Lining {
-    std::size_t load = 0, hole = 0;
-    Vec3 area = Vec3::Zero();  ///< the area vectors of the wall's patches it carries, outward (m^2)
-    template <class Archive, class Self>
-    static void fields(Archive& a, Self& s) {
-      a(s.load, s.hole, s.area);
-    }
-  };
-  std::vector<Lining> lining_;                                  // the packing model's
-  std::vector<lab::BoreholeWall<lab::FracturingSimulation>> walls_;  // the rock model's
+  std::vector<lab::BoreholeWall<lab::FracturingSimulation>> walls_;  // one per hole
   std::optional<lab::RockFlow<lab::FracturingSimulation>> rock_flow_;
   std::vector<double> system_volume_;
   double pressurisation_time_ = 0.0;
