@@ -132,8 +132,9 @@ struct CellFlow {
   double matrix_porosity = 0.0;
   /// m^2 added to a matrix cell's permeability along x, y and z: its cracks, smeared over the cell.
   Vec3 fracture_permeability = Vec3::Zero();
-  /// m^3 of open cracks in a matrix cell: stored liquid beside the pores; its growth since the last solve
-  /// takes liquid as the packing's growth of pore volume does.
+  /// m^3 of open cracks in a matrix cell, at most the cell's volume: stored liquid beside the pores; with
+  /// GridParameters::crack_storage its growth since the last solve takes liquid as a packing's growth of
+  /// pore volume does.
   double crack_volume = 0.0;
 
   [[nodiscard]] bool matrix() const noexcept { return matrix_permeability > 0.0; }

@@ -278,6 +278,9 @@ class RockFlow {
       // the liquid pushes, at the cavitation pressure at least (vapour does not pull)
       crack.pressure = std::max(pressure, grid.parameters().cavitation_pressure);
     }
+    for (fluid::CellFlow& f : flow) {  // a cell so cracked that its cracks' room reaches half of it is
+      f.crack_volume = std::min(f.crack_volume, 0.5 * v_cell);  // rubble, a packing in all but name
+    }
     grid.set_cell_flow(std::move(flow));
     if (p_.crack_face_loads) {
       press_cracks(sim);
