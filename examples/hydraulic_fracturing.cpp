@@ -494,11 +494,7 @@ class CaseRun {
         if (!initiated_ && !fractures.fractures.empty()) {  // the first crack from a hole of 10 mm
           initiated_ = true;
           initiation_time_ = t;
-          double p = 0.0;
-          for (std::size_t h = 0; h < holes_.size(); ++h) {
-            p += hole_pressure(sim, h) / static_cast<double>(holes_.size());
-          }
-          initiation_pressure_ = p;
+          initiation_pressure_ = mean_hole_pressure(sim);
         }
       }
       record(sim, t, fractures, *csv);
@@ -696,6 +692,15 @@ class CaseRun {
     return rock_flow_ ? sim.fluid().nodes()[h].pressure : boreholes_[h].pressure(sim.fluid());
   }
 
+  /// The boreholes' mean pressure (Pa).
+  [[nodiscard]] double mean_hole_pressure(const lab::FracturingSimulation& sim) const {
+    double p = 0.0;
+    for (std::size_t h = 0; h < holes_.size(); ++h) {
+      p += hole_pressure(sim, h) / static_cast<double>(holes_.size());
+    }
+    return p;
+  }
+
   /// The liquid's model: the inlet's rate per hole (v_in times the hole's section or wall) from the end of
   /// the confinement; in the rock model each borehole one node of the grid with the injection system's
   /// volume, and the cells' flows from the bonds; in the packing model the borehole's cells fed by the
@@ -829,11 +834,10 @@ class CaseRun {
   void record(const lab::FracturingSimulation& sim, double t, const lab::FractureReport& r, io::CsvWriter& csv) {
     Sample s;
     s.time = t;
-    s.pressure = 0.0;
     for (std::size_t h = 0; h < holes_.size(); ++h) {
       s.hole_pressure.push_back(hole_pressure(sim, h));
-      s.pressure += s.hole_pressure.back() / static_cast<double>(holes_.size());
     }
+    s.pressure = mean_hole_pressure(sim);
     s.sigma_x = wall_stress(0);
     s.sigma_y = wall_stress(1);
     s.injected = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().injected;

@@ -6,6 +6,9 @@
 #include "breccia/core/particles.hpp"
 #include "breccia/drag/gidaspow.hpp"
 #include "breccia/fluid/grid.hpp"
+#include "breccia/lab/borehole.hpp"
+
+#include "approx.hpp"
 
 #include <doctest/doctest.h>
 
@@ -17,9 +20,6 @@
 using namespace breccia;
 
 namespace {
-
-// |a / b - 1|: doctest's Approx adds 1 to its scale, which makes it blind below magnitudes of 1.
-double relative_error(double a, double b) { return std::abs(a / b - 1.0); }
 
 constexpr double water_viscosity = 1e-3;
 
@@ -38,17 +38,13 @@ std::vector<fluid::CellFlow> rock(const fluid::Grid& grid, double k, double phi)
                                       fluid::CellFlow{.matrix_permeability = k, .matrix_porosity = phi});
 }
 
-std::vector<std::size_t> within(const fluid::Grid& grid, double radius) {
-  return grid.cells_where([&](const Vec3& c) { return std::hypot(c.x(), c.y()) < radius; });
-}
-
 }  // namespace
 
 TEST_CASE("sealed compressible borehole in rigid impermeable rock: dp/dt = K_f Q / (V_hole + V_x)") {
   const double h = 2e-3, t = 0.01, a = 12.5e-3;
   fluid::Grid grid(slab(31, h, t));
   grid.set_cell_flow(rock(grid, 1e-30, 0.01));
-  std::vector<std::size_t> hole = within(grid, a);
+  std::vector<std::size_t> hole = lab::borehole_node_cells(grid, specimen::Hole{0.0, 0.0, a});
   std::vector<fluid::CellFlow> flow = rock(grid, 1e-30, 0.01);
   for (const std::size_t c : hole) {
     flow[c] = fluid::CellFlow{};  // the hole: open liquid
@@ -74,9 +70,9 @@ TEST_CASE("sealed compressible borehole in rigid impermeable rock: dp/dt = K_f Q
   std::printf("sealed borehole: dp/dt %.6g Pa/s against K_f Q / (V_hole + V_x) = %.6g (%+.4f %%); injected %.6g m^3, "
               "stored %.6g, leaked %.3g, imbalance %.2g of the injected\n",
               rate, expected, 100.0 * (rate / expected - 1.0), n.injected, n.stored, n.leaked, imbalance);
-  CHECK(relative_error(rate, expected) <= 0.01);
+  CHECK(rate == testing::Relative(expected).epsilon(0.01));
   CHECK(imbalance <= 1e-6);
-  CHECK(relative_error(n.injected, q * end) <= 1e-12);
+  CHECK(n.injected == testing::Relative(q * end).epsilon(1e-12));
   for (const std::size_t c : hole) {
     CHECK(grid.pressure()[c] == n.pressure);  // one pressure
   }
@@ -90,7 +86,7 @@ TEST_CASE("steady radial Darcy flow from a borehole through intact rock: p = p_w
   fluid::GridParameters g = slab(n, h, t);
   g.steady = true;
   fluid::Grid grid(g);
-  std::vector<std::size_t> hole = within(grid, a);
+  std::vector<std::size_t> hole = lab::borehole_node_cells(grid, specimen::Hole{0.0, 0.0, a});
   std::vector<fluid::CellFlow> flow = rock(grid, k, 0.01);
   for (const std::size_t c : hole) {
     flow[c] = fluid::CellFlow{};
@@ -119,12 +115,12 @@ TEST_CASE("steady radial Darcy flow from a borehole through intact rock: p = p_w
   std::printf("radial Darcy: borehole pressure %.6g Pa; Q %.6g m^3/s against 2 pi k t p_w / (mu ln(R/a)) = %.6g "
               "(%+.2f %%); p(r) within %.2f %% of p_w of p_w ln(R/r)/ln(R/a) over %d cells, 1.5 a <= r <= 0.8 R\n",
               p_w, q, q_theory, 100.0 * (q / q_theory - 1.0), 100.0 * worst, count);
-  CHECK(relative_error(q, q_theory) <= 0.03);
+  CHECK(q == testing::Relative(q_theory).epsilon(0.03));
   CHECK(worst <= 0.02);
   // the node leaks what it takes; the fixed cells drain it
   const fluid::CouplingRecord& last = grid.history().back();
-  CHECK(relative_error(grid.nodes()[0].leak_rate, q) <= 1e-9);
-  CHECK(relative_error(last.fixed_cell_outflow, q) <= 1e-9);
+  CHECK(grid.nodes()[0].leak_rate == testing::Relative(q).epsilon(1e-9));
+  CHECK(last.fixed_cell_outflow == testing::Relative(q).epsilon(1e-9));
 }
 
 TEST_CASE("the outflow of each face of the box apart: a column driven by a pressure difference") {
@@ -147,12 +143,12 @@ TEST_CASE("the outflow of each face of the box apart: a column driven by a press
   const double in = -r.face_outflow[static_cast<std::size_t>(fluid::Face::x_minus)];
   std::printf("column: out of x+ %.6g m^3/s, into x- %.6g, Darcy k A dp / (mu L) = %.6g; net outflow %.2g\n", out, in,
               darcy, r.outflow);
-  CHECK(relative_error(out, darcy) <= 1e-9);
-  CHECK(relative_error(in, darcy) <= 1e-9);
+  CHECK(out == testing::Relative(darcy).epsilon(1e-9));
+  CHECK(in == testing::Relative(darcy).epsilon(1e-9));
   CHECK(std::abs(r.outflow) <= 1e-9 * darcy);
   // the flux through every face inside: the same Q
   for (std::size_t c = 0; c + 1 < grid.cell_count(); ++c) {
-    CHECK(relative_error(grid.face_flux()[c][1], darcy) <= 1e-9);
+    CHECK(grid.face_flux()[c][1] == testing::Relative(darcy).epsilon(1e-9));
   }
 }
 
@@ -201,7 +197,7 @@ TEST_CASE("a matrix cell's particles carry its whole seepage force, and nothing 
               "%.5g (the wall's drop would add %.5g)\n",
               worst / scale, scale, p_node, p_right, g_right, expected_gradient, (p_right - p_node) / h);
   CHECK(worst <= 1e-12 * scale);
-  CHECK(relative_error(g_right, expected_gradient) <= 1e-12);
+  CHECK(g_right == testing::Relative(expected_gradient).epsilon(1e-12));
   CHECK(p_node - p_right > 0.2 * p_node);  // a real drop at the wall, which the wall's particles carry
   CHECK(grid.pressure_gradient()[middle].norm() == 0.0);
 }

@@ -11,6 +11,8 @@
 #include "breccia/lab/fracturing.hpp"
 #include "breccia/specimen/packing.hpp"
 
+#include "approx.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -24,9 +26,6 @@
 using namespace breccia;
 
 namespace {
-
-// |a / b - 1|: doctest's Approx adds 1 to its scale, which makes it blind below magnitudes of 1.
-double relative_error(double a, double b) { return std::abs(a / b - 1.0); }
 
 constexpr double side = 0.1, thickness = 0.01, cell = 4e-3, viscosity = 1e-3;
 
@@ -145,8 +144,8 @@ TEST_CASE("cubic law through one planar crack in tight rock: Q = w^3 t |dp/ds| /
                 "%g bonds broken against the stereology's %.0f (%+.1f %%)\n",
                 w * 1e6, r.q, r.expected, 100.0 * (r.q / r.expected - 1.0), r.broken, r.expected_broken,
                 100.0 * (r.broken / r.expected_broken - 1.0));
-    CHECK(relative_error(r.q, r.expected) <= 0.05);
-    CHECK(relative_error(r.broken, r.expected_broken) <= 0.08);
+    CHECK(r.q == testing::Relative(r.expected).epsilon(0.05));
+    CHECK(r.broken == testing::Relative(r.expected_broken).epsilon(0.08));
   }
   for (const double degrees : {30.0, 45.0}) {
     const CutResult r = cut_and_flow(degrees * pi / 180.0, 60e-6);
@@ -154,8 +153,8 @@ TEST_CASE("cubic law through one planar crack in tight rock: Q = w^3 t |dp/ds| /
                 "against the stereology's %.0f (%+.1f %%)\n",
                 degrees, r.q, r.expected, 100.0 * (r.q / r.expected - 1.0), r.broken, r.expected_broken,
                 100.0 * (r.broken / r.expected_broken - 1.0));
-    CHECK(relative_error(r.q, r.expected) <= 0.10);
-    CHECK(relative_error(r.broken, r.expected_broken) <= 0.08);
+    CHECK(r.q == testing::Relative(r.expected).epsilon(0.10));
+    CHECK(r.broken == testing::Relative(r.expected_broken).epsilon(0.08));
   }
 }
 
@@ -263,8 +262,8 @@ TEST_CASE("Lame: a pressurised hole in unbreakable bonded rock, and the same wit
                 100.0 * (by_liquid / expected - 1.0));
     // Measured: 18-20 % above Lame in every ring, by the wall's loads and with the liquid alike (the
     // issue is the bonded disc's, not the liquid's: open in docs/fluid.md); the profile's shape holds.
-    CHECK(relative_error(by_wall, expected) <= 0.25);
-    CHECK(relative_error(by_liquid, by_wall) <= 0.05);  // the liquid adds no second load
+    CHECK(by_wall == testing::Relative(expected).epsilon(0.25));
+    CHECK(by_liquid == testing::Relative(by_wall).epsilon(0.05));  // the liquid adds no second load
     if (k > 0) {
       const double shape = (dry.hoop[k] / dry.hoop[0]) / (expected / lame_hoop(1.0, a, b, rings[0].first, rings[0].second));
       std::printf("  its ratio to the first ring's against Lame's: %+.2f %%\n", 100.0 * (shape - 1.0));
