@@ -111,6 +111,13 @@ struct BondLoads {
   Vec3 torque_j = Vec3::Zero();
 };
 
+/// One touching pair of particles and the loads its contact applies to them (Simulation::contact_loads).
+struct PairContactLoads {
+  ParticleId id_i;
+  ParticleId id_j;
+  BondLoads loads;  ///< force and torque on i and on j (the same record as a bond's)
+};
+
 /// An optional audit of the run's energy (Simulation::set_energy_check): every `interval` steps the
 /// kinetic and elastic energy E (kinetic + contact elastic + bond strain) is held against what the run
 /// was given: E at the start of the audit plus the work of gravity, point loads and moving walls since
@@ -356,25 +363,54 @@ class Simulation {
       throw InputError("breccia: bond_loads: bond index = " + std::to_string(index) +
                        " is outside the allowed range [0, " + std::to_string(bonds_.size()) + ") of bonds created");
     }
-    const BondRecord& b = bonds_[index];
-    if (!b.intact) {
-      return {};
+    return bond_loads_at(bonds_[index], particles_.index_by_id());  // b.i, b.j may predate a reorder
+  }
+  /// The same for every bond, in the order of bonds() (one pass: use it rather than bond_loads(index) in
+  /// a loop over the bonds, which looks up the particles' storage for each).
+  [[nodiscard]] std::vector<BondLoads> bond_loads() const
+    requires(Bond::enabled)
+  {
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();
+    std::vector<BondLoads> loads(bonds_.size());
+    for (std::size_t k = 0; k < bonds_.size(); ++k) {
+      loads[k] = bond_loads_at(bonds_[k], index_of);
     }
-    const std::vector<std::uint32_t> index_of = particles_.index_by_id();  // b.i, b.j may predate a reorder
-    BondRecord at = b;
-    at.i = index_of[b.id_i];
-    at.j = index_of[b.id_j];
-    typename Bond::state_type copy = b.state;
-    BondForces f;
-    if constexpr (requires { bond_.template evaluate<false>(bond_kinematics(at), copy, dt_); }) {
-      f = bond_.template evaluate<false>(bond_kinematics(at), copy, dt_);
-    } else {
-      f = bond_.evaluate(bond_kinematics(at), copy, dt_);
+    return loads;
+  }
+
+  /// The loads of every touching pair of particles now (not the walls'), by the contact law's own
+  /// evaluation on a copy of each contact's history (fresh histories before the first step or right after
+  /// the particles changed): which pairs touch, and the force and torques on each.
+  [[nodiscard]] std::vector<PairContactLoads> contact_loads() const {
+    const bool current = neighbors_.build_count() > 0 && !structure_dirty_ &&
+                         built_version_ == particles_.structure_version() && neighbors_.size() == pair_state_.size();
+    VerletList fresh_list;
+    if (!current) {
+      fresh_list.set_skin(std::numeric_limits<double>::min());
+      fresh_list.build(particles_);
     }
-    if (f.broken) {
-      return {};
+    const VerletList& list = current ? neighbors_ : fresh_list;
+    const auto id = particles_.id();
+    std::vector<PairContactLoads> out;
+    const auto pairs = list.pairs();
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      if (current && is_excluded(p)) {
+        continue;
+      }
+      const auto [i, j] = pairs[p];
+      if (!current && bonded(list.keys()[p])) {
+        continue;
+      }
+      const auto touch = touching(i, j);
+      if (!touch) {
+        continue;
+      }
+      typename Contact::state_type copy = current ? pair_state_[p] : typename Contact::state_type{};
+      const ContactForces f =
+          contact_.evaluate(pair_kinematics(i, j, touch->normal, touch->overlap), parameters(i, j), copy, dt_);
+      out.push_back({id[i], id[j], {-f.force, f.force, f.torque_i, f.torque_j}});
     }
-    return {-f.force, f.force, f.torque_i, f.torque_j};
+    return out;
   }
 
   /// Bonds every pair the bond law accepts, searching as far as the law asks (its search_gap for the
@@ -1245,6 +1281,28 @@ class Simulation {
     }
     ++wall_list_version_;
     built_version_ = particles_.structure_version();
+  }
+
+  [[nodiscard]] BondLoads bond_loads_at(const BondRecord& b, const std::vector<std::uint32_t>& index_of) const
+    requires(Bond::enabled)
+  {
+    if (!b.intact) {
+      return {};
+    }
+    BondRecord at = b;
+    at.i = index_of[b.id_i];
+    at.j = index_of[b.id_j];
+    typename Bond::state_type copy = b.state;
+    BondForces f;
+    if constexpr (requires { bond_.template evaluate<false>(bond_kinematics(at), copy, dt_); }) {
+      f = bond_.template evaluate<false>(bond_kinematics(at), copy, dt_);
+    } else {
+      f = bond_.evaluate(bond_kinematics(at), copy, dt_);
+    }
+    if (f.broken) {
+      return {};
+    }
+    return {-f.force, f.force, f.torque_i, f.torque_j};
   }
 
   /// Storage indices of the bonds' and loads' particles after the particles were added to or reordered.
