@@ -171,8 +171,12 @@ if(BRECCIA_BUILD_TESTS)
             -DRESUMED=${hf_split}/small/single_hole_ds16/summary.json -P ${CMAKE_CURRENT_SOURCE_DIR}/check_same_summary.cmake)
   set_tests_properties("example: hydraulic_fracturing resumed in pieces equals straight: summary.json but its wall time"
     PROPERTIES LABELS example FIXTURES_REQUIRED "hf_case;hf_finished")
-  foreach(file pressure.csv fluid.csv pressure.png damage.png fracture_03.png fracture_sequence.png slab.pvd
-               slab_particles_000004.vtu slab_breaks_000004.vtu slab_fluid_000004.vti)
+  add_test(NAME "example: hydraulic_fracturing resumed in pieces equals straight: every frame of slab.pvd"
+    COMMAND ${CMAKE_COMMAND} -DSTRAIGHT=${hf_dir}/small/single_hole_ds16 -DRESUMED=${hf_split}/small/single_hole_ds16
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_same_frames.cmake)
+  set_tests_properties("example: hydraulic_fracturing resumed in pieces equals straight: every frame of slab.pvd"
+    PROPERTIES LABELS example FIXTURES_REQUIRED "hf_case;hf_finished")
+  foreach(file pressure.csv fluid.csv pressure.png damage.png fracture_03.png fracture_sequence.png slab.pvd)
     add_test(NAME "example: hydraulic_fracturing resumed in pieces equals straight: ${file}"
       COMMAND ${CMAKE_COMMAND} -E compare_files ${hf_dir}/small/single_hole_ds16/${file}
               ${hf_split}/small/single_hole_ds16/${file})

@@ -2,11 +2,15 @@
 // (dp/dt = K_f Q / (V_hole + V_x), and its volume balance), steady radial Darcy flow from a borehole
 // through intact rock (p(r) = p_w ln(R/r) / ln(R/a), Q = 2 pi k t p_w / (mu ln(R/a))), the outflow of each
 // face of the box apart, and the seepage force of a matrix cell (-V_cell grad p on its particles, nothing
-// across a borehole's wall).
+// across a borehole's wall); the borehole wall's loads (p 2 pi R t in all), the bond and contact loads a
+// user reads (against the law's own and Hertz's), lab::hoop_profile's errors.
 #include "breccia/core/particles.hpp"
 #include "breccia/drag/gidaspow.hpp"
 #include "breccia/fluid/grid.hpp"
 #include "breccia/lab/borehole.hpp"
+#include "breccia/lab/fracturing.hpp"
+#include "breccia/lab/hoop_stress.hpp"
+#include "breccia/specimen/packing.hpp"
 
 #include "approx.hpp"
 
@@ -200,4 +204,106 @@ TEST_CASE("a matrix cell's particles carry its whole seepage force, and nothing 
   CHECK(g_right == testing::Relative(expected_gradient).epsilon(1e-12));
   CHECK(p_node - p_right > 0.2 * p_node);  // a real drop at the wall, which the wall's particles carry
   CHECK(grid.pressure_gradient()[middle].norm() == 0.0);
+}
+
+namespace {
+
+// A bonded slab 40 x 40 x 10 mm of the calibrated rock with a hole of radius 6 mm at its centre.
+lab::FracturingSimulation holed_slab() {
+  specimen::PackingParameters pp;
+  pp.porosity = 0.42;
+  pp.seed = 5;
+  pp.min_radius = 0.5e-3;
+  pp.max_radius = 2e-3;
+  const lab::RockParameters rock = lab::calibrated_table2();
+  pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
+  std::vector<specimen::Sphere> spheres =
+      specimen::pack(specimen::Box(Vec3(-0.02, -0.02, 0.0), Vec3(0.02, 0.02, 0.01)), pp).spheres;
+  std::vector<specimen::Hole> holes{specimen::Hole{0.0, 0.0, 6e-3}};
+  specimen::carve_holes(spheres, holes);
+  specimen::remove_floaters(spheres, rock.bond.contact_radius_multiplier);
+  fluid::GridParameters g = slab(8, 5e-3, 0.01);
+  return lab::make_fracturing_simulation(spheres, rock, fluid::Grid(g));
+}
+
+}  // namespace
+
+TEST_CASE("a borehole wall's loads add up to the pressure on the whole wall, rays through the lining's gaps too") {
+  lab::FracturingSimulation sim = holed_slab();
+  const double radius = 6e-3, t = 0.01;
+  const lab::BoreholeWall<lab::FracturingSimulation> wall(sim, specimen::Hole{0.0, 0.0, radius}, 0.0, t);
+  std::printf("borehole wall: %.4g m^2 carried against 2 pi R t = %.4g; %.1f %% of its rays pass through gaps\n",
+              wall.wall_area(), 2 * pi * radius * t, 100.0 * wall.gap_area() / wall.wall_area());
+  CHECK(wall.wall_area() == testing::Relative(2 * pi * radius * t).epsilon(1e-12));
+  CHECK(wall.gap_area() >= 0.0);
+  CHECK(wall.gap_area() < 0.5 * wall.wall_area());
+  Vec3 sum = Vec3::Zero();
+  double outward = 0.0;
+  const auto x = sim.particles().position();
+  const auto index = sim.particles().index_by_id();
+  for (const auto& l : wall.lining()) {
+    sum += l.area;
+    const Vec3 at = x[index[sim.loads()[l.load].id]];
+    outward += l.area.dot(Vec3(at.x(), at.y(), 0.0).normalized());
+  }
+  CHECK(sum.norm() < 1e-12 * wall.wall_area());  // a closed wall: no net push
+  CHECK(outward > 0.9 * wall.wall_area());        // each particle pushed away from the axis
+}
+
+TEST_CASE("the bond and contact loads a user reads: every bond's at once as each alone, a contact's as Hertz's") {
+  lab::FracturingSimulation sim = holed_slab();
+  sim.set_timestep(0.5 * sim.timestep_limits().critical());
+  auto v = sim.particles().velocity();
+  for (std::size_t a = 0; a < v.size(); ++a) {
+    v[a] = Vec3(std::sin(3.0 * a), std::cos(5.0 * a), 0.3 * std::sin(7.0 * a)) * 0.05;  // strain the bonds
+  }
+  for (int k = 0; k < 20; ++k) {
+    sim.step();
+  }
+  const auto all = sim.bond_loads();
+  REQUIRE(all.size() == sim.bonds().size());
+  double largest = 0.0;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const BondLoads one = sim.bond_loads(k);
+    CHECK(all[k].force_j == one.force_j);
+    CHECK(all[k].torque_i == one.torque_i);
+    largest = std::max(largest, one.force_j.norm());
+  }
+  CHECK(largest > 0.0);
+
+  // two glass spheres pressed together by delta, at rest: F = 4/3 E* sqrt(R*) delta^1.5
+  MaterialTable table;
+  table.add({.name = "glass", .youngs_modulus = 7e10, .poisson_ratio = 0.25, .density = 2500});
+  Simulation<> pair(table);
+  const double r1 = 1e-3, r2 = 2e-3, delta = 2e-6;
+  pair.add_particle({.position = Vec3(0, 0, 0), .radius = r1});
+  pair.add_particle({.position = Vec3(r1 + r2 - delta, 0, 0), .radius = r2});
+  const auto contacts = pair.contact_loads();
+  REQUIRE(contacts.size() == 1);
+  const double e_star = 7e10 / (2.0 * (1.0 - 0.25 * 0.25)), r_star = r1 * r2 / (r1 + r2);
+  const double hertz = 4.0 / 3.0 * e_star * std::sqrt(r_star) * std::pow(delta, 1.5);
+  const Vec3 on_j = contacts[0].id_j == pair.particles().id()[1] ? contacts[0].loads.force_j : contacts[0].loads.force_i;
+  std::printf("contact_loads: %.6g N on the second sphere against Hertz's %.6g N\n", on_j.x(), hertz);
+  CHECK(on_j.x() == testing::Relative(hertz).epsilon(1e-12));
+  CHECK(std::abs(on_j.y()) + std::abs(on_j.z()) == 0.0);
+  CHECK(contacts[0].loads.force_i == -contacts[0].loads.force_j);
+}
+
+TEST_CASE("lab::hoop_profile names what it cannot read") {
+  const lab::FracturingSimulation sim = holed_slab();
+  const std::vector<double> cuts = lab::cuts_around(8);
+  CHECK_THROWS_WITH_AS(lab::hoop_profile(sim, 0.0, 0.0, 0.02, 0.01, 10, cuts, 0.01), doctest::Contains("end = 0.01"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(lab::hoop_profile(sim, 0.0, 0.0, 0.006, 0.02, 0, cuts, 0.01), doctest::Contains("bins = 0"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(lab::hoop_profile(sim, 0.0, 0.0, 0.006, 0.02, 10, {}, 0.01), doctest::Contains("no cut angles"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(lab::hoop_profile(sim, 0.0, 0.0, 0.006, 0.02, 10, cuts, -1.0), doctest::Contains("thickness"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(lab::cuts_around(0), doctest::Contains("n = 0"), InputError);
+  // at rest nothing is carried
+  const lab::HoopProfile h = lab::hoop_profile(sim, 0.0, 0.0, 0.006, 0.02, 7, cuts, 0.01);
+  CHECK(h.size() == 7);
+  CHECK(std::abs(h.force_per_thickness(0.006, 0.02)) < 1e-6);  // N/m: round-off of the rest lengths
+  CHECK(h.crossings[3] > 0.0);
 }

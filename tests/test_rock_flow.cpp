@@ -2,13 +2,15 @@
 // crack area per broken bond (N_A = sum l |n . m| / V against the bonds a planar cut breaks), and the
 // cubic law through one planar crack in tight rock, Q = w^3 t |dp/ds| / (12 mu), for apertures 20-200 um
 // and at 0, 30 and 45 degrees to the grid; Lame's hoop stress round a pressurised hole, by the wall's
-// loads alone and with the liquid on (its pressure counted once). The slab is 100 x 100 x 10 mm (about 7,000 particles, radii
+// loads alone and with the liquid on (its pressure counted once), read on radial cuts (lab::hoop_profile)
+// against equilibrium and against Lame's thick cylinder between the walls of the bonded skeleton. The slab is 100 x 100 x 10 mm (about 7,000 particles, radii
 // 0.5-2 mm) in cells of 4 mm; the crack runs through its centre, and the liquid flows along it between
 // two regions held at 10 kPa and 0 beyond 35 mm from the centre along the crack; dp/ds is fitted over the
 // cracked cells within 20 mm of the centre, Q summed over the faces across the crack's midline.
 #include "breccia/breccia.hpp"
 #include "breccia/lab/borehole.hpp"
 #include "breccia/lab/fracturing.hpp"
+#include "breccia/lab/hoop_stress.hpp"
 #include "breccia/specimen/packing.hpp"
 
 #include "approx.hpp"
@@ -19,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -160,41 +163,53 @@ TEST_CASE("cubic law through one planar crack in tight rock: Q = w^3 t |dp/ds| /
 
 namespace {
 
-// Mean hoop stress sigma_theta of the bonds whose midpoints lie in the ring r1 <= r < r2 round the origin
-// (Love-Weber: -1/V sum (F_j . t)(l . t), t the hoop direction at the midpoint; tension positive).
-double hoop_stress(const lab::FracturingSimulation& sim, double r1, double r2) {
-  const auto x = sim.particles().position();
-  double sum = 0.0;
-  for (std::size_t k = 0; k < sim.bonds().size(); ++k) {
-    const auto& b = sim.bonds()[k];
-    const Vec3 mid = 0.5 * (x[b.i] + x[b.j]);
-    const double r = std::hypot(mid.x(), mid.y());
-    if (r < r1 || r >= r2) {
-      continue;
-    }
-    const Vec3 t(-mid.y() / r, mid.x() / r, 0.0);
-    sum -= sim.bond_loads(k).force_j.dot(t) * (x[b.j] - x[b.i]).dot(t);
-  }
-  return sum / (pi * (r2 * r2 - r1 * r1) * thickness);
+// Lame's thick cylinder (inner radius a, outer radius b free) under a load P per unit angle and thickness
+// on its inner wall (a pressure P / a), the hoop stress averaged over the ring r1..r2:
+// sigma_theta = P a / (b^2 - a^2) (1 + b^2 / r^2).
+double lame_hoop(double load, double a, double b, double r1, double r2) {
+  return load * a / (b * b - a * a) * (1.0 + b * b / (r1 * r2));
 }
 
-// Lame's thick cylinder (inner radius a at pressure p, outer radius b free), the hoop stress averaged over
-// the ring r1..r2: sigma_theta = p a^2 / (b^2 - a^2) (1 + b^2 / r^2).
-double lame_hoop(double p, double a, double b, double r1, double r2) {
-  const double c = p * a * a / (b * b - a * a);
-  return c * (1.0 + b * b * 2.0 * std::log(r2 / r1) / (r2 * r2 - r1 * r1));
+// The mean of a profile's bins between r1 and r2.
+double ring_mean(const lab::HoopProfile& h, double r1, double r2) {
+  return h.force_per_thickness(r1, r2) / (r2 - r1);
+}
+
+// The bonded skeleton's boundaries: where the bonds crossing the cuts thin out at a wall, the layer they
+// leave empty, as thick as the missing crossings (a displacement thickness: int (1 - n / n_interior) dr
+// over `depth` from the wall), n_interior their mean over [from, to].
+double skin(const lab::HoopProfile& h, double wall, double depth, double from, double to) {
+  double interior = 0.0;
+  int count = 0;
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (h.inner(k) >= from && h.outer(k) <= to) {
+      interior += h.crossings[k];
+      ++count;
+    }
+  }
+  interior /= count;
+  double thickness = 0.0;
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    const double mid = 0.5 * (h.inner(k) + h.outer(k));
+    if (std::abs(mid - wall) < depth) {
+      thickness += (1.0 - h.crossings[k] / interior) * h.width;
+    }
+  }
+  return thickness;
 }
 
 struct Pressurised {
   double pressure = 0.0;
-  std::vector<double> hoop;  // per ring
+  lab::HoopProfile hoop;  // 0.25 mm bins from the hole's wall to the rim, 72 cuts
+  double lining_gaps = 0.0;  // the wall's share whose rays met no particle
+  double pore = 0.0;  // the rock's liquid pressure along the cuts, int p dr from the wall to the rim (N/m)
 };
 
 // A disc of bonded rock (radius 50 mm, hole 12.5 mm, bonds that cannot break) between two frictionless
 // plates, its hole's wall pressed to 2 MPa over 0.15 ms and held to 0.4 ms under Cundall's damping 0.7:
 // by the wall's loads alone, or with the liquid: the borehole one node of the grid fed to the same
 // pressure, the rock tight (rock flow model), the wall carrying the drop into the rock behind it.
-Pressurised pressurise(bool liquid, const std::vector<std::pair<double, double>>& rings) {
+Pressurised pressurise(bool liquid) {
   const double a = 12.5e-3, b = 50e-3, p = 2e6, ramp = 1.5e-4, end = 4e-4;
   std::vector<specimen::Sphere> spheres = packed_slab();
   const specimen::Hole hole{0.0, 0.0, a};
@@ -239,8 +254,17 @@ Pressurised pressurise(bool liquid, const std::vector<std::pair<double, double>>
   }
   Pressurised out;
   out.pressure = liquid ? sim.fluid().nodes()[0].pressure : p;
-  for (const auto& [r1, r2] : rings) {
-    out.hoop.push_back(hoop_stress(sim, r1, r2));
+  out.hoop = lab::hoop_profile(sim, 0.0, 0.0, a, b, 150, lab::cuts_around(72), thickness);
+  out.lining_gaps = wall.gap_area() / wall.wall_area();
+  const std::vector<double> cuts = lab::cuts_around(72);
+  for (const double theta : cuts) {
+    for (int k = 0; k < 150; ++k) {
+      const double r = a + (k + 0.5) * (b - a) / 150;
+      const std::size_t c = sim.fluid().cell_of(Vec3(r * std::cos(theta), r * std::sin(theta), 0.5 * thickness));
+      if (sim.fluid().node_of()[c] == fluid::Grid::no_node) {
+        out.pore += sim.fluid().pressure()[c] * (b - a) / 150 / static_cast<double>(cuts.size());
+      }
+    }
   }
   return out;
 }
@@ -249,25 +273,234 @@ Pressurised pressurise(bool liquid, const std::vector<std::pair<double, double>>
 
 TEST_CASE("Lame: a pressurised hole in unbreakable bonded rock, and the same with the liquid counts its pressure once") {
   const double a = 12.5e-3, b = 50e-3;
+  const Pressurised dry = pressurise(false);
+  const Pressurised wet = pressurise(true);
+  // Equilibrium: the cuts carry the pressure on the wall, p a per unit thickness (the wall's loads add up
+  // to p 2 pi a t though a share of its rays pass through gaps of the lining). With the liquid the bonds
+  // carry the skeleton's (effective) stress: the total's p a and the rock's liquid pressure across the
+  // cuts, p a + int p_rock dr (Terzaghi's, the seepage force being the whole -grad p).
+  for (const Pressurised* run : {&dry, &wet}) {
+    const double carried = run->hoop.force_per_thickness(a, b) / (run->pressure * a);
+    const double expected = 1.0 + run->pore / (run->pressure * a);
+    std::printf("Lame, %s: the cuts carry %.4f of p a against equilibrium's %.4f (%+.1f %%); %.1f %% of the "
+                "wall's rays pass through gaps of the lining\n",
+                run == &dry ? "by the wall's loads" : "with the liquid", carried, expected,
+                100.0 * (carried / expected - 1.0), 100.0 * run->lining_gaps);
+    // Measured: 0.9988 dry; with the liquid 0.968 against 1.0175, 4.9 % short (open: docs/fluid.md).
+    CHECK(carried == testing::Relative(expected).epsilon(run == &dry ? 0.02 : 0.07));
+  }
+  // The skeleton's walls, from the bonds' crossings alone: the annulus a' .. b' that carries the load.
+  const double inner = a + skin(dry.hoop, a, 5e-3, 1.5 * a, b - 8e-3);
+  const double outer = b - skin(dry.hoop, b, 5e-3, 1.5 * a, b - 8e-3);
+  std::printf("Lame: the bonded skeleton spans %.2f - %.2f mm (the carved hole %.1f mm, the rim %.1f mm)\n",
+              inner * 1e3, outer * 1e3, a * 1e3, b * 1e3);
+  CHECK(inner > a);
+  CHECK(inner < a + 4e-3);  // within two of the largest radii
+  CHECK(outer < b);
+  CHECK(outer > b - 4e-3);
   const std::vector<std::pair<double, double>> rings{{1.5 * a, 2.0 * a}, {2.0 * a, 2.5 * a}, {2.5 * a, 3.0 * a}};
-  const Pressurised dry = pressurise(false, rings);
-  const Pressurised wet = pressurise(true, rings);
-  for (std::size_t k = 0; k < rings.size(); ++k) {
-    const auto [r1, r2] = rings[k];
-    const double expected = lame_hoop(1.0, a, b, r1, r2);  // per pascal in the hole
-    const double by_wall = dry.hoop[k] / dry.pressure, by_liquid = wet.hoop[k] / wet.pressure;
+  for (const auto& [r1, r2] : rings) {
+    const double expected = lame_hoop(a, inner, outer, r1, r2);  // per pascal in the hole: the load p a
+    const double nominal = lame_hoop(a, a, b, r1, r2);
+    const double by_wall = ring_mean(dry.hoop, r1, r2) / dry.pressure;
+    const double by_liquid = ring_mean(wet.hoop, r1, r2) / wet.pressure;
     std::printf("Lame, ring %.1f-%.1f a: hoop stress per MPa in the hole %.4f by the wall's loads, %.4f with the "
-                "liquid (borehole %.4f MPa), against p a^2/(b^2 - a^2)(1 + b^2/r^2) = %.4f (%+.1f %%, %+.1f %%)\n",
+                "liquid (borehole %.4f MPa), against Lame's for the skeleton %.4f (%+.1f %%, %+.1f %%) and for the "
+                "carved hole and rim %.4f (%+.1f %%)\n",
                 r1 / a, r2 / a, by_wall, by_liquid, wet.pressure / 1e6, expected, 100.0 * (by_wall / expected - 1.0),
-                100.0 * (by_liquid / expected - 1.0));
-    // Measured: 18-20 % above Lame in every ring, by the wall's loads and with the liquid alike (the
-    // issue is the bonded disc's, not the liquid's: open in docs/fluid.md); the profile's shape holds.
-    CHECK(by_wall == testing::Relative(expected).epsilon(0.25));
+                100.0 * (by_liquid / expected - 1.0), nominal, 100.0 * (by_wall / nominal - 1.0));
+    CHECK(by_wall == testing::Relative(expected).epsilon(0.10));
     CHECK(by_liquid == testing::Relative(by_wall).epsilon(0.05));  // the liquid adds no second load
-    if (k > 0) {
-      const double shape = (dry.hoop[k] / dry.hoop[0]) / (expected / lame_hoop(1.0, a, b, rings[0].first, rings[0].second));
-      std::printf("  its ratio to the first ring's against Lame's: %+.2f %%\n", 100.0 * (shape - 1.0));
-      CHECK(std::abs(shape - 1.0) <= 0.05);
+  }
+}
+
+namespace {
+
+// The hoop stress of an annulus a <= r <= b, its hole free, its rim loaded by the tractions of a uniform
+// far field (Sx, Sy; tension positive) scaled by `scale` (a rim of the skeleton inside the loaded one):
+// Lame's part for the mean (Sx + Sy) / 2 and Michell's n = 2 part for the deviator D = (Sx - Sy) / 2,
+// the Airy function (c1 r^2 + c2 r^4 + c3 / r^2 + c4) cos 2 theta with
+//   s_rr = -(2 c1 + 6 c3 / r^4 + 4 c4 / r^2) cos 2t,  s_tt = (2 c1 + 12 c2 r^2 + 6 c3 / r^4) cos 2t,
+//   s_rt = (2 c1 + 6 c2 r^2 - 6 c3 / r^4 - 2 c4 / r^2) sin 2t,
+// s_rr = s_rt = 0 at a and s_rr = scale D cos 2t, s_rt = -scale D sin 2t at b. As b / a grows this is
+// Kirsch's: s_tt = S (1 + a^2 / r^2) - D (1 + 3 a^4 / r^4) cos 2 theta.
+struct Annulus {
+  double a, b, mean_part, c1, c2, c3;
+  Annulus(double a_, double b_, double sx, double sy, double scale) : a(a_), b(b_) {
+    const double mean = scale * 0.5 * (sx + sy), d = scale * 0.5 * (sx - sy);
+    mean_part = mean * b * b / (b * b - a * a);  // s_tt = mean_part (1 + a^2 / r^2)
+    Eigen::Matrix4d m;
+    Eigen::Vector4d rhs;
+    const auto rr = [](double r) { return Eigen::RowVector4d(-2.0, 0.0, -6.0 / std::pow(r, 4), -4.0 / (r * r)); };
+    const auto rt = [](double r) {
+      return Eigen::RowVector4d(2.0, 6.0 * r * r, -6.0 / std::pow(r, 4), -2.0 / (r * r));
+    };
+    m.row(0) = rr(a);
+    m.row(1) = rt(a);
+    m.row(2) = rr(b);
+    m.row(3) = rt(b);
+    rhs << 0.0, 0.0, d, -d;
+    const Eigen::Vector4d c = m.fullPivLu().solve(rhs);
+    c1 = c[0], c2 = c[1], c3 = c[2];
+  }
+  [[nodiscard]] double hoop(double r, double theta) const {
+    return mean_part * (1.0 + a * a / (r * r)) +
+           (2.0 * c1 + 12.0 * c2 * r * r + 6.0 * c3 / std::pow(r, 4)) * std::cos(2.0 * theta);
+  }
+};
+
+// Loads on a disc's rim of radius b (the slab's thickness t): its circle cut into patches of about 1 x 1 mm,
+// each carried by the particle first met by a ray from the patch's centre towards the axis (a ray through
+// a gap gives its patch to the nearest ray's particle along the same angle), with the traction S n.
+struct Rim {
+  std::vector<std::size_t> loads;
+  std::vector<Vec3> areas;  // the patches' area vectors per load, outward
+
+  Rim(lab::FracturingSimulation& sim, double b) {
+    const auto x = sim.particles().position();
+    const auto r = sim.particles().radius();
+    const int around = static_cast<int>(std::ceil(2 * pi * b / 1e-3)), up = 10;
+    const double area = 2 * pi * b / around * thickness / up;
+    std::vector<std::size_t> near;
+    for (std::size_t k = 0; k < sim.particles().size(); ++k) {
+      if (std::hypot(x[k].x(), x[k].y()) > b - 6e-3) {
+        near.push_back(k);
+      }
+    }
+    std::vector<std::pair<std::size_t, Vec3>> patches;
+    for (int i = 0; i < around; ++i) {
+      const double angle = 2 * pi * (i + 0.5) / around;
+      const Vec3 u(std::cos(angle), std::sin(angle), 0.0);
+      std::vector<std::size_t> column(static_cast<std::size_t>(up), near.size());
+      for (int k = 0; k < up; ++k) {
+        const Vec3 origin = b * u + Vec3(0.0, 0.0, thickness * (k + 0.5) / up);
+        double first = 6e-3;  // within the rim's band: not the far side's, across the hole
+        for (std::size_t m = 0; m < near.size(); ++m) {
+          const Vec3 d = x[near[m]] - origin;
+          const double along = -d.dot(u), across2 = d.squaredNorm() - along * along, rr = r[near[m]] * r[near[m]];
+          if (along > 0.0 && across2 < rr && along - std::sqrt(rr - across2) < first) {
+            first = along - std::sqrt(rr - across2);
+            column[static_cast<std::size_t>(k)] = m;
+          }
+        }
+      }
+      for (int k = 0; k < up; ++k) {
+        std::size_t hit = column[static_cast<std::size_t>(k)];
+        for (int dk = 1; hit == near.size() && dk < up; ++dk) {
+          for (const int kk : {k - dk, k + dk}) {
+            if (hit == near.size() && kk >= 0 && kk < up) {
+              hit = column[static_cast<std::size_t>(kk)];
+            }
+          }
+        }
+        REQUIRE(hit != near.size());
+        patches.emplace_back(near[hit], area * u);
+      }
+    }
+    std::map<std::size_t, Vec3> by_particle;
+    for (const auto& [k, a] : patches) {
+      by_particle.try_emplace(k, Vec3::Zero()).first->second += a;
+    }
+    for (const auto& [k, a] : by_particle) {
+      loads.push_back(sim.add_load({.id = sim.particles().id()[k]}));
+      areas.push_back(a);
+    }
+  }
+  void press(lab::FracturingSimulation& sim, double sx, double sy) const {
+    for (std::size_t k = 0; k < loads.size(); ++k) {
+      sim.set_load(loads[k], Vec3(sx * areas[k].x(), sy * areas[k].y(), 0.0));
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("Kirsch: the hoop stress round a hole in bonded rock under unequal far stresses, no liquid") {
+  // The Lame disc (hole 12.5 mm, rim 50 mm, bonds that cannot break) with its rim loaded by the tractions
+  // of sx = -4, sy = -12 MPa (compression), ramped over 0.15 ms and held to 0.4 ms under damping 0.7. The
+  // closed form is the annulus's (Lame + Michell) between the bonded skeleton's walls, found from the
+  // bonds' crossings as in the Lame test, the rim's load scaled to the skeleton's rim; Kirsch's infinite
+  // plate is printed beside it (the finite disc's correction is the difference).
+  const double a = 12.5e-3, b = 50e-3, sx = -4e6, sy = -12e6, ramp = 1.5e-4, end = 4e-4;
+  std::vector<specimen::Sphere> spheres = packed_slab();
+  std::vector<specimen::Hole> holes{specimen::Hole{0.0, 0.0, a}};
+  specimen::carve_holes(spheres, holes);
+  std::erase_if(spheres, [&](const specimen::Sphere& s) { return std::hypot(s.centre.x(), s.centre.y()) + s.radius > b; });
+  lab::RockParameters rock = lab::calibrated_table2();
+  specimen::remove_floaters(spheres, rock.bond.contact_radius_multiplier);
+  rock.bond.tensile_strength = infinity;
+  rock.bond.compressive_strength = infinity;
+  fluid::GridParameters g;
+  g.lower = Vec3(-side / 2, -side / 2, 0.0);
+  g.upper = Vec3(side / 2, side / 2, thickness);
+  g.cells = {5, 5, 1};
+  lab::FracturingSimulation sim = lab::make_fracturing_simulation(spheres, rock, fluid::Grid(g));
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
+  sim.set_timestep(0.5 * sim.timestep_limits().critical());
+  sim.integrator().set_global_damping(0.7);
+  const Rim rim(sim, b);
+  const auto steps = static_cast<std::uint64_t>(std::ceil(end / sim.timestep()));
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    if (s % 20 == 0) {
+      const double f = std::min(1.0, sim.time() / ramp);
+      rim.press(sim, f * sx, f * sy);
+    }
+    sim.step();
+  }
+  // cuts within 15 degrees of each half-axis: sigma_theta on the x axis (theta = 0, pi) and on the y axis
+  std::vector<double> on_x, on_y;
+  for (int k = -3; k <= 3; ++k) {
+    const double d = k * 5.0 * pi / 180.0;
+    on_x.insert(on_x.end(), {d, pi + d});
+    on_y.insert(on_y.end(), {0.5 * pi + d, 1.5 * pi + d});
+  }
+  const lab::HoopProfile hx = lab::hoop_profile(sim, 0.0, 0.0, a, b, 150, on_x, thickness);
+  const lab::HoopProfile hy = lab::hoop_profile(sim, 0.0, 0.0, a, b, 150, on_y, thickness);
+  const lab::HoopProfile all = lab::hoop_profile(sim, 0.0, 0.0, a, b, 150, lab::cuts_around(72), thickness);
+  // equilibrium: a cut at theta and the one opposite carry together the rim's load on the half-disc
+  // beyond them, 2 b t (S - D cos 2 theta) (S, D the far field's mean and half-difference): the mean over
+  // the cuts near the x axis is about sy b, near the y axis about sx b
+  const auto carried = [&](const std::vector<double>& angles) {
+    double sum = 0.0;
+    for (const double theta : angles) {
+      sum += 0.5 * (sx + sy) - 0.5 * (sx - sy) * std::cos(2.0 * theta);
+    }
+    return sum / static_cast<double>(angles.size()) * b;
+  };
+  const double fx = hx.force_per_thickness(a, b) / carried(on_x), fy = hy.force_per_thickness(a, b) / carried(on_y);
+  std::printf("Kirsch: the cuts near the x axis carry %.4f of the rim's load on them, near the y axis %.4f "
+              "(equilibrium: 1)\n", fx, fy);
+  CHECK(fx == testing::Relative(1.0).epsilon(0.03));
+  CHECK(fy == testing::Relative(1.0).epsilon(0.03));
+  const double inner = a + skin(all, a, 5e-3, 1.5 * a, b - 8e-3), outer = b - skin(all, b, 5e-3, 1.5 * a, b - 8e-3);
+  const Annulus disc(inner, outer, sx, sy, b / outer);
+  const auto mean_over = [](const auto& field, double r1, double r2, const std::vector<double>& angles) {
+    double sum = 0.0;
+    const int n = 50;
+    for (const double theta : angles) {
+      for (int k = 0; k < n; ++k) {
+        sum += field(r1 + (k + 0.5) * (r2 - r1) / n, theta);
+      }
+    }
+    return sum / (n * static_cast<double>(angles.size()));
+  };
+  const auto kirsch = [&](double r, double theta) {
+    return 0.5 * (sx + sy) * (1.0 + a * a / (r * r)) -
+           0.5 * (sx - sy) * (1.0 + 3.0 * std::pow(a / r, 4)) * std::cos(2.0 * theta);
+  };
+  std::printf("Kirsch: the bonded skeleton spans %.2f - %.2f mm\n", inner * 1e3, outer * 1e3);
+  for (const auto* axis : {&on_x, &on_y}) {
+    const lab::HoopProfile& h = axis == &on_x ? hx : hy;
+    for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{1.5 * a, 2.0 * a}, {2.0 * a, 2.5 * a}, {2.5 * a, 3.0 * a}}) {
+      const double measured = ring_mean(h, r1, r2);
+      const double expected = mean_over([&](double r, double t) { return disc.hoop(r, t); }, r1, r2, *axis);
+      const double plate = mean_over(kirsch, r1, r2, *axis);
+      std::printf("Kirsch, on the %s axis, ring %.1f-%.1f a: sigma_theta %.3f MPa against the disc's %.3f (%+.1f %%) "
+                  "and the infinite plate's %.3f\n",
+                  axis == &on_x ? "x" : "y", r1 / a, r2 / a, measured / 1e6, expected / 1e6,
+                  100.0 * (measured / expected - 1.0), plate / 1e6);
+      CHECK(measured == testing::Relative(expected).epsilon(0.10));
     }
   }
 }

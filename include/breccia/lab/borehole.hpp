@@ -394,8 +394,9 @@ class RockFlow {
 
 /// The particles that line a borehole, each carrying the pressure on the part of the wall it covers.
 /// The wall (radius R, the slab's thickness t) is cut into patches of about `patch` x `patch`; the particle
-/// first hit by a ray from the hole's axis through a patch's centre carries that patch, so the loads add up
-/// to the pressure on the whole wall, p 2 pi R t, each along its patches' normals. Each patch also takes
+/// first hit by a ray from the hole's axis through a patch's centre carries that patch (a ray through a gap
+/// of the lining gives its patch to the particle of the nearest ray that meets one), so the loads add up to
+/// the pressure on the whole wall, p 2 pi R t, each along its patches' normals. Each patch also takes
 /// the grid cell just behind the wall (half a cell beyond it, outside the borehole's node), whose pressure
 /// is the rock's there: press() loads it with the borehole's pressure less that one (the drop at the wall),
 /// or with the whole pressure where the rock's is not subtracted (the "packing" model's reading).
@@ -440,42 +441,85 @@ class BoreholeWall {
     const int up = std::max(1, static_cast<int>(std::ceil(thickness / patch)));
     const double area = 2 * pi * hole.radius / around * thickness / up;
     const double step = 0.5 * grid.cell_size().head<2>().minCoeff();
-    std::map<std::size_t, Lining> by_particle;
+    // Each ray from the axis through a patch's centre: the particle it meets first (near.size() if none)
+    // and the cell behind the wall.
+    const auto rays = static_cast<std::size_t>(around) * static_cast<std::size_t>(up);
+    std::vector<std::size_t> hit_of(rays, near.size()), behind_of(rays, fluid::Grid::none);
     for (int i = 0; i < around; ++i) {
       const double angle = 2 * pi * (i + 0.5) / around;
       const Vec3 u(std::cos(angle), std::sin(angle), 0.0);
       for (int k = 0; k < up; ++k) {
         const Vec3 origin = axis + Vec3(0.0, 0.0, bottom + thickness * (k + 0.5) / up);
+        const std::size_t ray = static_cast<std::size_t>(i) * static_cast<std::size_t>(up) + static_cast<std::size_t>(k);
         double first = std::numeric_limits<double>::infinity();
-        std::size_t hit = near.size();
         for (std::size_t m = 0; m < near.size(); ++m) {
           const Vec3 d = x[near[m]] - origin;
           const double along = d.dot(u), across2 = d.squaredNorm() - along * along, rr = r[near[m]] * r[near[m]];
           if (along > 0.0 && across2 < rr && along - std::sqrt(rr - across2) < first) {
             first = along - std::sqrt(rr - across2);
-            hit = m;
+            hit_of[ray] = m;
           }
         }
-        if (hit == near.size()) {
-          continue;
-        }
         // the cell behind the wall: half a cell beyond it, further out while that is still the borehole's
-        std::size_t behind = fluid::Grid::none;
         for (double out = hole.radius + step; out < hole.radius + 40.0 * step; out += step) {
           const std::size_t c = grid.cell_of(origin + out * u);
           if (c == fluid::Grid::none) {
             break;
           }
           if (grid.node_of()[c] == fluid::Grid::no_node) {
-            behind = c;
+            behind_of[ray] = c;
             break;
           }
+        }
+      }
+    }
+    // A ray that meets no particle within three of the largest radii of the wall passes through a gap of
+    // the lining (a pore open to the hole, or the slab's faces, where particles are rounded off): the
+    // liquid's push on that patch still reaches the rock, through the lining particle met by the nearest
+    // ray (the same angle first, then the angles beside it), so the loads add up to p 2 pi R t.
+    const auto nearest_hit = [&](int i, int k) {
+      for (int di = 0; di <= around / 2; ++di) {
+        for (const int side : {1, -1}) {
+          const int ii = ((i + side * di) % around + around) % around;
+          for (int dk = 0; dk < up; ++dk) {
+            for (const int kk : {k - dk, k + dk}) {
+              if (kk < 0 || kk >= up) {
+                continue;
+              }
+              const std::size_t m =
+                  hit_of[static_cast<std::size_t>(ii) * static_cast<std::size_t>(up) + static_cast<std::size_t>(kk)];
+              if (m != near.size()) {
+                return m;
+              }
+            }
+          }
+          if (di == 0) {
+            break;
+          }
+        }
+      }
+      return near.size();
+    };
+    std::map<std::size_t, Lining> by_particle;
+    for (int i = 0; i < around; ++i) {
+      const double angle = 2 * pi * (i + 0.5) / around;
+      const Vec3 u(std::cos(angle), std::sin(angle), 0.0);
+      for (int k = 0; k < up; ++k) {
+        const std::size_t ray = static_cast<std::size_t>(i) * static_cast<std::size_t>(up) + static_cast<std::size_t>(k);
+        const bool gap = hit_of[ray] == near.size();
+        const std::size_t hit = gap ? nearest_hit(i, k) : hit_of[ray];
+        if (hit == near.size()) {
+          throw InputError("breccia: BoreholeWall: no particle lines the hole at (" + detail::format_number(hole.x) +
+                           ", " + detail::format_number(hole.y) + ") m of radius " +
+                           detail::format_number(hole.radius) + " m within " + detail::format_number(3.0 * largest) +
+                           " m of its wall");
         }
         Lining& l = by_particle.try_emplace(near[hit], Lining{}).first->second;
         l.area += area * u;
         wall_area_ += area;
-        if (behind != fluid::Grid::none) {
-          l.behind.push_back(behind);
+        gap_area_ += gap ? area : 0.0;
+        if (behind_of[ray] != fluid::Grid::none) {
+          l.behind.push_back(behind_of[ray]);
         }
       }
     }
@@ -487,8 +531,10 @@ class BoreholeWall {
   }
 
   [[nodiscard]] std::span<const Lining> lining() const noexcept { return lining_; }
-  /// The area of the patches a particle carries (m^2): 2 pi R t when every ray meets one.
+  /// The area of the patches the lining carries (m^2): 2 pi R t.
   [[nodiscard]] double wall_area() const noexcept { return wall_area_; }
+  /// The part of it whose rays passed through gaps of the lining (m^2), carried by the particles beside them.
+  [[nodiscard]] double gap_area() const noexcept { return gap_area_; }
 
   /// Loads the lining with p_hole less the rock's pressure behind each particle (subtract_rock), or p_hole.
   void press(Sim& sim, double p_hole, bool subtract_rock = true) const {
@@ -506,12 +552,12 @@ class BoreholeWall {
 
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.lining_, s.wall_area_);
+    a(s.lining_, s.wall_area_, s.gap_area_);
   }
 
  private:
   std::vector<Lining> lining_;
-  double wall_area_ = 0.0;
+  double wall_area_ = 0.0, gap_area_ = 0.0;
 };
 
 }  // namespace breccia::lab
