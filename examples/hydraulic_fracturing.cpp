@@ -902,7 +902,13 @@ class CaseRun {
                    double t) const {
     io::UnstructuredGrid particles = io::particle_grid(sim.particles());
     particles.add_point_data("damage", std::span<const double>(damage));
-    series.write_frame(t, {{"particles", particles}, {"breaks", io::break_grid(sim)}, {"fluid", io::fluid_image(sim.fluid())}});
+    io::add_particle_fluid(particles, sim.fluid(), sim.particles());
+    std::vector<std::pair<std::string, io::DataSet>> parts{
+        {"particles", particles}, {"breaks", io::break_grid(sim)}, {"fluid", io::fluid_image(sim.fluid())}};
+    if (rock_flow_) {
+      parts.emplace_back("cracks", rock_flow_->crack_grid(sim));
+    }
+    series.write_frame(t, parts);
   }
 
   void write_sequence(const std::vector<ex::Image>& frames) const {

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -450,6 +452,66 @@ TEST_CASE("action and reaction: the fluid's forces on the particles and the part
   CHECK((applied - grid.particle_force_sum()).norm() <= 1e-13 * scale);
   CHECK((applied + exchange).norm() <= 1e-13 * scale);
   CHECK(scale > 0.0);
+}
+
+TEST_CASE("each particle's fluid quantities through the API are the forces the grid applied to it") {
+  fluid::GridParameters g;
+  g.lower = Vec3::Zero();
+  g.upper = Vec3(0.03, 0.03, 0.03);
+  g.cells = {4, 4, 4};
+  g.gravity = Vec3(0, 0, -9.81);
+  g.faces[static_cast<std::size_t>(fluid::Face::z_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  const MaterialTable table = one_material();
+  ParticleStore store;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int p = 0; p < 300; ++p) {
+    store.add({.position = Vec3(0.036 * u(rng) - 0.003, 0.03 * u(rng), 0.03 * u(rng)), .radius = 0.5e-3 + 1.5e-3 * u(rng),
+               .velocity = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5), .motion = Motion::prescribed},
+              table);
+  }
+  fluid::Grid grid(g);
+  CHECK_THROWS_WITH_AS((void)grid.particle_fluid(store), doctest::Contains("has not placed these 300 particles"),
+                       InputError);
+  grid.set_inlet({grid.index(1, 2, 0)}, [](double) { return 1e-5; });
+  grid.solve_now(store, drag::Gidaspow{}, 0.0);
+  for (auto& f : store.force()) {
+    f.setZero();
+  }
+  grid.solve_now(store, drag::Gidaspow{}, 1e-4);
+  const auto fluid = grid.particle_fluid(store);
+  REQUIRE(fluid.size() == store.size());
+  std::size_t outside = 0;
+  double drag = 0.0;
+  for (std::size_t p = 0; p < store.size(); ++p) {
+    const auto& f = fluid[p];
+    CHECK(f.force() == store.force()[p]);  // to the bit: the same sums
+    if (!f.coupled) {
+      ++outside;
+      CHECK(f.force() == Vec3::Zero());
+      continue;
+    }
+    CHECK(f.slip == f.liquid_velocity - store.velocity()[p]);
+    CHECK(f.fluid_fraction > 0.0);
+    CHECK(f.fluid_fraction < 1.0);
+    CHECK(f.drag.dot(f.slip) >= 0.0);  // drag pulls a particle towards the liquid's velocity
+    drag += f.drag.norm();
+  }
+  std::printf("particle_fluid: %zu of %zu particles outside the grid; the drag on the others sums to %.4g N\n",
+              outside, store.size(), drag);
+  CHECK(outside == grid.uncoupled_particles());
+  CHECK(outside > 0);
+  CHECK(drag > 0.0);
+  io::UnstructuredGrid vertices = io::particle_grid(store);
+  io::add_particle_fluid(vertices, grid, store);
+  std::ostringstream xml;
+  vertices.write(xml);
+  for (const char* name : {"fluid_fraction", "liquid_velocity_m_s", "slip_m_s", "drag_N", "seepage_N", "fluid_force_N", "coupled"}) {
+    CHECK(xml.str().find("Name=\"" + std::string(name) + "\"") != std::string::npos);
+  }
+  io::UnstructuredGrid wrong;
+  CHECK_THROWS_WITH_AS(io::add_particle_fluid(wrong, grid, store), doctest::Contains("0 points for 300 particles"),
+                       InputError);
 }
 
 TEST_CASE("fluid grid: bad input is named") {

@@ -456,6 +456,45 @@ class Grid {
   [[nodiscard]] std::span<const std::uint8_t> fixed_cells() const noexcept { return fixed_; }
   [[nodiscard]] std::span<const std::size_t> inlet_cells() const noexcept { return inlet_cells_; }
   [[nodiscard]] const std::vector<CouplingRecord>& history() const noexcept { return history_; }
+  /// What the liquid does to one particle, as the grid applies it between solves.
+  struct ParticleFluid {
+    bool coupled = false;            ///< its centre lies in the grid (otherwise all below are zero)
+    double fluid_fraction = 0.0;     ///< alpha_l at the particle (interpolated from the cells)
+    Vec3 liquid_velocity = Vec3::Zero();  ///< u_l at the particle (m/s)
+    Vec3 slip = Vec3::Zero();        ///< u_l - v_p (m/s), v_p now
+    Vec3 drag = Vec3::Zero();        ///< V_p beta_p (u_l - v_p) (N): the drag law's force (0 in matrix cells)
+    Vec3 seepage = Vec3::Zero();     ///< the pressure's force: -V_p grad p in a packing, its share of
+                                     ///< -V_cell grad p + V_liquid rho g in a matrix cell (N)
+    [[nodiscard]] Vec3 force() const { return drag + seepage; }  ///< all the liquid's force on it (N)
+  };
+  /// Each particle's fluid quantities now, in the particles' storage order (particles: the store the
+  /// grid is coupled to). Before the first force evaluation, or after particles were added, removed or
+  /// reordered, the grid has not placed them yet: InputError (step once, or call solve_now).
+  [[nodiscard]] std::vector<ParticleFluid> particle_fluid(const ParticleStore& particles) const {
+    if (!initialised_ || weights_.size() != particles.size() || carried_.size() != particles.size() ||
+        particles.structure_version() != deposited_version_) {
+      throw InputError("breccia: fluid::Grid::particle_fluid: the grid has not placed these " +
+                       std::to_string(particles.size()) +
+                       " particles yet (it holds " + std::to_string(weights_.size()) +
+                       "); step the simulation once, or call solve_now, first");
+    }
+    const auto v = particles.velocity();
+    std::vector<ParticleFluid> out(particles.size());
+    for (std::size_t p = 0; p < particles.size(); ++p) {
+      if (weights_[p].count[0] == 0) {
+        continue;
+      }
+      const Carried& k = carried_[p];
+      ParticleFluid& f = out[p];
+      f.coupled = true;
+      f.fluid_fraction = interpolate(weights_[p], fluid_fraction_);
+      f.liquid_velocity = k.fluid_velocity;
+      f.slip = k.fluid_velocity - v[p];
+      f.drag = k.coefficient * f.slip;
+      f.seepage = k.pressure_force;
+    }
+    return out;
+  }
   /// Particles whose centre lies outside the box at the last deposit (they feel no fluid).
   [[nodiscard]] std::size_t uncoupled_particles() const noexcept { return uncoupled_; }
   /// Solves so far (the first call only initialises).

@@ -8,19 +8,56 @@
 /// solid_velocity_m_s, drag_coefficient (K, kg m^-3 s^-1), pressure_gradient_Pa_m, fixed (1: held at a
 /// fixed pressure), inlet (1: fed by the inlet), matrix_permeability_m2 (0: a packing),
 /// fracture_permeability_m2 (along x, y, z), node (the cell's node, -1 for none).
+/// Particles (add_particle_fluid, onto particle_grid's vertices): fluid_fraction, liquid_velocity_m_s,
+/// slip_m_s (u_l - v_p), drag_N (the drag law's force), seepage_N (the pressure's force), fluid_force_N
+/// (their sum), coupled (1: in the grid).
 /// CSV columns: time_s, interval_s, inlet_pressure_Pa, inflow_m3_s, outflow_m3_s, injected_m3, drained_m3,
 /// stored_m3, imbalance_m3 (injected - drained - stored), picard_iterations, then the outflow through
 /// each face of the box (outflow_x_minus_m3_s ... outflow_z_plus_m3_s) and into fixed cells
 /// (outflow_fixed_cells_m3_s).
 
+#include "breccia/core/error.hpp"
+#include "breccia/core/particles.hpp"
 #include "breccia/fluid/grid.hpp"
 #include "breccia/io/csv.hpp"
 #include "breccia/io/vtk.hpp"
 
+#include <cstdint>
 #include <filesystem>
+#include <span>
+#include <string>
 #include <vector>
 
 namespace breccia::io {
+
+/// Adds each particle's fluid quantities (fluid::Grid::particle_fluid) to the particles' vertices of
+/// particle_grid(particles).
+inline void add_particle_fluid(UnstructuredGrid& vertices, const fluid::Grid& grid, const ParticleStore& particles) {
+  if (vertices.point_count() != particles.size()) {
+    throw InputError("breccia: add_particle_fluid: the grid of vertices has " + std::to_string(vertices.point_count()) +
+                     " points for " + std::to_string(particles.size()) + " particles");
+  }
+  const std::vector<fluid::Grid::ParticleFluid> f = grid.particle_fluid(particles);
+  std::vector<double> fraction(f.size());
+  std::vector<Vec3> liquid(f.size()), slip(f.size()), drag(f.size()), seepage(f.size()), total(f.size());
+  std::vector<std::uint8_t> coupled(f.size());
+  for (std::size_t p = 0; p < f.size(); ++p) {
+    fraction[p] = f[p].fluid_fraction;
+    liquid[p] = f[p].liquid_velocity;
+    slip[p] = f[p].slip;
+    drag[p] = f[p].drag;
+    seepage[p] = f[p].seepage;
+    total[p] = f[p].force();
+    coupled[p] = f[p].coupled ? 1 : 0;
+  }
+  vertices.add_point_data("fluid_fraction", std::span<const double>(fraction));
+  vertices.add_point_data("liquid_velocity_m_s", std::span<const Vec3>(liquid));
+  vertices.add_point_data("slip_m_s", std::span<const Vec3>(slip));
+  vertices.add_point_data("drag_N", std::span<const Vec3>(drag));
+  vertices.add_point_data("seepage_N", std::span<const Vec3>(seepage));
+  vertices.add_point_data("fluid_force_N", std::span<const Vec3>(total));
+  vertices.add_point_data("coupled", std::span<const std::uint8_t>(coupled));
+}
 
 [[nodiscard]] inline ImageData fluid_image(const fluid::Grid& grid) {
   ImageData image(grid.parameters().lower, grid.cell_size(), grid.dimensions());

@@ -18,6 +18,7 @@
 #include "breccia/core/error.hpp"
 #include "breccia/core/types.hpp"
 #include "breccia/fluid/grid.hpp"
+#include "breccia/io/vtk.hpp"
 #include "breccia/specimen/packing.hpp"
 
 #include <algorithm>
@@ -205,7 +206,33 @@ class RockFlow {
     double area = 0.0;     ///< a_b (m^2)
     double pressure = 0.0; ///< the liquid's on its faces (Pa; 0 outside matrix cells)
   };
+  /// The broken bonds as cracks, at the last update().
   [[nodiscard]] std::span<const Crack> cracks() const noexcept { return cracks_; }
+
+  /// The cracks at the last update() as VTK vertices at their bonds' midpoints (now), with aperture_m,
+  /// normal, area_m2 (a_b) and pressure_Pa.
+  [[nodiscard]] io::UnstructuredGrid crack_grid(const Sim& sim) const {
+    const auto x = sim.particles().position();
+    const std::vector<std::uint32_t> index_of = sim.particles().index_by_id();
+    std::vector<Vec3> points, normals;
+    std::vector<double> aperture, area, pressure;
+    for (const Crack& c : cracks_) {
+      const auto& b = sim.bonds()[c.bond];
+      points.push_back(0.5 * (x[index_of[b.id_i]] + x[index_of[b.id_j]]));
+      normals.push_back(c.normal);
+      aperture.push_back(c.aperture);
+      area.push_back(c.area);
+      pressure.push_back(c.pressure);
+    }
+    io::UnstructuredGrid grid;
+    grid.set_points(points);
+    grid.add_vertex_cells();
+    grid.add_point_data("aperture_m", std::span<const double>(aperture));
+    grid.add_point_data("normal", std::span<const Vec3>(normals));
+    grid.add_point_data("area_m2", std::span<const double>(area));
+    grid.add_point_data("pressure_Pa", std::span<const double>(pressure));
+    return grid;
+  }
 
   /// Sets the grid's cell flows from the bonds now, and the cracks' loads from the grid's pressures now.
   void update(Sim& sim) {
