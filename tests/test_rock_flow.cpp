@@ -504,3 +504,176 @@ TEST_CASE("Kirsch: the hoop stress round a hole in bonded rock under unequal far
     }
   }
 }
+
+namespace {
+
+// The slab of the cubic-law test between frictionless plates, its bonds unbreakable, under Cundall's
+// damping 0.7; loads ramped over 0.15 ms and held to 0.4 ms.
+struct QuietSlab {
+  lab::FracturingSimulation sim;
+  explicit QuietSlab(const std::vector<specimen::Sphere>& spheres)
+      : sim([&] {
+          lab::RockParameters rock = lab::calibrated_table2();
+          rock.bond.tensile_strength = infinity;
+          rock.bond.compressive_strength = infinity;
+          fluid::GridParameters g;
+          g.lower = Vec3(-side / 2, -side / 2, 0.0);
+          g.upper = Vec3(side / 2, side / 2, thickness);
+          g.cells = {5, 5, 1};
+          return lab::make_fracturing_simulation(spheres, rock, fluid::Grid(g));
+        }()) {
+    sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+    sim.add_wall(PlaneWall::fixed(Vec3(0, 0, thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
+    sim.set_timestep(0.5 * sim.timestep_limits().critical());
+    sim.integrator().set_global_damping(0.7);
+  }
+  // loads[k] on particle ids[k], scaled by the ramp
+  void run(const std::vector<ParticleId>& ids, const std::vector<Vec3>& loads) {
+    std::vector<std::size_t> handles;
+    for (const ParticleId id : ids) {
+      handles.push_back(sim.add_load({.id = id}));
+    }
+    const double ramp = 1.5e-4, end = 4e-4;
+    const auto steps = static_cast<std::uint64_t>(std::ceil(end / sim.timestep()));
+    for (std::uint64_t s = 0; s < steps; ++s) {
+      if (s % 20 == 0) {
+        const double f = std::min(1.0, sim.time() / ramp);
+        for (std::size_t k = 0; k < handles.size(); ++k) {
+          sim.set_load(handles[k], f * loads[k]);
+        }
+      }
+      sim.step();
+    }
+  }
+};
+
+// E' of the slab in its plane: sigma_x / epsilon_x under tractions sigma_x on its x edges (shared equally by
+// the particles within 4 mm of each), the strain between the particles' mean positions in two bands 3 mm
+// wide at x = -+25 mm.
+double in_plane_modulus(double sigma) {
+  QuietSlab slab(packed_slab());
+  auto& sim = slab.sim;
+  const auto x0 = std::vector<Vec3>(sim.particles().position().begin(), sim.particles().position().end());
+  std::vector<ParticleId> ids;
+  std::vector<Vec3> loads;
+  std::size_t left = 0, right = 0;
+  for (std::size_t a = 0; a < x0.size(); ++a) {
+    left += x0[a].x() < -side / 2 + 4e-3 ? 1 : 0;
+    right += x0[a].x() > side / 2 - 4e-3 ? 1 : 0;
+  }
+  const double total = sigma * side * thickness;
+  for (std::size_t a = 0; a < x0.size(); ++a) {
+    if (x0[a].x() < -side / 2 + 4e-3 || x0[a].x() > side / 2 - 4e-3) {
+      const bool at_right = x0[a].x() > 0.0;
+      ids.push_back(sim.particles().id()[a]);
+      loads.emplace_back((at_right ? 1.0 : -1.0) * total / static_cast<double>(at_right ? right : left), 0.0, 0.0);
+    }
+  }
+  const auto ids_before = std::vector<ParticleId>(sim.particles().id().begin(), sim.particles().id().end());
+  slab.run(ids, loads);
+  const auto index = sim.particles().index_by_id();
+  const auto x = sim.particles().position();
+  double shift[2] = {0.0, 0.0}, gauge[2] = {0.0, 0.0};
+  int n[2] = {0, 0};
+  for (std::size_t a = 0; a < x0.size(); ++a) {
+    for (int k = 0; k < 2; ++k) {
+      const double at = k == 0 ? -0.025 : 0.025;
+      if (std::abs(x0[a].x() - at) < 1.5e-3) {
+        shift[k] += x[index[ids_before[a]]].x() - x0[a].x();
+        gauge[k] += x0[a].x();
+        ++n[k];
+      }
+    }
+  }
+  const double strain = (shift[1] / n[1] - shift[0] / n[0]) / (gauge[1] / n[1] - gauge[0] / n[0]);
+  return sigma / strain;
+}
+
+}  // namespace
+
+TEST_CASE("Sneddon: a pressurised pre-cut crack in bonded rock opens as w(x) = (4 p / E') sqrt(c^2 - x^2)") {
+  // The slab's own in-plane modulus E' = sigma_x / epsilon_x (plane strain where the plates hold it,
+  // plane stress where it thins away from them: measured in tension and in compression).
+  const double e_tension = in_plane_modulus(1e6), e_compression = in_plane_modulus(-1e6);
+  const double modulus = 0.5 * (e_tension + e_compression);
+  std::printf("Sneddon: the slab's in-plane modulus E' %.3f GPa in tension, %.3f GPa in compression\n",
+              e_tension / 1e9, e_compression / 1e9);
+  CHECK(e_tension > 0.0);
+  CHECK(e_compression == testing::Relative(e_tension).epsilon(0.15));
+
+  // The crack: every bond crossing y = 0 within |x| < c, cut (Simulation::break_bonds); its faces pressed
+  // apart by p, the force p 2 c t on each face shared equally by its cut bonds' particles.
+  const double c = 12.5e-3, p = 1e6;
+  QuietSlab slab(packed_slab());
+  auto& sim = slab.sim;
+  const auto crossing = [](const Vec3& a, const Vec3& b) { return a.x() + a.y() / (a.y() - b.y()) * (b.x() - a.x()); };
+  const std::size_t cut = sim.break_bonds([&](const Vec3& a, const Vec3& b) {
+    return (a.y() > 0.0) != (b.y() > 0.0) && std::abs(crossing(a, b)) < c;
+  });
+  REQUIRE(cut > 20);
+  CHECK(sim.breaks().size() == cut);
+  CHECK(sim.breaks().back().mode == lab::FracturingSimulation::cut_mode);
+  const auto index0 = sim.particles().index_by_id();
+  const auto x0 = std::vector<Vec3>(sim.particles().position().begin(), sim.particles().position().end());
+  std::map<ParticleId, Vec3> push;
+  const double share = p * 2.0 * c * thickness / static_cast<double>(cut);
+  struct Pair {
+    ParticleId upper, lower;
+    double at, gap0;
+  };
+  std::vector<Pair> pairs;
+  for (const auto& b : sim.bonds()) {
+    if (b.intact) {
+      continue;
+    }
+    const Vec3 &a = x0[index0[b.id_i]], &d = x0[index0[b.id_j]];
+    const bool i_up = a.y() > 0.0;
+    const ParticleId upper = i_up ? b.id_i : b.id_j, lower = i_up ? b.id_j : b.id_i;
+    push.try_emplace(upper, Vec3::Zero()).first->second += Vec3(0.0, share, 0.0);
+    push.try_emplace(lower, Vec3::Zero()).first->second -= Vec3(0.0, share, 0.0);
+    pairs.push_back({upper, lower, crossing(a, d), std::abs(a.y() - d.y())});
+  }
+  std::vector<ParticleId> ids;
+  std::vector<Vec3> loads;
+  for (const auto& [id, f] : push) {
+    ids.push_back(id);
+    loads.push_back(f);
+  }
+  slab.run(ids, loads);
+  const auto index = sim.particles().index_by_id();
+  const auto x = sim.particles().position();
+  // the opening at each cut bond: its particles' separation across the crack now less before
+  const int bins = 5;
+  std::vector<double> opening(bins, 0.0), expected(bins, 0.0);
+  std::vector<int> count(bins, 0);
+  for (const Pair& q : pairs) {
+    const int k = std::clamp(static_cast<int>((q.at + c) / (2.0 * c) * bins), 0, bins - 1);
+    opening[static_cast<std::size_t>(k)] += x[index[q.upper]].y() - x[index[q.lower]].y() - q.gap0;
+    ++count[static_cast<std::size_t>(k)];
+  }
+  double volume = 0.0;
+  for (int k = 0; k < bins; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    opening[kk] /= count[kk];
+    const int n = 100;
+    for (int s = 0; s < n; ++s) {
+      const double at = -c + 2.0 * c * (k + (s + 0.5) / n) / bins;
+      expected[kk] += 4.0 * p / modulus * std::sqrt(c * c - at * at) / n;
+    }
+    volume += opening[kk] * 2.0 * c / bins;
+  }
+  const double sneddon_volume = 2.0 * pi * p * c * c / modulus;  // int w dx
+  std::printf("Sneddon: %zu bonds cut over 2c = %.0f mm; the crack's volume per thickness %.4g m^2 against "
+              "2 pi p c^2 / E' = %.4g (%+.1f %%)\n", cut, 2e3 * c, volume, sneddon_volume,
+              100.0 * (volume / sneddon_volume - 1.0));
+  for (int k = 0; k < bins; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    std::printf("  x/c %+.1f..%+.1f: opening %.4g um against %.4g (%+.1f %%), %d bonds\n", -1.0 + 2.0 * k / bins,
+                -1.0 + 2.0 * (k + 1) / bins, opening[kk] * 1e6, expected[kk] * 1e6,
+                100.0 * (opening[kk] / expected[kk] - 1.0), count[kk]);
+  }
+  CHECK(volume == testing::Relative(sneddon_volume).epsilon(0.15));
+  for (int k = 1; k + 1 < bins; ++k) {  // the three inner fifths; the outer ones hold the tips
+    CHECK(opening[static_cast<std::size_t>(k)] == testing::Relative(expected[static_cast<std::size_t>(k)]).epsilon(0.15));
+  }
+}

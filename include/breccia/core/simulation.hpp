@@ -40,6 +40,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <concepts>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -468,6 +469,37 @@ class Simulation {
   [[nodiscard]] std::span<const BondRecord> bonds() const noexcept { return bonds_; }
   [[nodiscard]] std::size_t intact_bond_count() const noexcept {
     return static_cast<std::size_t>(std::count_if(bonds_.begin(), bonds_.end(), [](const BondRecord& b) { return b.intact; }));
+  }
+  /// The failure code break_bonds records (BondBreak::mode): cut by the user, not by the law.
+  static constexpr std::uint8_t cut_mode = 255;
+  /// Breaks every intact bond for which cut(x_i, x_j) holds (x_i, x_j: its particles' centres now), as a
+  /// pre-existing crack or joint: each is recorded in breaks() with mode cut_mode at the present time and
+  /// step, and its pair is left to the contact law from now on. Returns the number broken.
+  template <class Cut>
+  std::size_t break_bonds(Cut&& cut)
+    requires(Bond::enabled && std::predicate<Cut&, const Vec3&, const Vec3&>)
+  {
+    const auto x = particles_.position();
+    const std::vector<std::uint32_t> index_of = particles_.index_by_id();
+    std::size_t count = 0;
+    for (BondRecord& b : bonds_) {
+      if (!b.intact) {
+        continue;
+      }
+      const Vec3& xi = x[index_of[b.id_i]];
+      const Vec3& xj = x[index_of[b.id_j]];
+      if (!cut(xi, xj)) {
+        continue;
+      }
+      b.intact = false;
+      breaks_.push_back({state_time(), step_, b.id_i, b.id_j, Vec3(0.5 * (xi + xj)), cut_mode});
+      release_pair(pair_key(b.id_i, b.id_j));
+      ++count;
+    }
+    if (count > 0) {
+      forces_current_ = false;
+    }
+    return count;
   }
   /// Every bond failure so far, in the order they happened (within a step: in bond order).
   [[nodiscard]] std::span<const BondBreak> breaks() const noexcept { return breaks_; }
