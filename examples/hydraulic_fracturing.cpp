@@ -45,6 +45,7 @@
 #include <breccia/io/progress.hpp>
 #include <breccia/io/vtk_bonds.hpp>
 #include <breccia/lab/borehole.hpp>
+#include <breccia/lab/confinement.hpp>
 #include <breccia/lab/calibration.hpp>
 #include <breccia/lab/fractures.hpp>
 #include <breccia/lab/fracturing.hpp>
@@ -258,7 +259,7 @@ class CaseRun {
   /// The program's state beside the simulation's, in the order a checkpoint holds it.
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.phase_, s.confinement_done_, s.since_control_, s.edges_, s.walls_, s.sx_, s.sy_,
+    a(s.phase_, s.confinement_done_, s.confinement_, s.walls_, s.sx_, s.sy_,
       s.broken_in_confinement_, s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_,
       s.frames_, s.reached_edge_, s.edge_time_, s.initiated_, s.initiation_time_, s.initiation_pressure_,
       s.wall_at_checkpoint_);
@@ -345,21 +346,18 @@ class CaseRun {
     tau_ = 4.0 * transit;
     set_up_flow(sim, transit);
     const lab::BondingReport bonding = lab::bonding_report(sim);
-    const double half[2] = {width_ / 2, height_ / 2};
-    for (int axis = 0; axis < 2; ++axis) {
-      for (const double side : {-1.0, 1.0}) {
-        const Vec3 normal = -side * Vec3::Unit(axis);
-        edges_.push_back({sim.add_wall(PlaneWall::moving(side * half[axis] * Vec3::Unit(axis), normal, lab::smooth_wall_material,
-                                                         Vec3::Zero())),
-                          axis == 0 ? c_.sigma_x : c_.sigma_y, (axis == 0 ? height_ : width_) * c_.thickness, half[axis]});
-      }
-    }
+    confinement_ = lab::EdgeConfinement<lab::FracturingSimulation>(
+        sim,
+        lab::ConfinementParameters{.sigma_x = c_.sigma_x, .sigma_y = c_.sigma_y, .width = width_, .height = height_,
+                                   .thickness = c_.thickness, .youngs_modulus = modulus_, .time_constant = tau_,
+                                   .max_speed = o_.servo_speed},
+        lab::smooth_wall_material);
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
     const double dt = o_.timestep_fraction * sim.timestep_limits().critical();
     sim.set_timestep(dt);
     // the controller's stress is averaged over a twentieth of its time constant
-    control_steps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt)));
+    confinement_.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt))));
     std::printf("  %zu bonds (%.2f per particle), %zu x %zu fluid cells, time step %.3g s\n", bonding.bonds,
                 bonding.coordination, sim.fluid().dimensions()[0], sim.fluid().dimensions()[1], dt);
 
@@ -436,8 +434,9 @@ class CaseRun {
           return stopped_here;
         }
       }
-      sx_ = wall_stress(0);
-      sy_ = wall_stress(1);
+      sx_ = confinement_.stress(0);
+      sy_ = confinement_.stress(1);
+      confinement_.watch();
       broken_in_confinement_ = sim.bonds().size() - sim.intact_bond_count();
       line_holes(sim);
       injection_start_ = sim.time();
@@ -573,6 +572,20 @@ class CaseRun {
     j["sigma_y_MPa"] = c_.sigma_y / 1e6;
     j["confined_sigma_x_MPa"] = sx_ / 1e6;
     j["confined_sigma_y_MPa"] = sy_ / 1e6;
+    // the edge walls' largest departure from their targets while injecting: relative (walls with a target
+    // above 0) and in MPa
+    j["edge_stress_excursion"] = confinement_.excursion();
+    j["edge_stress_departure_MPa"] = confinement_.departure() / 1e6;
+    // the same up to the breakdown, from the samples (each the last control interval's means)
+    double before = 0.0;
+    for (std::size_t k = 0; k <= peak && k < samples_.size(); ++k) {
+      for (const auto& [sigma, target] : {std::pair{samples_[k].sigma_x, c_.sigma_x}, std::pair{samples_[k].sigma_y, c_.sigma_y}}) {
+        if (target > 0.0) {
+          before = std::max(before, std::abs(sigma - target) / target);
+        }
+      }
+    }
+    j["edge_stress_excursion_to_breakdown"] = before;
     j["bonds_broken_in_confinement"] = broken_in_confinement_;
     std::size_t lining = 0;
     for (const auto& wall : walls_) {
@@ -657,6 +670,10 @@ class CaseRun {
                   "lowest after the peak %.2f MPa at %.3f ms\n",
                   initiation_pressure_ / 1e6, initiation_time_ * 1e3, after / 1e6, j["fall_time_ms"].get<double>());
     }
+    std::printf("  edge stresses within %.1f %% of their targets up to the breakdown, %.1f %% (%.2f MPa) through the "
+                "whole injection (the largest departure of a control interval's mean)\n",
+                100.0 * j["edge_stress_excursion_to_breakdown"].get<double>(), 100.0 * confinement_.excursion(),
+                confinement_.departure() / 1e6);
     std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
     for (const lab::Fracture& f : fractures.fractures) {
       std::printf(" [%.0f mm at %.0f deg to sigma1]", f.length * 1e3, f.angle_to_sigma1 * 180 / pi);
@@ -764,34 +781,17 @@ class CaseRun {
     std::printf("  flow model %s; inlet v_in x the hole's %s: %.4g m^3/s\n", c_.flow.c_str(), c_.inlet.c_str(), total);
   }
 
-  /// Mean stress on the two edge walls of an axis over the last control interval (Pa).
-  [[nodiscard]] double wall_stress(int axis) const {
-    return 0.5 * (edges_[2 * static_cast<std::size_t>(axis)].mean + edges_[2 * static_cast<std::size_t>(axis) + 1].mean);
-  }
-
-  /// Steps the simulation; every control_steps_ steps each edge wall's speed along its normal is set from
-  /// its stress averaged over them, v = (target - mean) L / (E tau) (a first-order approach to the target
-  /// with time constant tau for a slab of modulus E and half-width L), at most the servo speed.
+  /// Steps the simulation; the edge walls' controller (lab::EdgeConfinement) corrects every
+  /// control interval, and with it the rock's flow and the holes' walls are brought up to date.
   void run_steps(lab::FracturingSimulation& sim, std::uint64_t steps) {
     for (std::uint64_t k = 0; k < steps; ++k) {
       sim.step();
       progress_->update(sim.step_count(), sim.time());
-      for (EdgeWall& e : edges_) {
-        e.sum += sim.walls()[e.wall].normal_force() / e.area;
-      }
-      if (++since_control_ == control_steps_) {
+      if (confinement_.after_step(sim)) {
         if (rock_flow_) {
           rock_flow_->update(sim);
         }
         press_hole_walls(sim);
-        for (EdgeWall& e : edges_) {
-          e.mean = e.sum / static_cast<double>(since_control_);
-          e.sum = 0.0;
-          const double speed = std::clamp((e.target - e.mean) * e.half_width / (modulus_ * tau_), -o_.servo_speed, o_.servo_speed);
-          PlaneWall& w = sim.walls()[e.wall];
-          w.set_velocity(speed * w.normal());
-        }
-        since_control_ = 0;
       }
     }
   }
@@ -838,8 +838,8 @@ class CaseRun {
       s.hole_pressure.push_back(hole_pressure(sim, h));
     }
     s.pressure = mean_hole_pressure(sim);
-    s.sigma_x = wall_stress(0);
-    s.sigma_y = wall_stress(1);
+    s.sigma_x = confinement_.stress(0);
+    s.sigma_y = confinement_.stress(1);
     s.injected = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().injected;
     s.damage = sim.damage_ratio();
     s.damage_between = holes_.size() > 1 ? sim.damage_ratio([this](const Vec3& x) { return between_holes(x); }) : 0.0;
@@ -991,22 +991,12 @@ class CaseRun {
   std::vector<specimen::Hole> holes_;
   std::vector<lab::BoreholeCells> boreholes_;
   std::vector<Sample> samples_;
-  struct EdgeWall {
-    std::size_t wall = 0;
-    double target = 0.0, area = 0.0, half_width = 0.0;
-    double sum = 0.0, mean = 0.0;  ///< stress summed over this control interval; mean over the last
-    template <class Archive, class Self>
-    static void fields(Archive& a, Self& s) {
-      a(s.wall, s.target, s.area, s.half_width, s.sum, s.mean);
-    }
-  };
-  std::vector<EdgeWall> edges_;
+  lab::EdgeConfinement<lab::FracturingSimulation> confinement_;
   std::vector<lab::BoreholeWall<lab::FracturingSimulation>> walls_;  // one per hole
   std::optional<lab::RockFlow<lab::FracturingSimulation>> rock_flow_;
   std::vector<double> system_volume_;
   double pressurisation_time_ = 0.0;
   double modulus_ = 0.0, tau_ = 0.0;
-  std::uint64_t control_steps_ = 1, since_control_ = 0;
 };
 
 std::string fixed(double v, int digits) {

@@ -3,11 +3,13 @@
 // through intact rock (p(r) = p_w ln(R/r) / ln(R/a), Q = 2 pi k t p_w / (mu ln(R/a))), the outflow of each
 // face of the box apart, and the seepage force of a matrix cell (-V_cell grad p on its particles, nothing
 // across a borehole's wall); the borehole wall's loads (p 2 pi R t in all), the bond and contact loads a
-// user reads (against the law's own and Hertz's), lab::hoop_profile's errors.
+// user reads (against the law's own and Hertz's), lab::hoop_profile's errors; lab::EdgeConfinement holding
+// a bonded slab's edges at their targets, against the stress the slab carries across its midlines.
 #include "breccia/core/particles.hpp"
 #include "breccia/drag/gidaspow.hpp"
 #include "breccia/fluid/grid.hpp"
 #include "breccia/lab/borehole.hpp"
+#include "breccia/lab/confinement.hpp"
 #include "breccia/lab/fracturing.hpp"
 #include "breccia/lab/hoop_stress.hpp"
 #include "breccia/specimen/packing.hpp"
@@ -306,4 +308,56 @@ TEST_CASE("lab::hoop_profile names what it cannot read") {
   CHECK(h.size() == 7);
   CHECK(std::abs(h.force_per_thickness(0.006, 0.02)) < 1e-6);  // N/m: round-off of the rest lengths
   CHECK(h.crossings[3] > 0.0);
+}
+
+TEST_CASE("EdgeConfinement holds a bonded slab's edges at their targets, which the slab carries across its midlines") {
+  lab::FracturingSimulation sim = holed_slab();  // 40 x 40 x 10 mm, a 6 mm hole at its centre
+  const double sx = 2e6, sy = 4e6, t = 0.01, youngs = 15.64e9;
+  const double wave = std::sqrt(youngs / (2650.0 * 0.58)), tau = 4.0 * 0.02 / wave;
+  lab::EdgeConfinement<lab::FracturingSimulation> edges(
+      sim,
+      lab::ConfinementParameters{.sigma_x = sx, .sigma_y = sy, .width = 0.04, .height = 0.04, .thickness = t,
+                                 .youngs_modulus = youngs, .time_constant = tau},
+      lab::smooth_wall_material);
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, t), -Vec3::UnitZ(), lab::smooth_wall_material));
+  const double dt = 0.5 * sim.timestep_limits().critical();
+  sim.set_timestep(dt);
+  sim.integrator().set_global_damping(0.7);
+  edges.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau / 20.0 / dt))));
+  const auto run = [&](double time) {
+    for (auto k = static_cast<std::uint64_t>(std::ceil(time / dt)); k > 0; --k) {
+      sim.step();
+      edges.after_step(sim);
+    }
+  };
+  run(12.0 * tau);
+  std::printf("EdgeConfinement after 12 tau (%.1f us): sigma_x %.4f MPa (target 2), sigma_y %.4f MPa (target 4)\n",
+              tau * 1e6 * 12.0, edges.stress(0) / 1e6, edges.stress(1) / 1e6);
+  CHECK(edges.stress(0) == testing::Relative(sx).epsilon(0.02));
+  CHECK(edges.stress(1) == testing::Relative(sy).epsilon(0.02));
+  edges.watch();
+  run(6.0 * tau);
+  std::printf("  held for 6 tau more: the largest departure of an interval's mean %.2f %%\n", 100.0 * edges.excursion());
+  CHECK(edges.excursion() < 0.05);
+  CHECK(edges.departure() <= edges.excursion() * sy * (1.0 + 1e-12));
+  // the stress the slab carries across its midlines x = 0 and y = 0 (both halves of each), tension positive
+  const std::vector<double> along_y{0.5 * pi, 1.5 * pi}, along_x{0.0, pi};
+  const double carried_x = -2.0 * lab::hoop_profile(sim, 0, 0, 0.0, 0.03, 30, along_y, t).force_per_thickness(0, 0.03) / 0.04;
+  const double carried_y = -2.0 * lab::hoop_profile(sim, 0, 0, 0.0, 0.03, 30, along_x, t).force_per_thickness(0, 0.03) / 0.04;
+  std::printf("  the slab carries sigma_x %.4f MPa across x = 0, sigma_y %.4f MPa across y = 0 (the walls: %.4f, %.4f)\n",
+              carried_x / 1e6, carried_y / 1e6, edges.stress(0) / 1e6, edges.stress(1) / 1e6);
+  CHECK(carried_x == testing::Relative(edges.stress(0)).epsilon(0.03));
+  CHECK(carried_y == testing::Relative(edges.stress(1)).epsilon(0.03));
+
+  lab::ConfinementParameters bad{.sigma_x = sx, .sigma_y = sy, .width = 0.0, .height = 0.04, .thickness = t,
+                                 .youngs_modulus = youngs, .time_constant = tau};
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("ConfinementParameters.width"), InputError);
+  bad.width = 0.04;
+  bad.sigma_y = -1.0;
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("ConfinementParameters.sigma_y"), InputError);
+  CHECK_THROWS_WITH_AS((void)edges.stress(2), doctest::Contains("axis = 2"), InputError);
+  CHECK_THROWS_WITH_AS(edges.set_control_steps(0), doctest::Contains("steps = 0"), InputError);
 }
