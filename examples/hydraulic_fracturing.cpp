@@ -321,12 +321,17 @@ class CaseRun {
     const lab::RockParameters rock = rock_named(c_.rock);
     pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
     specimen::Packing pk = specimen::pack(box, pp);
-    const std::size_t carved = specimen::carve_holes(pk.spheres, holes_) +
-                               specimen::remove_floaters(pk.spheres, rock.bond.contact_radius_multiplier);
-    std::printf("%s (%s): slab %.0f x %.0f x %.0f mm, %zu particles at porosity %.4f (%zu removed by the holes), "
-                "packed in %.1f s\n",
+    const std::size_t carved = specimen::carve_holes(pk.spheres, holes_);
+    const std::size_t weak_lining = specimen::remove_weak_lining(pk.spheres, holes_, rock.bond.contact_radius_multiplier,
+                                                            c_.lining_min_bonds, c_.lining_depth);
+    const std::size_t floaters = specimen::remove_floaters(pk.spheres, rock.bond.contact_radius_multiplier);
+    std::printf("%s (%s): slab %.0f x %.0f x %.0f mm, %zu particles at porosity %.4f (%zu removed by the holes",
                 c_.name.c_str(), o_.size.c_str(), width_ * 1e3, height_ * 1e3, c_.thickness * 1e3, pk.spheres.size(),
-                pk.report.porosity, carved, pk.report.seconds);
+                pk.report.porosity, carved + floaters);
+    if (c_.lining_min_bonds > 0) {
+      std::printf(", %zu of the lining with fewer than %d bonds", weak_lining, c_.lining_min_bonds);
+    }
+    std::printf("), packed in %.1f s\n", pk.report.seconds);
     std::fflush(stdout);
 
     fluid::GridParameters g;
@@ -592,6 +597,7 @@ class CaseRun {
       lining += wall.lining().size();
     }
     j["hole_lining_particles"] = lining;
+    j["weak_lining_removed"] = weak_lining;  // spheres removed by slab.lining_min_bonds before bonding
     j["injection_velocity_m_s"] = c_.injection_velocity;
     j["flow"] = c_.flow;
     j["inlet"] = c_.inlet;

@@ -1,5 +1,5 @@
 // Input files (examples/common/input.hpp, fracturing_case.hpp): a valid case is read in SI units, and
-// each of 40 malformed ones is refused with a message that names the file, the key's path, the value
+// each of 44 malformed ones is refused with a message that names the file, the key's path, the value
 // and what is allowed (or the nearest valid key).
 #include "common/fracturing_case.hpp"
 
@@ -65,9 +65,17 @@ TEST_CASE("a valid case is read with every value in SI units, and optional block
   CHECK(d.cell == doctest::Approx(6.6e-3));
   CHECK(d.fluid_density == doctest::Approx(1000.0));
   CHECK(d.stop_at_edge);
+  CHECK(d.lining_min_bonds == 0);  // the carved wall kept as it is
+  CHECK(d.lining_depth == doctest::Approx(4e-3));
+  json lined = json::parse(verification);
+  lined["slab"]["lining_min_bonds"] = 6;
+  lined["slab"]["lining_depth"] = "3 mm";
+  const FracturingCase e = read_fracturing_case(lined, "case.json");
+  CHECK(e.lining_min_bonds == 6);
+  CHECK(e.lining_depth == doctest::Approx(3e-3));
 }
 
-TEST_CASE("40 malformed cases, each refused with the key's path, the value and what is allowed") {
+TEST_CASE("44 malformed cases, each refused with the key's path, the value and what is allowed") {
   struct Bad {
     std::function<void(json&)> edit;
     std::string expected;
@@ -91,6 +99,8 @@ TEST_CASE("40 malformed cases, each refused with the key's path, the value and w
       {[](json& j) { j["slab"]["porosity"] = "0.4"; }, "slab.porosity = \"0.4\" (string) must be a number"},
       {[](json& j) { j["slab"]["seed"] = 1.5; }, "slab.seed = 1.5 (number) must be a whole number"},
       {[](json& j) { j["slab"]["seed"] = -1; }, "slab.seed = -1 is outside the allowed range [0, 1000000000000]"},
+      {[](json& j) { j["slab"]["lining_min_bonds"] = 21; }, "slab.lining_min_bonds = 21 is outside the allowed range [0, 20]"},
+      {[](json& j) { j["slab"]["lining_depth"] = "6 cm"; }, "slab.lining_depth = \"6 cm\" is outside the allowed range [0 cm, 5 cm]"},
       {[](json& j) { j["slab"]["radius_max"] = "0.4 mm"; }, "slab.radius_max = 0.4 mm is below radius_min = 0.5 mm"},
       {[](json& j) { j["slab"]["thickness"] = "3 mm"; }, "slab.thickness = 3 mm is thinner than one particle of radius_max = 2 mm"},
       {[](json& j) { j["slab"] = "300 mm"; }, "slab must be an object {...}, not \"300 mm\" (string)"},

@@ -203,6 +203,52 @@ TEST_CASE("holes carved through the thickness are clear of solid, and the rest i
   }
 }
 
+TEST_CASE("a hole's weakly held lining removed: every sphere left on the wall has its neighbours, the rest untouched") {
+  const Box box(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01));
+  PackingParameters p;
+  p.porosity = 0.42;
+  p.seed = 4;
+  Packing pk = pack(box, p);
+  const std::vector<Hole> holes{{0.03, 0.03, 0.01}};
+  carve_holes(pk.spheres, holes);
+  const std::vector<Sphere> carved = pk.spheres;
+  const double lambda = 1.1, depth = 4e-3;
+  const int min_neighbours = 6;
+  const auto neighbours = [&](const std::vector<Sphere>& set, std::size_t a) {  // brute force
+    int n = 0;
+    for (std::size_t b = 0; b < set.size(); ++b) {
+      n += b != a && (set[a].centre - set[b].centre).norm() < lambda * (set[a].radius + set[b].radius) ? 1 : 0;
+    }
+    return n;
+  };
+  const auto on_wall = [&](const Sphere& s) { return std::hypot(s.centre.x() - 0.03, s.centre.y() - 0.03) - 0.01 < depth; };
+  std::size_t weak = 0;
+  for (std::size_t a = 0; a < carved.size(); ++a) {
+    weak += on_wall(carved[a]) && neighbours(carved, a) < min_neighbours ? 1 : 0;
+  }
+  const std::size_t removed = remove_weak_lining(pk.spheres, holes, lambda, min_neighbours, depth);
+  std::printf("weak lining: %zu of %zu spheres removed (%zu weak before the first pass)\n", removed, carved.size(), weak);
+  CHECK(removed == carved.size() - pk.spheres.size());
+  CHECK(removed >= weak);  // the first pass's, and any its removals left weak
+  CHECK(weak > 0);
+  std::size_t away = 0, kept_away = 0;
+  for (const Sphere& s : carved) {
+    away += on_wall(s) ? 0 : 1;
+  }
+  for (std::size_t a = 0; a < pk.spheres.size(); ++a) {
+    if (on_wall(pk.spheres[a])) {
+      REQUIRE(neighbours(pk.spheres, a) >= min_neighbours);
+    } else {
+      ++kept_away;
+    }
+  }
+  CHECK(kept_away == away);
+  CHECK(remove_weak_lining(pk.spheres, holes, lambda, min_neighbours, depth) == 0);  // nothing left to remove
+  CHECK_THROWS_WITH_AS(remove_weak_lining(pk.spheres, holes, lambda, -1, depth), doctest::Contains("min_neighbours"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(remove_weak_lining(pk.spheres, holes, lambda, 6, -1.0), doctest::Contains("depth"), InputError);
+}
+
 TEST_CASE("bad packing input is named, with its value and range") {
   const Box box(Vec3(0, 0, 0), Vec3(0.03, 0.03, 0.01));
   PackingParameters p;

@@ -8,7 +8,8 @@
 //     "name": "verification",
 //     "rock": "table2",
 //     "slab": {"width": "300 mm", "height": "300 mm", "thickness": "10 mm", "porosity": 0.397,
-//              "radius_min": "0.5 mm", "radius_max": "2 mm", "seed": 1},
+//              "radius_min": "0.5 mm", "radius_max": "2 mm", "seed": 1,
+//              "lining_min_bonds": 0, "lining_depth": "4 mm"},
 //     "holes": [{"x": "0 mm", "y": "0 mm", "diameter": "25 mm"}],
 //     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa"},
 //     "fluid": {"density": "1000 kg/m^3", "viscosity": "1 mPa s", "bulk_modulus": "2.2 GPa", "cell": "6.6 mm"},
@@ -28,7 +29,9 @@
 // default with "packing"). "system_volume" (rock only) is the injection system's volume at the
 // borehole's pressure; without it, one that makes the pressure reach Hubbert-Willis's in 10 times the
 // longer of the slab's P-wave transit and the edge controller's time constant. "rock_flow" (rock only)
-// may leave out any key.
+// may leave out any key. "lining_min_bonds" removes, before bonding, the spheres within "lining_depth"
+// of a hole's wall that would hold fewer bonds (specimen::remove_weak_lining); 0 (the default) keeps
+// the carved wall as it is.
 // read_fracturing_case checks every field (type, unit, range), the geometry across fields (radii, holes
 // inside the slab and apart, cells at least as large as the largest radius), and rejects unknown keys
 // with the nearest valid name (examples/common/input.hpp).
@@ -55,6 +58,8 @@ struct FracturingCase {
   double porosity = 0.397;
   double radius_min = 0.5e-3, radius_max = 2e-3;  ///< m
   std::uint64_t seed = 1;
+  int lining_min_bonds = 0;     ///< a wall sphere with fewer would-be bonds is removed; 0: none
+  double lining_depth = 4e-3;   ///< m from a hole's wall within which lining_min_bonds applies
   std::vector<Hole> holes;
   double sigma_x = 0.0, sigma_y = 0.0;  ///< confining stresses, Pa (compression positive)
   double fluid_density = 1000.0;        ///< kg/m^3
@@ -91,6 +96,8 @@ struct FracturingCase {
   c.radius_min = slab.quantity("radius_min", length, above(0.0, 0.05), 0.5e-3);
   c.radius_max = slab.quantity("radius_max", length, above(0.0, 0.05), 2e-3);
   c.seed = static_cast<std::uint64_t>(slab.integer("seed", 0, 1'000'000'000'000LL, 1));
+  c.lining_min_bonds = static_cast<int>(slab.integer("lining_min_bonds", 0, 20, 0));
+  c.lining_depth = slab.quantity("lining_depth", length, between(0.0, 0.05), 4e-3);
   slab.finish();
   if (!(c.radius_max >= c.radius_min)) {
     slab.fail(slab.path() + ".radius_max", "= " + breccia::detail::format_number(c.radius_max * 1e3) +

@@ -573,6 +573,62 @@ inline std::size_t carve_holes(std::vector<Sphere>& spheres, std::span<const Hol
   return before - spheres.size();
 }
 
+/// Removes, again and again until none is left, the spheres whose centre lies within `depth` of a hole's
+/// wall and that have fewer than `min_neighbours` neighbours within lambda_c (R_i + R_j) (the bonds they
+/// would get); returns the number removed. Carving a hole through a packing leaves grains on its wall
+/// held by two to five bonds: loaded by the hole's pressure as point loads they bend against their
+/// neighbours and break at a pressure the far stress does not change (docs/fluid.md), where a drilled
+/// wall's loose grains would be washed out. 0 or 1 removes nothing a bond holds.
+inline std::size_t remove_weak_lining(std::vector<Sphere>& spheres, std::span<const Hole> holes,
+                                      double contact_radius_multiplier, int min_neighbours, double depth) {
+  require_in_range("contact_radius_multiplier", contact_radius_multiplier, 1.0, 2.0, true, true);
+  require_in_range("remove_weak_lining min_neighbours", static_cast<double>(min_neighbours), 0.0, 64.0, true, true);
+  require_non_negative("remove_weak_lining depth", depth);
+  require_finite("remove_weak_lining depth", depth);
+  const std::size_t before = spheres.size();
+  if (min_neighbours <= 0 || holes.empty()) {
+    return 0;
+  }
+  for (int pass = 0; pass < 100 && !spheres.empty(); ++pass) {
+    std::vector<Vec3> x(spheres.size());
+    Vec3 lo = spheres[0].centre, hi = lo;
+    double r_max = 0.0;
+    for (std::size_t a = 0; a < spheres.size(); ++a) {
+      x[a] = spheres[a].centre;
+      lo = lo.cwiseMin(x[a]);
+      hi = hi.cwiseMax(x[a]);
+      r_max = std::max(r_max, spheres[a].radius);
+    }
+    const double lambda = contact_radius_multiplier;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> near;
+    detail::pairs_within(
+        x, lo - Vec3::Constant(r_max), hi + Vec3::Constant(r_max), 2.0 * lambda * r_max,
+        [&](std::size_t a, std::size_t b) { return lambda * (spheres[a].radius + spheres[b].radius); }, near);
+    std::vector<int> neighbours(spheres.size(), 0);
+    for (const auto& [a, b] : near) {
+      ++neighbours[a];
+      ++neighbours[b];
+    }
+    const auto on_wall = [&](const Sphere& s) {
+      return std::any_of(holes.begin(), holes.end(), [&](const Hole& h) {
+        return std::hypot(s.centre.x() - h.x, s.centre.y() - h.y) - h.radius < depth;
+      });
+    };
+    std::size_t kept = 0;
+    const std::size_t n = spheres.size();
+    for (std::size_t a = 0; a < n; ++a) {
+      if (neighbours[a] >= min_neighbours || !on_wall(spheres[a])) {
+        spheres[kept++] = spheres[a];
+      }
+    }
+    if (kept == n) {
+      break;
+    }
+    spheres.resize(kept);
+  }
+  return before - spheres.size();
+}
+
 }  // namespace breccia::specimen
 
 #endif  // BRECCIA_SPECIMEN_PACKING_HPP
