@@ -344,7 +344,9 @@ class CaseRun {
       g.faces[static_cast<std::size_t>(f)] = {fluid::FaceCondition::fixed_pressure, 0.0};
     }
     lab::FracturingSimulation sim = lab::make_fracturing_simulation(pk.spheres, rock, fluid::Grid(g));
-    // the edge walls' controller: a time constant of four P-wave transits of the half-width
+    // the edge walls' controller: a time constant of four P-wave transits of the half-width; from the
+    // injection on, an integral term (tau_i = 4 tau, critically damped) that removes the lag behind the
+    // borehole's steady pressurisation
     modulus_ = laboratory(c_.rock).youngs;
     const double wave = std::sqrt(modulus_ / (rock.particle.density * (1.0 - pk.report.porosity)));
     const double transit = 0.5 * std::max(width_, height_) / wave;
@@ -355,7 +357,7 @@ class CaseRun {
         sim,
         lab::ConfinementParameters{.sigma_x = c_.sigma_x, .sigma_y = c_.sigma_y, .width = width_, .height = height_,
                                    .thickness = c_.thickness, .youngs_modulus = modulus_, .time_constant = tau_,
-                                   .max_speed = o_.servo_speed},
+                                   .max_speed = o_.servo_speed, .integral_time = 4.0 * tau_},
         lab::smooth_wall_material);
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
@@ -581,16 +583,22 @@ class CaseRun {
     // above 0) and in MPa
     j["edge_stress_excursion"] = confinement_.excursion();
     j["edge_stress_departure_MPa"] = confinement_.departure() / 1e6;
-    // the same up to the breakdown, from the samples (each the last control interval's means)
-    double before = 0.0;
+    // the same up to the breakdown, and while the rock is intact (before the injection's first break: the
+    // pressurisation, which the controller can follow; a rupture sends stress waves to the edges), from
+    // the samples (each the last control interval's means)
+    double before = 0.0, intact = 0.0;
     for (std::size_t k = 0; k <= peak && k < samples_.size(); ++k) {
       for (const auto& [sigma, target] : {std::pair{samples_[k].sigma_x, c_.sigma_x}, std::pair{samples_[k].sigma_y, c_.sigma_y}}) {
         if (target > 0.0) {
           before = std::max(before, std::abs(sigma - target) / target);
+          if (samples_[k].broken <= broken_in_confinement_) {
+            intact = std::max(intact, std::abs(sigma - target) / target);
+          }
         }
       }
     }
     j["edge_stress_excursion_to_breakdown"] = before;
+    j["edge_stress_excursion_intact"] = intact;
     j["bonds_broken_in_confinement"] = broken_in_confinement_;
     std::size_t lining = 0;
     for (const auto& wall : walls_) {
@@ -676,10 +684,10 @@ class CaseRun {
                   "lowest after the peak %.2f MPa at %.3f ms\n",
                   initiation_pressure_ / 1e6, initiation_time_ * 1e3, after / 1e6, j["fall_time_ms"].get<double>());
     }
-    std::printf("  edge stresses within %.1f %% of their targets up to the breakdown, %.1f %% (%.2f MPa) through the "
-                "whole injection (the largest departure of a control interval's mean)\n",
-                100.0 * j["edge_stress_excursion_to_breakdown"].get<double>(), 100.0 * confinement_.excursion(),
-                confinement_.departure() / 1e6);
+    std::printf("  edge stresses within %.1f %% of their targets while the rock was intact, %.1f %% up to the "
+                "breakdown, %.1f %% (%.2f MPa) through the whole injection (the largest departure of a control "
+                "interval's mean)\n",
+                100.0 * intact, 100.0 * before, 100.0 * confinement_.excursion(), confinement_.departure() / 1e6);
     std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
     for (const lab::Fracture& f : fractures.fractures) {
       std::printf(" [%.0f mm at %.0f deg to sigma1]", f.length * 1e3, f.angle_to_sigma1 * 180 / pi);

@@ -361,3 +361,63 @@ TEST_CASE("EdgeConfinement holds a bonded slab's edges at their targets, which t
   CHECK_THROWS_WITH_AS((void)edges.stress(2), doctest::Contains("axis = 2"), InputError);
   CHECK_THROWS_WITH_AS(edges.set_control_steps(0), doctest::Contains("steps = 0"), InputError);
 }
+
+TEST_CASE("EdgeConfinement's integral term brings the edges back while the borehole pressurises at a steady rate") {
+  lab::FracturingSimulation confined = holed_slab();  // 40 x 40 x 10 mm, a 6 mm hole at its centre
+  const double sx = 2e6, sy = 4e6, t = 0.01, youngs = 15.64e9;
+  const double wave = std::sqrt(youngs / (2650.0 * 0.58)), tau = 4.0 * 0.02 / wave;
+  lab::EdgeConfinement<lab::FracturingSimulation> held(
+      confined,
+      lab::ConfinementParameters{.sigma_x = sx, .sigma_y = sy, .width = 0.04, .height = 0.04, .thickness = t,
+                                 .youngs_modulus = youngs, .time_constant = tau},
+      lab::smooth_wall_material);
+  confined.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+  confined.add_wall(PlaneWall::fixed(Vec3(0, 0, t), -Vec3::UnitZ(), lab::smooth_wall_material));
+  const double dt = 0.5 * confined.timestep_limits().critical();
+  confined.set_timestep(dt);
+  confined.integrator().set_global_damping(0.7);
+  held.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau / 20.0 / dt))));
+  for (auto k = static_cast<std::uint64_t>(std::ceil(12.0 * tau / dt)); k > 0; --k) {
+    confined.step();
+    held.after_step(confined);
+  }
+  // the same confined slab pressurised to 8 MPa over 10 tau, with a proportional and a PI controller
+  // (tau_i = 4 tau); departures of sigma_x (the smaller target, which the hole's push changes most)
+  const double ramp = 10.0 * tau, p_end = 8e6;
+  struct Run {
+    double largest = 0.0, at_end = 0.0;
+    std::size_t broken = 0;
+  };
+  const auto pressurise = [&](double integral_time) {
+    lab::FracturingSimulation sim = confined;
+    lab::EdgeConfinement<lab::FracturingSimulation> edges = held;
+    edges.set_integral_time(integral_time);
+    const lab::BoreholeWall<lab::FracturingSimulation> wall(sim, specimen::Hole{0.0, 0.0, 6e-3}, 0.0, t);
+    edges.watch();
+    Run r;
+    const auto steps = static_cast<std::uint64_t>(std::ceil(ramp / dt));
+    for (std::uint64_t k = 1; k <= steps; ++k) {
+      wall.press(sim, p_end * static_cast<double>(k) / static_cast<double>(steps), false);
+      sim.step();
+      if (edges.after_step(sim)) {
+        r.largest = std::max(r.largest, std::abs(edges.stress(0) - sx) / sx);
+        r.at_end = std::abs(edges.stress(0) - sx) / sx;
+      }
+    }
+    r.broken = sim.bonds().size() - sim.intact_bond_count();
+    return r;
+  };
+  const Run p_only = pressurise(0.0), pi_run = pressurise(4.0 * tau);
+  std::printf("EdgeConfinement under a borehole ramp to 8 MPa over 10 tau: sigma_x departs at most %.2f %% and %.2f %% "
+              "at the end (proportional), %.2f %% and %.2f %% (PI, tau_i = 4 tau): largest ratio %.2f against the closed "
+              "form's 0.74, end ratio %.3f against 10 exp(-5) = 0.067\n",
+              100 * p_only.largest, 100 * p_only.at_end, 100 * pi_run.largest, 100 * pi_run.at_end,
+              pi_run.largest / p_only.largest, pi_run.at_end / p_only.at_end);
+  CHECK(p_only.broken == 0);
+  CHECK(pi_run.broken == 0);
+  CHECK(p_only.at_end > 0.03);  // the proportional controller's lag is real
+  CHECK(pi_run.largest < 0.9 * p_only.largest);
+  CHECK(pi_run.at_end < 0.25 * p_only.at_end);
+  lab::EdgeConfinement<lab::FracturingSimulation> bad = held;
+  CHECK_THROWS_WITH_AS(bad.set_integral_time(-1.0), doctest::Contains("integral_time"), InputError);
+}

@@ -11,6 +11,16 @@
 /// exceed a few P-wave transits of the half-width (the stress must reach the far edge within one
 /// correction); the hydraulic-fracturing example takes four.
 ///
+/// With an integral time tau_i (integral_time > 0) the controller is proportional-integral while
+/// watched (from watch() on):
+///   v = (e + I / tau_i) L / (E tau),  e = sigma_target - sigma,  I = integral of e over time,
+/// which removes the proportional controller's lag behind a load that grows at a steady rate (the
+/// borehole's pressurisation pushes the edges out: a proportional controller stays behind by that rate
+/// times tau). For the slab's first-order response the closed loop is I'' + I' / tau + I / (tau tau_i) =
+/// -dsigma_load/dt, critically damped at tau_i = 4 tau (the hydraulic-fracturing example's choice): a
+/// load growing at rate r from t = 0 departs by r t exp(-t / 2 tau), at most 0.74 r tau at t = 2 tau,
+/// and then returns to the target. The integral is held while a wall's speed is at max_speed (no wind-up).
+///
 /// A thin slab's PlaneWall::servo (a wall's own gain on its contact stiffness) corrects on every step
 /// from the stress of its first particle layer, faster than the stress can cross the slab, and rings;
 /// this controller acts on the whole slab's response instead.
@@ -43,6 +53,7 @@ struct ConfinementParameters {
   double youngs_modulus = 0.0; ///< E of the rock (Pa), > 0
   double time_constant = 0.0;  ///< tau (s), > 0
   double max_speed = 0.5;      ///< m/s, > 0
+  double integral_time = 0.0;  ///< tau_i (s) of the integral term while watched, >= 0; 0: proportional only
   std::uint64_t control_steps = 1;  ///< steps between corrections, >= 1
 
   void validate() const {
@@ -58,6 +69,8 @@ struct ConfinementParameters {
     require_positive("ConfinementParameters.youngs_modulus", youngs_modulus);
     require_positive("ConfinementParameters.time_constant", time_constant);
     require_positive("ConfinementParameters.max_speed", max_speed);
+    require_non_negative("ConfinementParameters.integral_time", integral_time);
+    require_finite("ConfinementParameters.integral_time", integral_time);
     if (control_steps < 1) {
       throw InputError("breccia: ConfinementParameters.control_steps = 0 must be at least 1");
     }
@@ -105,11 +118,22 @@ class EdgeConfinement {
     if (++since_ < p_.control_steps) {
       return false;
     }
+    const double interval = static_cast<double>(since_) * sim.timestep();
+    const bool integrating = watching_ && p_.integral_time > 0.0;
     for (Edge& e : edges_) {
       e.mean = e.sum / static_cast<double>(since_);
       e.sum = 0.0;
-      const double speed =
-          std::clamp((e.target - e.mean) * e.half_width / (p_.youngs_modulus * p_.time_constant), -p_.max_speed, p_.max_speed);
+      const double error = e.target - e.mean;
+      const double gain = e.half_width / (p_.youngs_modulus * p_.time_constant);
+      double command = error;
+      if (integrating) {
+        const double integral = e.integral + error * interval;
+        if (std::abs((error + integral / p_.integral_time) * gain) < p_.max_speed) {
+          e.integral = integral;  // held while the wall runs at its limit
+        }
+        command += e.integral / p_.integral_time;
+      }
+      const double speed = std::clamp(command * gain, -p_.max_speed, p_.max_speed);
       PlaneWall& w = sim.walls()[e.wall];
       w.set_velocity(speed * w.normal());
       if (watching_) {
@@ -123,6 +147,13 @@ class EdgeConfinement {
     return true;
   }
 
+  /// tau_i of the integral term (s, >= 0; 0: proportional only), for a controller made before it was chosen.
+  void set_integral_time(double integral_time) {
+    require_non_negative("EdgeConfinement::set_integral_time: integral_time", integral_time);
+    require_finite("EdgeConfinement::set_integral_time: integral_time", integral_time);
+    p_.integral_time = integral_time;
+  }
+
   /// The mean stress of the two walls normal to axis (0: x, 1: y) over the last interval (Pa).
   [[nodiscard]] double stress(int axis) const {
     if (axis != 0 && axis != 1) {
@@ -133,11 +164,15 @@ class EdgeConfinement {
   /// The simulation's index of wall k: 0, 1 normal to x (at -x, +x), 2, 3 normal to y.
   [[nodiscard]] std::size_t wall(std::size_t k) const { return edges_.at(k).wall; }
 
-  /// From now on excursion() and departure() record the walls' largest departure from their targets.
+  /// From now on excursion() and departure() record the walls' largest departure from their targets, and
+  /// the integral term (integral_time > 0) acts, from zero.
   void watch() noexcept {
     watching_ = true;
     excursion_ = 0.0;
     departure_ = 0.0;
+    for (Edge& e : edges_) {
+      e.integral = 0.0;
+    }
   }
   /// The largest |sigma - target| / target of a wall with a target above 0, since watch().
   [[nodiscard]] double excursion() const noexcept { return excursion_; }
@@ -154,9 +189,10 @@ class EdgeConfinement {
     std::size_t wall = 0;
     double target = 0.0, area = 0.0, half_width = 0.0;
     double sum = 0.0, mean = 0.0;  ///< stress summed over this interval; mean over the last
+    double integral = 0.0;         ///< of target - mean over time while integrating (Pa s)
     template <class Archive, class Self>
     static void fields(Archive& a, Self& s) {
-      a(s.wall, s.target, s.area, s.half_width, s.sum, s.mean);
+      a(s.wall, s.target, s.area, s.half_width, s.sum, s.mean, s.integral);
     }
   };
   ConfinementParameters p_;
