@@ -183,9 +183,20 @@ if(BRECCIA_BUILD_TESTS)
     set_tests_properties("example: hydraulic_fracturing resumed in pieces equals straight: ${file}" PROPERTIES
       LABELS example FIXTURES_REQUIRED "hf_case;hf_finished")
   endforeach()
-  # Under 16 MPa the fractures lie closer to sigma1 than under none. The single hole under no difference
-  # does not break at the small size (README), so the two-hole pair of the study's Fig. 13 is compared
-  # (azimuth 45 degrees, 40 mm of rock between the holes).
+  # The breakdown pressure falls with the stress difference as Hubbert-Willis says (slope -1 MPa per MPa
+  # within 25 %), each case falling by at least 30 % after its peak: the single hole under 0 and 16 MPa
+  # (check_breakdown_trend.cmake).
+  add_test(NAME "example: hydraulic_fracturing, single hole at 0 MPa, small"
+    COMMAND hydraulic_fracturing --size small --output ${hf_dir} ${CMAKE_CURRENT_SOURCE_DIR}/inputs/single_hole_ds00.json)
+  set_tests_properties("example: hydraulic_fracturing, single hole at 0 MPa, small" PROPERTIES LABELS example
+    FIXTURES_SETUP hf_isotropic)
+  add_test(NAME "example: hydraulic_fracturing's breakdown falls with the stress difference as Hubbert-Willis's"
+    COMMAND ${CMAKE_COMMAND} -DLOW=${hf_dir}/small/single_hole_ds00/summary.json
+            -DHIGH=${hf_dir}/small/single_hole_ds16/summary.json -P ${CMAKE_CURRENT_SOURCE_DIR}/check_breakdown_trend.cmake)
+  set_tests_properties("example: hydraulic_fracturing's breakdown falls with the stress difference as Hubbert-Willis's"
+    PROPERTIES LABELS example FIXTURES_REQUIRED "hf_case;hf_isotropic")
+  # Under 16 MPa the fractures lie closer to sigma1 than under none: the two-hole pair of the study's
+  # Fig. 13 (azimuth 45 degrees, 40 mm of rock between the holes).
   foreach(ds 00 16)
     add_test(NAME "example: hydraulic_fracturing, two holes at ${ds} MPa, small"
       COMMAND hydraulic_fracturing --size small --output ${hf_dir} ${CMAKE_CURRENT_SOURCE_DIR}/inputs/two_hole_ds${ds}.json)
