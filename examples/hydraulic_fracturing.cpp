@@ -8,8 +8,9 @@
 // system's volume, gives broken bonds cubic-law cracks, and loads the walls' particles with the drop from
 // the borehole into the rock; "packing" is the study's (Gidaspow drag through the particle packing, the
 // pressure's gradient, the holes' whole pressure on their walls' particles). The run
-// stops a tenth of its injection window after a fracture from a hole has reached the slab's edge (so
-// that the pressure's fall is recorded), or at the case's max_time.
+// stops a tenth of its injection window after a fracture from a hole has reached the slab's edge, or
+// after the highest pressure if that comes later (so that the pressure's fall is recorded), or at the
+// case's max_time.
 //
 //   hydraulic_fracturing [--size small|full] [--output DIR] [--timestep-fraction F] [--table-only]
 //                        [CASE.json ...]          (--help lists all)
@@ -482,9 +483,15 @@ class CaseRun {
       csv.emplace(dir_ / "pressure.csv", columns);
     }
     const double picture_every = (max_time_ - confinement_time_) / o_.pictures;
-    // after a fracture has reached the edge the run goes on for a tenth of its injection window, so that
-    // the pressure's fall after the breakdown is recorded
+    // after a fracture has reached the edge the run goes on for a tenth of its injection window past the
+    // later of that and the highest pressure so far, so that the pressure's fall after the breakdown is
+    // recorded (in the rock model the pressure can still rise after the fracture has reached the edge)
     const double edge_tail = 0.1 * (max_time_ - confinement_time_);
+    const auto peak_time = [this] {
+      const auto peak = std::max_element(samples_.begin(), samples_.end(),
+                                         [](const Sample& a, const Sample& b) { return a.pressure < b.pressure; });
+      return peak == samples_.end() ? 0.0 : peak->time;
+    };
     lab::FractureReport fractures;  // found again after a resume: it follows from the breaks
     std::string stopped = "max_time";
     std::size_t analysed_breaks = ~std::size_t{0};
@@ -505,7 +512,7 @@ class CaseRun {
       }
       record(sim, t, fractures, *csv);
       fluid_history->write(sim.fluid());
-      const bool last = (c_.stop_at_edge && reached_edge_ && t >= edge_time_ + edge_tail - 0.5 * dt) ||
+      const bool last = (c_.stop_at_edge && reached_edge_ && t >= std::max(edge_time_, peak_time()) + edge_tail - 0.5 * dt) ||
                         sim.time() >= max_time_ - 0.5 * dt;
       if (t >= next_picture_ - 0.5 * dt || last) {
         const std::vector<double> damage = lab::particle_damage(sim);
