@@ -256,12 +256,12 @@ void measure(std::span<const Sphere> spheres, const Shape& shape, double contact
   report.coordination_bonding = 2.0 * static_cast<double>(bonding) / n;
 }
 
-/// Removes the spheres that have no neighbour within lambda_c (R_i + R_j) (they would get no bond);
-/// returns the number removed. pack() calls it; call it again after carving holes.
-inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_radius_multiplier) {
-  require_in_range("contact_radius_multiplier", contact_radius_multiplier, 1.0, 2.0, true, true);
+namespace detail {
+/// For each sphere, the number of others within lambda_c (R_i + R_j) of it (the bonds it would get).
+inline std::vector<int> bonding_neighbours(const std::vector<Sphere>& spheres, double lambda) {
+  std::vector<int> neighbours(spheres.size(), 0);
   if (spheres.empty()) {
-    return 0;
+    return neighbours;
   }
   std::vector<Vec3> x(spheres.size());
   Vec3 lo = spheres[0].centre, hi = lo;
@@ -272,19 +272,27 @@ inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_
     hi = hi.cwiseMax(x[a]);
     r_max = std::max(r_max, spheres[a].radius);
   }
-  const double lambda = contact_radius_multiplier;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> near;
-  detail::pairs_within(
+  pairs_within(
       x, lo - Vec3::Constant(r_max), hi + Vec3::Constant(r_max), 2.0 * lambda * r_max,
       [&](std::size_t a, std::size_t b) { return lambda * (spheres[a].radius + spheres[b].radius); }, near);
-  std::vector<char> linked(spheres.size(), 0);
   for (const auto& [a, b] : near) {
-    linked[a] = linked[b] = 1;
+    ++neighbours[a];
+    ++neighbours[b];
   }
+  return neighbours;
+}
+}  // namespace detail
+
+/// Removes the spheres that have no neighbour within lambda_c (R_i + R_j) (they would get no bond);
+/// returns the number removed. pack() calls it; call it again after carving holes.
+inline std::size_t remove_floaters(std::vector<Sphere>& spheres, double contact_radius_multiplier) {
+  require_in_range("contact_radius_multiplier", contact_radius_multiplier, 1.0, 2.0, true, true);
+  const std::vector<int> neighbours = detail::bonding_neighbours(spheres, contact_radius_multiplier);
   const std::size_t before = spheres.size();
   std::size_t kept = 0;
   for (std::size_t a = 0; a < before; ++a) {
-    if (linked[a] != 0) {
+    if (neighbours[a] > 0) {
       spheres[kept++] = spheres[a];
     }
   }
@@ -590,25 +598,7 @@ inline std::size_t remove_weak_lining(std::vector<Sphere>& spheres, std::span<co
     return 0;
   }
   for (int pass = 0; pass < 100 && !spheres.empty(); ++pass) {
-    std::vector<Vec3> x(spheres.size());
-    Vec3 lo = spheres[0].centre, hi = lo;
-    double r_max = 0.0;
-    for (std::size_t a = 0; a < spheres.size(); ++a) {
-      x[a] = spheres[a].centre;
-      lo = lo.cwiseMin(x[a]);
-      hi = hi.cwiseMax(x[a]);
-      r_max = std::max(r_max, spheres[a].radius);
-    }
-    const double lambda = contact_radius_multiplier;
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> near;
-    detail::pairs_within(
-        x, lo - Vec3::Constant(r_max), hi + Vec3::Constant(r_max), 2.0 * lambda * r_max,
-        [&](std::size_t a, std::size_t b) { return lambda * (spheres[a].radius + spheres[b].radius); }, near);
-    std::vector<int> neighbours(spheres.size(), 0);
-    for (const auto& [a, b] : near) {
-      ++neighbours[a];
-      ++neighbours[b];
-    }
+    const std::vector<int> neighbours = detail::bonding_neighbours(spheres, contact_radius_multiplier);
     const auto on_wall = [&](const Sphere& s) {
       return std::any_of(holes.begin(), holes.end(), [&](const Hole& h) {
         return std::hypot(s.centre.x() - h.x, s.centre.y() - h.y) - h.radius < depth;
