@@ -310,27 +310,48 @@ TEST_CASE("lab::hoop_profile names what it cannot read") {
   CHECK(h.crossings[3] > 0.0);
 }
 
-TEST_CASE("EdgeConfinement holds a bonded slab's edges at their targets, which the slab carries across its midlines") {
-  lab::FracturingSimulation sim = holed_slab();  // 40 x 40 x 10 mm, a 6 mm hole at its centre
-  const double sx = 2e6, sy = 4e6, t = 0.01, youngs = 15.64e9;
-  const double wave = std::sqrt(youngs / (2650.0 * 0.58)), tau = 4.0 * 0.02 / wave;
-  lab::EdgeConfinement<lab::FracturingSimulation> edges(
-      sim,
-      lab::ConfinementParameters{.sigma_x = sx, .sigma_y = sy, .width = 0.04, .height = 0.04, .thickness = t,
-                                 .youngs_modulus = youngs, .time_constant = tau},
-      lab::smooth_wall_material);
-  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
-  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, t), -Vec3::UnitZ(), lab::smooth_wall_material));
-  const double dt = 0.5 * sim.timestep_limits().critical();
-  sim.set_timestep(dt);
-  sim.integrator().set_global_damping(0.7);
-  edges.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau / 20.0 / dt))));
-  const auto run = [&](double time) {
+namespace {
+
+// holed_slab() between two fixed frictionless faces, its edges under EdgeConfinement at sigma_x 2 and
+// sigma_y 4 MPa (tau four P-wave transits of the half-width), at half the critical step, damped 0.7.
+struct ConfinedSlab {
+  lab::FracturingSimulation sim;
+  lab::EdgeConfinement<lab::FracturingSimulation> edges;
+  double sigma_x = 2e6, sigma_y = 4e6, thickness = 0.01, youngs = 15.64e9, tau = 0.0, dt = 0.0;
+  void run(double time) {
     for (auto k = static_cast<std::uint64_t>(std::ceil(time / dt)); k > 0; --k) {
       sim.step();
       edges.after_step(sim);
     }
-  };
+  }
+};
+
+ConfinedSlab confined_slab() {
+  ConfinedSlab c{holed_slab(), {}};  // 40 x 40 x 10 mm, a 6 mm hole at its centre
+  const double wave = std::sqrt(c.youngs / (2650.0 * 0.58));
+  c.tau = 4.0 * 0.02 / wave;
+  c.edges = lab::EdgeConfinement<lab::FracturingSimulation>(
+      c.sim,
+      lab::ConfinementParameters{.sigma_x = c.sigma_x, .sigma_y = c.sigma_y, .width = 0.04, .height = 0.04,
+                                 .thickness = c.thickness, .youngs_modulus = c.youngs, .time_constant = c.tau},
+      lab::smooth_wall_material);
+  c.sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+  c.sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
+  c.dt = 0.5 * c.sim.timestep_limits().critical();
+  c.sim.set_timestep(c.dt);
+  c.sim.integrator().set_global_damping(0.7);
+  c.edges.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(c.tau / 20.0 / c.dt))));
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("EdgeConfinement holds a bonded slab's edges at their targets, which the slab carries across its midlines") {
+  ConfinedSlab slab = confined_slab();
+  lab::FracturingSimulation& sim = slab.sim;
+  lab::EdgeConfinement<lab::FracturingSimulation>& edges = slab.edges;
+  const double sx = slab.sigma_x, sy = slab.sigma_y, t = slab.thickness, youngs = slab.youngs, tau = slab.tau;
+  const auto run = [&](double time) { slab.run(time); };
   run(12.0 * tau);
   std::printf("EdgeConfinement after 12 tau (%.1f us): sigma_x %.4f MPa (target 2), sigma_y %.4f MPa (target 4)\n",
               tau * 1e6 * 12.0, edges.stress(0) / 1e6, edges.stress(1) / 1e6);
@@ -363,24 +384,11 @@ TEST_CASE("EdgeConfinement holds a bonded slab's edges at their targets, which t
 }
 
 TEST_CASE("EdgeConfinement's integral term brings the edges back while the borehole pressurises at a steady rate") {
-  lab::FracturingSimulation confined = holed_slab();  // 40 x 40 x 10 mm, a 6 mm hole at its centre
-  const double sx = 2e6, sy = 4e6, t = 0.01, youngs = 15.64e9;
-  const double wave = std::sqrt(youngs / (2650.0 * 0.58)), tau = 4.0 * 0.02 / wave;
-  lab::EdgeConfinement<lab::FracturingSimulation> held(
-      confined,
-      lab::ConfinementParameters{.sigma_x = sx, .sigma_y = sy, .width = 0.04, .height = 0.04, .thickness = t,
-                                 .youngs_modulus = youngs, .time_constant = tau},
-      lab::smooth_wall_material);
-  confined.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
-  confined.add_wall(PlaneWall::fixed(Vec3(0, 0, t), -Vec3::UnitZ(), lab::smooth_wall_material));
-  const double dt = 0.5 * confined.timestep_limits().critical();
-  confined.set_timestep(dt);
-  confined.integrator().set_global_damping(0.7);
-  held.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau / 20.0 / dt))));
-  for (auto k = static_cast<std::uint64_t>(std::ceil(12.0 * tau / dt)); k > 0; --k) {
-    confined.step();
-    held.after_step(confined);
-  }
+  ConfinedSlab slab = confined_slab();
+  slab.run(12.0 * slab.tau);
+  const lab::FracturingSimulation& confined = slab.sim;
+  const lab::EdgeConfinement<lab::FracturingSimulation>& held = slab.edges;
+  const double sx = slab.sigma_x, t = slab.thickness, tau = slab.tau, dt = slab.dt;
   // the same confined slab pressurised to 8 MPa over 10 tau, with a proportional and a PI controller
   // (tau_i = 4 tau); departures of sigma_x (the smaller target, which the hole's push changes most)
   const double ramp = 10.0 * tau, p_end = 8e6;
