@@ -16,7 +16,8 @@
 //                        [CASE.json ...]          (--help lists all)
 //
 // A case is a JSON file (examples/inputs/, read by examples/common/fracturing_case.hpp); without one the
-// verification case runs. --size full is the case as written; --size small (the default) keeps the
+// verification case runs in both flow models (verification.json, the rock model; verification_packing.json,
+// the study's packing model), and their figures are printed side by side. --size full is the case as written; --size small (the default) keeps the
 // physics and cuts the slab to 100 x 100 mm around its centre (the same thickness, radii, holes, cells,
 // fluid, stresses and inlet velocity), with the case's times divided by 3 and a porosity of at least
 // 0.405 (the smaller square jams below it).
@@ -26,7 +27,8 @@
 // (the slab from above, particles coloured by damage, broken bonds marked, holes and sigma1 drawn),
 // fracture_sequence.png, fluid.csv (every fluid solve), the VTK series slab.pvd (particles with their
 // damage, breaks, the fluid grid) and summary.json. After every case, DIR/<size>/cases.md tables all
-// cases found there beside the study's figures and the Hubbert-Willis estimate.
+// cases found there beside the study's figures and the Hubbert-Willis estimate. A call that runs more
+// than one case ends by printing their figures side by side.
 //
 // A case writes checkpoint.brck in its folder every --checkpoint-every seconds of wall time (default
 // 600), and removes it when it finishes. Run again with --resume, a case goes on from its checkpoint
@@ -113,7 +115,8 @@ Options parse(int argc, char** argv) {
     if (option == "--help" || option == "-h") {
       std::cout
           << "usage: hydraulic_fracturing [options] [CASE.json ...]\n"
-             "  CASE.json     a case file (examples/inputs/); default: the verification case\n"
+             "  CASE.json     a case file (examples/inputs/); default: the verification case in both flow models\n"
+             "                (verification.json, verification_packing.json), printed side by side\n"
              "  --size S      small (default): the slab cut to 100 x 100 mm round its centre, the case's times / 3,\n"
              "                porosity at least 0.405;\n"
              "                full: the case as written (the study's 300 x 300 mm slab)\n"
@@ -182,6 +185,7 @@ Options parse(int argc, char** argv) {
   }
   if (o.cases.empty() && !o.table_only) {
     o.cases.emplace_back(fs::path(BRECCIA_EXAMPLE_INPUTS) / "verification.json");
+    o.cases.emplace_back(fs::path(BRECCIA_EXAMPLE_INPUTS) / "verification_packing.json");
   }
   return o;
 }
@@ -646,6 +650,9 @@ class CaseRun {
     if (std::isfinite(c_.study_breakdown_pressure)) {
       j["study_breakdown_pressure_MPa"] = c_.study_breakdown_pressure / 1e6;
     }
+    if (std::isfinite(c_.laboratory_breakdown_pressure)) {
+      j["laboratory_breakdown_pressure_MPa"] = c_.laboratory_breakdown_pressure / 1e6;
+    }
     j["study_pattern"] = c_.study_pattern;
     j["damage_ratio"] = samples_.empty() ? 0.0 : samples_.back().damage;
     if (holes_.size() > 1) {
@@ -679,8 +686,11 @@ class CaseRun {
     j["signature_fnv1a"] = signature_hash;  // of the case file as read, --size and the options (for --resume)
     io::write_atomically(summary, [&](std::ostream& out) { out << j.dump(2) << '\n'; });
     fs::remove(checkpoint);  // the outputs are whole
-    const std::string study =
+    std::string study =
         std::isfinite(c_.study_breakdown_pressure) ? detail::format_number(c_.study_breakdown_pressure / 1e6) + " MPa" : "-";
+    if (std::isfinite(c_.laboratory_breakdown_pressure)) {
+      study += ", the laboratory's " + detail::format_number(c_.laboratory_breakdown_pressure / 1e6) + " MPa";
+    }
     std::printf("  %s %.2f MPa at %.3f ms of injection (then falling by %.0f %%); the study's breakdown pressure %s; "
                 "Hubbert-Willis %.2f MPa\n",
                 detected ? "breakdown pressure" : "no breakdown (no fall with a fracture from a hole): the borehole pressure peaked at",
@@ -1072,11 +1082,43 @@ void write_table(const fs::path& dir, const std::string& size) {
 
 }  // namespace
 
+std::string megapascals(const json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? fixed(j[key].get<double>(), 2) : "-";
+}
+
+/// The figures of the cases a call ran, one line each, beside the study's, the laboratory's and
+/// Hubbert-Willis's (with the laboratory's T). A case without a breakdown shows its highest pressure.
+void print_side_by_side(const std::vector<json>& ran) {
+  std::printf("\nthe cases side by side (MPa; fractures: main ones from the holes, angle to sigma1 in degrees):\n"
+              "%-22s %-8s %-17s %5s %10s %7s %10s %12s  %-18s %s\n",
+              "case", "flow", "breakdown", "fall", "initiation", "study", "laboratory", "H-W (lab T)", "fractures",
+              "stopped");
+  for (const json& j : ran) {
+    std::string angles;
+    for (const json& f : j["main_fractures"]) {
+      angles += (angles.empty() ? "" : ", ") + fixed(f["angle_to_sigma1_deg"].get<double>(), 0);
+    }
+    const std::string fractures = std::to_string(j["main_fractures"].size()) + (angles.empty() ? "" : " (" + angles + ")");
+    const std::string breakdown = j.value("breakdown_detected", false)
+                                      ? megapascals(j, "breakdown_pressure_MPa")
+                                      : "none (peak " + megapascals(j, "breakdown_pressure_MPa") + ")";
+    const std::string hubbert = fixed(j["hubbert_willis_MPa"].get<double>(), 2) + " (" +
+                                fixed(j["laboratory_tensile_strength_MPa"].get<double>(), 2) + ")";
+    std::printf("%-22s %-8s %-17s %4s%% %10s %7s %10s %12s  %-18s %s\n", j["name"].get<std::string>().c_str(),
+                j["flow"].get<std::string>().c_str(), breakdown.c_str(),
+                fixed(100 * j["pressure_drop_after_peak"].get<double>(), 0).c_str(),
+                megapascals(j, "initiation_pressure_MPa").c_str(), megapascals(j, "study_breakdown_pressure_MPa").c_str(),
+                megapascals(j, "laboratory_breakdown_pressure_MPa").c_str(), hubbert.c_str(), fractures.c_str(),
+                j["stopped"].get<std::string>().c_str());
+  }
+}
+
 int main(int argc, char** argv) try {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come, also into a file
   const Options o = parse(argc, argv);
   const fs::path dir = o.output / o.size;
   int failed = 0;
+  std::vector<json> ran;
   for (const fs::path& file : o.cases) {
     const json case_file = ex::read_json_file(file);
     const ex::FracturingCase c = ex::read_fracturing_case(case_file, file.string());
@@ -1084,6 +1126,10 @@ int main(int argc, char** argv) try {
     const json j = run.run();
     failed += j.value("stopped", "").rfind("unstable", 0) == 0 ? 1 : 0;
     write_table(dir, o.size);
+    ran.push_back(j);
+  }
+  if (ran.size() > 1) {
+    print_side_by_side(ran);
   }
   if (o.table_only) {
     write_table(dir, o.size);

@@ -62,6 +62,7 @@ find_package(nlohmann_json 3 REQUIRED)  # Debian: nlohmann-json3-dev
 breccia_add_test(test_input)
 target_include_directories(test_input PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(test_input PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(test_input PRIVATE BRECCIA_EXAMPLE_INPUTS="${PROJECT_SOURCE_DIR}/examples/inputs")
 breccia_add_test(test_bond_kernel)
 breccia_add_test(test_bond_motion)
 breccia_add_test(test_bond_chain)

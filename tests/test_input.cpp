@@ -1,10 +1,11 @@
 // Input files (examples/common/input.hpp, fracturing_case.hpp): a valid case is read in SI units, and
-// each of 44 malformed ones is refused with a message that names the file, the key's path, the value
+// each of 45 malformed ones is refused with a message that names the file, the key's path, the value
 // and what is allowed (or the nearest valid key).
 #include "common/fracturing_case.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -73,9 +74,15 @@ TEST_CASE("a valid case is read with every value in SI units, and optional block
   const FracturingCase e = read_fracturing_case(lined, "case.json");
   CHECK(e.lining_min_bonds == 6);
   CHECK(e.lining_depth == doctest::Approx(3e-3));
+  CHECK(std::isnan(e.study_breakdown_pressure));  // no study block: no figures to set beside
+  CHECK(std::isnan(e.laboratory_breakdown_pressure));
+  lined["study"] = {{"breakdown_pressure", "11.37 MPa"}, {"laboratory_breakdown_pressure", "11480 kPa"}};
+  const FracturingCase f = read_fracturing_case(lined, "case.json");
+  CHECK(f.study_breakdown_pressure == doctest::Approx(11.37e6));
+  CHECK(f.laboratory_breakdown_pressure == doctest::Approx(11.48e6));
 }
 
-TEST_CASE("44 malformed cases, each refused with the key's path, the value and what is allowed") {
+TEST_CASE("45 malformed cases, each refused with the key's path, the value and what is allowed") {
   struct Bad {
     std::function<void(json&)> edit;
     std::string expected;
@@ -123,6 +130,7 @@ TEST_CASE("44 malformed cases, each refused with the key's path, the value and w
       {[](json& j) { j["fluid"]["densty"] = "1000 kg/m^3"; }, "fluid.densty is not a known key; did you mean 'density'?"},
       {[](json& j) { j["injection"]["velocity"] = "16 m/min"; }, "injection.velocity = \"16 m/min\": 'm/min' is not a unit of speed (m/s, mm/s)"},
       {[](json& j) { j["run"]["max_time"] = "4 ms"; }, "run.max_time = 4 ms leaves no time to inject after confinement_time = 5 ms"},
+      {[](json& j) { j["study"]["laboratory_breakdown_pressure"] = "0 MPa"; }, "study.laboratory_breakdown_pressure = \"0 MPa\" is outside the allowed range (0 MPa, 1000 MPa]"},
       {[](json& j) { j["run"]["stop_at_edge"] = "yes"; }, "run.stop_at_edge = \"yes\" (string) must be true or false"},
       {[](json& j) { j = json::array(); }, "case.json: the top level must be an object {...}, not [] (array)"},
   };
@@ -140,6 +148,32 @@ TEST_CASE("44 malformed cases, each refused with the key's path, the value and w
   }
   std::printf("input files: %zu malformed cases refused, each message checked\n", cases.size());
   CHECK(cases.size() >= 30);
+}
+
+TEST_CASE("every case file shipped is accepted; the demo's two differ only in the flow model") {
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(BRECCIA_EXAMPLE_INPUTS)) {
+    if (entry.path().extension() == ".json") {
+      INFO(entry.path().string());
+      CHECK_NOTHROW((void)read_fracturing_case(read_json_file(entry.path()), entry.path().string()));
+      ++files;
+    }
+  }
+  CHECK(files == 16);  // the study's 15 cases and the verification case in the packing model
+  const std::filesystem::path inputs(BRECCIA_EXAMPLE_INPUTS);
+  json rock = read_json_file(inputs / "verification.json");
+  json packing = read_json_file(inputs / "verification_packing.json");
+  CHECK(rock["flow"] == "rock");
+  CHECK(packing["flow"] == "packing");
+  CHECK(packing["name"] == "verification_packing");
+  for (json* j : {&rock, &packing}) {
+    j->erase("flow");
+    j->erase("name");
+  }
+  CHECK(rock == packing);
+  const FracturingCase c = read_fracturing_case(read_json_file(inputs / "verification.json"), "verification.json");
+  CHECK(c.study_breakdown_pressure == doctest::Approx(11.37e6));
+  CHECK(c.laboratory_breakdown_pressure == doctest::Approx(11.48e6));
 }
 
 TEST_CASE("a file that is not JSON, or cannot be opened, is named with the reason") {

@@ -17,7 +17,8 @@
 //     "flow": "rock",
 //     "rock_flow": {"matrix_permeability": "1e-17 m^2", "matrix_porosity": 0.01, "residual_aperture": "5 um"},
 //     "run": {"confinement_time": "5 ms", "max_time": "40 ms", "stop_at_edge": true},
-//     "study": {"breakdown_pressure": "11.37 MPa", "pattern": "one fracture along sigma1 (Fig. 7)"}
+//     "study": {"breakdown_pressure": "11.37 MPa", "laboratory_breakdown_pressure": "11.48 MPa",
+//               "pattern": "one fracture along sigma1 (Fig. 7)"}
 //   }
 //
 // "slab", "fluid" and "run" may leave out any key (the defaults above are the study's); "study" (the
@@ -76,9 +77,10 @@ struct FracturingCase {
   double confinement_time = 5e-3;       ///< s of confinement before the injection starts
   double max_time = 40e-3;              ///< s, injection included
   bool stop_at_edge = true;             ///< stop when a fracture reaches the slab's edge
-  /// The study's figures for the case, for the tables (optional): its breakdown pressure (Pa; NaN when it
-  /// gives none) and its words on the fracture pattern.
+  /// The study's figures for the case, for the tables (optional): its breakdown pressure and the
+  /// laboratory's it was checked against (Pa; NaN when it gives none), and its words on the fracture pattern.
   double study_breakdown_pressure = std::numeric_limits<double>::quiet_NaN();
+  double laboratory_breakdown_pressure = std::numeric_limits<double>::quiet_NaN();
   std::string study_pattern;
 };
 
@@ -184,6 +186,8 @@ struct FracturingCase {
   InputObject study = root.object("study", false);
   c.study_breakdown_pressure =
       study.quantity("breakdown_pressure", stress, above(0.0, 1e9), std::numeric_limits<double>::quiet_NaN());
+  c.laboratory_breakdown_pressure = study.quantity("laboratory_breakdown_pressure", stress, above(0.0, 1e9),
+                                                   std::numeric_limits<double>::quiet_NaN());
   c.study_pattern = study.text("pattern", 300, "");
   study.finish();
   root.finish();
