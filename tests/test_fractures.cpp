@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <vector>
 
@@ -136,4 +137,34 @@ TEST_CASE("boreholes: a hole's cells carry the fractions of its section, which a
 TEST_CASE("Hubbert-Willis: 3 sigma3 - sigma1 + T") {
   CHECK(lab::hubbert_willis(4e6, 2e6, 5.12e6) == doctest::Approx(7.12e6));
   CHECK(lab::hubbert_willis(20e6, 4e6, 18.54e6) == doctest::Approx(10.54e6));
+}
+
+TEST_CASE("the average-stress breakdown: Kirsch and Lame averaged over d from the wall, Hubbert-Willis at d = 0") {
+  // the hoop stress on sigma1's axis at r, with the borehole pressure p (compression positive)
+  const auto hoop = [](double s1, double s3, double p, double a, double r) {
+    const double q = a * a / (r * r);
+    return 0.5 * (s1 + s3) * (1.0 + q) - 0.5 * (s1 - s3) * (1.0 + 3.0 * q * q) - p * q;
+  };
+  const double a = 10e-3, d = 2.5e-3, s1 = 20e6, s3 = 4e6, t = 52e6;
+  const double p = lab::average_stress_breakdown(s1, s3, t, a, d);
+  // Simpson's rule over [a, a + d]: the mean hoop stress at that pressure is -T
+  const int n = 2000;
+  double sum = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double w = i == 0 || i == n ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+    sum += w * hoop(s1, s3, p, a, a + d * i / n);
+  }
+  const double mean = sum / (3.0 * n);
+  std::printf("average-stress breakdown, a 10 mm, d 2.5 mm, sigma 20 / 4 MPa, T 52 MPa: %.3f MPa (Hubbert-Willis "
+              "%.3f); the mean hoop stress over d at it %.6f MPa (-T)\n",
+              p / 1e6, lab::hubbert_willis(s1, s3, t) / 1e6, mean / 1e6);
+  CHECK(mean == testing::Relative(-t).epsilon(1e-9));
+  CHECK(lab::average_stress_breakdown(s1, s3, t, a, 0.0) == doctest::Approx(lab::hubbert_willis(s1, s3, t)));
+  CHECK(lab::average_stress_breakdown(s1, s3, t, a, 1e-9 * a) == testing::Relative(lab::hubbert_willis(s1, s3, t)).epsilon(1e-6));
+  // a larger d averages further from the wall, where the hoop tension has fallen: a higher breakdown
+  CHECK(lab::average_stress_breakdown(0.0, 0.0, t, a, d) == testing::Relative(t * (a + d) / a).epsilon(1e-12));
+  CHECK_THROWS_WITH_AS((void)lab::average_stress_breakdown(s1, s3, t, -a, d),
+                       doctest::Contains("average_stress_breakdown radius = -0.01"), InputError);
+  CHECK_THROWS_WITH_AS((void)lab::average_stress_breakdown(s1, s3, t, a, -d),
+                       doctest::Contains("average_stress_breakdown distance = -0.0025"), InputError);
 }

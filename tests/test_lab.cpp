@@ -1,6 +1,11 @@
 // The virtual laboratory: small UCS and Brazilian specimens give finite, positive, reproducible
-// figures; bonding is reported; what mass scaling changes. (The calibration routine: test_calibration.)
+// figures; bonding is reported; what mass scaling changes; direct tension of the slab's rock against
+// Hooke and the grips' balance. (The calibration routine: test_calibration.)
+#include "breccia/lab/calibration.hpp"
+#include "breccia/lab/direct_tension.hpp"
 #include "breccia/lab/platen_tests.hpp"
+
+#include "approx.hpp"
 
 #include <doctest/doctest.h>
 
@@ -76,6 +81,54 @@ TEST_CASE("a small Brazilian disc: finite, positive, reproducible tensile streng
   CHECK(a.breaks_at_peak > 0);
   CHECK(a.peak_stress == b.peak_stress);
   CHECK(a.curve.size() == b.curve.size());
+}
+
+TEST_CASE("direct tension of the second rock's slab: Hooke's E, grips in balance, failure between the grips") {
+  // a prism of the fracturing slab's thickness, packed as the cases' slabs are (radii 0.5-2 mm)
+  const double length = 0.06, width = 0.03, thickness = 0.01, grip = 4e-3;
+  const specimen::Box box(Vec3(-length / 2, -width / 2, 0.0), Vec3(length / 2, width / 2, thickness));
+  const RockParameters rock = calibrated_table4();
+  specimen::PackingParameters pp;
+  pp.porosity = 0.42;
+  pp.seed = 1;
+  pp.min_radius = 0.5e-3;
+  pp.max_radius = 2e-3;
+  pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
+  const specimen::Packing pk = specimen::pack(box, pp);
+  LoadingParameters loading;
+  loading.closing_speed = 0.1;  // a strain rate of 1.7 / s; at half of it the strength moves by 1.6 %
+  loading.timestep_fraction = 0.5;
+  loading.stop_fraction = 0.3;
+  loading.max_strain = 0.01;
+  std::optional<RockSimulation> kept;
+  GripForces grips;
+  const TestResult t = direct_tension(pk.spheres, box, rock, loading, grip, {}, &kept, &grips);
+  const double laboratory_e = second_rock_targets().youngs, laboratory_t = second_rock_targets().tensile;
+  std::printf("direct tension, second rock, %.0f x %.0f x %.0f mm, %zu particles, %zu bonds: sigma_t %.2f MPa "
+              "(%.2f times the laboratory's Brazilian T %.2f MPa, %.2f times the bonds' sigma_t %.2f MPa), E %.2f GPa "
+              "(Hooke: the calibrated %.2f GPa), nu %.3f; grips %.1f and %.1f kN at the peak; %zu breaks at the peak "
+              "(%zu tension), %zu steps, %.1f s\n",
+              length * 1e3, width * 1e3, thickness * 1e3, t.particles, t.bonds, t.peak_stress / 1e6,
+              t.peak_stress / laboratory_t, laboratory_t / 1e6, t.peak_stress / rock.bond.tensile_strength,
+              rock.bond.tensile_strength / 1e6, t.youngs_modulus / 1e9, laboratory_e / 1e9, t.poisson_ratio,
+              grips.low / 1e3, -grips.high / 1e3, t.breaks_at_peak, t.tensile_breaks_at_peak, t.steps, t.seconds);
+  // Hooke on the gauge length: the modulus the rock was calibrated to in compression (its cylinders gave
+  // 38.86 GPa at porosity 0.41; this prism is looser, 0.42, and 2.5 particles thick): within 10 %
+  CHECK(t.youngs_modulus == testing::Relative(laboratory_e).epsilon(0.10));
+  // quasi-static: the two grips pull equally
+  CHECK(std::abs(grips.low + grips.high) < 0.05 * grips.tension());
+  // the prism fails between the grips, in tension
+  REQUIRE(kept.has_value());
+  std::size_t between = 0;
+  for (const BondBreak& b : kept->breaks()) {
+    between += std::abs(b.midpoint.x()) < length / 2 - grip ? 1 : 0;
+  }
+  CHECK(static_cast<double>(between) >= 0.9 * static_cast<double>(kept->breaks().size()));
+  CHECK(t.tensile_breaks_at_peak >= t.breaks_at_peak / 2);
+  // the strength lies between the bonds' own and the wall's (docs/fluid.md): far above the disc's T
+  CHECK(t.peak_stress > 2.0 * laboratory_t);
+  CHECK_THROWS_WITH_AS((void)direct_tension(pk.spheres, box, rock, loading, 0.02),
+                       doctest::Contains("direct_tension grip_length = 0.02"), InputError);
 }
 
 TEST_CASE("bad loading input is named") {

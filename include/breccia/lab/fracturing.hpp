@@ -114,6 +114,25 @@ inline void inject_into_boreholes(fluid::Grid& grid, std::span<const BoreholeCel
   return 3.0 * sigma3 - sigma1 + tensile_strength;
 }
 
+/// The breakdown pressure by the average-stress criterion (Whitney and Nuismer 1974, for holes in
+/// laminates): the borehole breaks down when the hoop stress along sigma1's direction, Kirsch's plus
+/// Lame's -p a^2 / r^2, averaged over a distance d from the wall of a hole of radius a, reaches -T.
+/// With k = a / (a + d) and m = (a / 3d)(1 - k^3), the means of a^2 / r^2 and a^4 / r^4 over [a, a + d]:
+///   p k = T + (sigma1 + sigma3) / 2 (1 + k) - (sigma1 - sigma3) / 2 (1 + 3 m)
+/// (compression positive, no pore pressure). d = 0 is Hubbert-Willis; a d of one grain diameter gives a
+/// granular rock's larger breakdown in a hole a few grains across (docs/fluid.md, "The level").
+[[nodiscard]] inline double average_stress_breakdown(double sigma1, double sigma3, double tensile_strength,
+                                                     double radius, double distance) {
+  require_positive("average_stress_breakdown radius", radius);
+  require_in_range("average_stress_breakdown distance", distance, 0.0, 1e6 * radius, true, true);
+  if (distance == 0.0) {
+    return hubbert_willis(sigma1, sigma3, tensile_strength);
+  }
+  const double k = radius / (radius + distance);
+  const double m = radius / (3.0 * distance) * (1.0 - k * k * k);
+  return (tensile_strength + 0.5 * (sigma1 + sigma3) * (1.0 + k) - 0.5 * (sigma1 - sigma3) * (1.0 + 3.0 * m)) / k;
+}
+
 }  // namespace breccia::lab
 
 #endif  // BRECCIA_LAB_FRACTURING_HPP
