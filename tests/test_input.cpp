@@ -150,7 +150,7 @@ TEST_CASE("45 malformed cases, each refused with the key's path, the value and w
   CHECK(cases.size() >= 30);
 }
 
-TEST_CASE("every case file shipped is accepted; the demo's two differ only in the flow model") {
+TEST_CASE("every case file shipped is accepted, and the demo's two differ only in the flow model") {
   std::size_t files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(BRECCIA_EXAMPLE_INPUTS)) {
     if (entry.path().extension() == ".json") {
