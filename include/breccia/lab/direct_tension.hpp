@@ -193,31 +193,7 @@ inline TestResult direct_tension(std::span<const specimen::Sphere> spheres, cons
     }
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const auto breaks = sim.breaks();
-  result.breaks_at_peak = peak_breaks;
-  for (std::size_t k = 0; k < peak_breaks; ++k) {
-    switch (static_cast<bond::BeamFailure>(breaks[k].mode)) {
-      case bond::BeamFailure::tension: ++result.tensile_breaks_at_peak; break;
-      case bond::BeamFailure::shear: ++result.shear_breaks_at_peak; break;
-      case bond::BeamFailure::compression: ++result.compressive_breaks_at_peak; break;
-      default: break;
-    }
-  }
-  std::vector<double> strain, stress, lateral;
-  for (const LoadSample& s : result.curve) {
-    if (s.strain > result.peak_strain) {
-      break;
-    }
-    if (s.stress >= 0.3 * result.peak_stress && s.stress <= 0.7 * result.peak_stress) {
-      strain.push_back(s.gauge_strain);
-      stress.push_back(s.stress);
-      lateral.push_back(s.lateral_strain);
-    }
-  }
-  if (strain.size() >= 3) {
-    result.youngs_modulus = detail::slope(strain, stress);
-    result.poisson_ratio = detail::slope(strain, lateral);
-  }
+  detail::finish(result, sim.breaks(), peak_breaks);
   if (grips != nullptr) {
     *grips = at_peak;
   }

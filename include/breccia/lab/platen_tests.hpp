@@ -155,6 +155,37 @@ inline void validate(const LoadingParameters& p) {
   return d > 0.0 ? (n * sxy - sx * sy) / d : 0.0;
 }
 
+/// What a test's curve and breaks give once it has ended: the failure modes of the first peak_breaks
+/// breaks (those up to the peak), and E and nu, the least-squares slopes of stress and of lateral
+/// strain against gauge strain over the rising branch between 30 % and 70 % of the peak.
+template <class Breaks>
+void finish(TestResult& result, const Breaks& breaks, std::size_t peak_breaks) {
+  result.breaks_at_peak = peak_breaks;
+  for (std::size_t k = 0; k < peak_breaks; ++k) {
+    switch (static_cast<bond::BeamFailure>(breaks[k].mode)) {
+      case bond::BeamFailure::tension: ++result.tensile_breaks_at_peak; break;
+      case bond::BeamFailure::shear: ++result.shear_breaks_at_peak; break;
+      case bond::BeamFailure::compression: ++result.compressive_breaks_at_peak; break;
+      default: break;
+    }
+  }
+  std::vector<double> strain, stress, lateral;
+  for (const LoadSample& s : result.curve) {
+    if (s.strain > result.peak_strain) {
+      break;
+    }
+    if (s.stress >= 0.3 * result.peak_stress && s.stress <= 0.7 * result.peak_stress) {
+      strain.push_back(s.gauge_strain);
+      stress.push_back(s.stress);
+      lateral.push_back(s.lateral_strain);
+    }
+  }
+  if (strain.size() >= 3) {
+    result.youngs_modulus = slope(strain, stress);
+    result.poisson_ratio = slope(strain, lateral);
+  }
+}
+
 /// Squeezes the specimen between two plates normal to axis `axis`; the reported stress is the mean
 /// plate force times stress_per_newton; `gauges(sim)` gives the axial and lateral strains measured on
 /// the specimen ({0, 0}: the moduli come out 0, not measured).
@@ -294,32 +325,7 @@ TestResult platen_test(RockSimulation& sim, int axis, double stress_per_newton, 
     }
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const auto breaks = sim.breaks();
-  result.breaks_at_peak = peak_breaks;
-  for (std::size_t k = 0; k < peak_breaks; ++k) {
-    switch (static_cast<bond::BeamFailure>(breaks[k].mode)) {
-      case bond::BeamFailure::tension: ++result.tensile_breaks_at_peak; break;
-      case bond::BeamFailure::shear: ++result.shear_breaks_at_peak; break;
-      case bond::BeamFailure::compression: ++result.compressive_breaks_at_peak; break;
-      default: break;
-    }
-  }
-  // Moduli over the rising branch between 30 % and 70 % of the peak.
-  std::vector<double> strain, stress, lat;
-  for (const LoadSample& s : result.curve) {
-    if (s.strain > result.peak_strain) {
-      break;
-    }
-    if (s.stress >= 0.3 * result.peak_stress && s.stress <= 0.7 * result.peak_stress) {
-      strain.push_back(s.gauge_strain);
-      stress.push_back(s.stress);
-      lat.push_back(s.lateral_strain);
-    }
-  }
-  if (strain.size() >= 3) {
-    result.youngs_modulus = slope(strain, stress);
-    result.poisson_ratio = slope(strain, lat);
-  }
+  finish(result, sim.breaks(), peak_breaks);
   return result;
 }
 
