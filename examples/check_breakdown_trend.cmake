@@ -4,8 +4,8 @@
 # difference"): both break down and fall by at least 30 % after the peak, and the breakdown pressure
 # falls with the stress difference at a slope within 25 % of Hubbert-Willis's -1 MPa per MPa
 # (p_b = 3 sigma3 - sigma1 + T, sigma3 the same in both). It guards the case files' packing (seed 1)
-# against change; it is not a property of the rock: seeds 2 and 3 give -0.08 and -0.72 MPa per MPa
-# (docs/fluid.md, "The seed spread").
+# against change; it is not a property of the rock: seeds 2-5 give -0.08, -0.72, -0.03 and +0.20 MPa
+# per MPa (docs/fluid.md, "The seed spread").
 
 # value (a decimal number as summary.json writes it, without an exponent) times 1000, rounded down to
 # a whole number: CMake's math() has integers only
