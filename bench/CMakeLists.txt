@@ -14,7 +14,7 @@ target_include_directories(liggghts_slab PRIVATE ${PROJECT_SOURCE_DIR}/tests/sup
 breccia_set_warnings(liggghts_slab)
 
 if(BRECCIA_BUILD_TESTS)
-  # Smoke run: every benchmark runs once, briefly (the figures come from full runs, see README).
+  # Smoke run: every benchmark runs once, briefly (the figures come from full runs, see docs/performance.md).
   add_test(NAME "bench: kernels run" COMMAND bench_kernels --benchmark_min_time=0.01 --benchmark_filter=/2000$)
   set_tests_properties("bench: kernels run" PROPERTIES LABELS bench)
   add_test(NAME "bench: bonds run" COMMAND bench_bonds --benchmark_min_time=0.01 --benchmark_filter=/2000$)

@@ -140,7 +140,7 @@ void BM_BondedSlabStepNarrow(benchmark::State& state) {
 }
 
 // One simulation of each type and size, made once and kept between the rows of the benchmarks that
-// step it: separate simulations differ by where their memory lands (README), by more than the threads
+// step it: separate simulations differ by where their memory lands (docs/performance.md), by more than the threads
 // or the shares change.
 template <class Sim, class Make>
 Sim& kept_simulation(std::size_t count, Make make) {

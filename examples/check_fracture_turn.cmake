@@ -1,5 +1,5 @@
 # cmake -DISOTROPIC=<summary.json at sigma1 - sigma3 = 0> -DDEVIATORIC=<summary.json at 16 MPa> -P check_fracture_turn.cmake
-# The same slab and holes under two stress differences (README, "Hydraulic fracturing"): under 16 MPa
+# The same slab and holes under two stress differences (docs/examples.md, "Hydraulic fracturing"): under 16 MPa
 # the main fractures lie closer to sigma1 than under none, both the longest one and their mean angle
 # weighted by length.
 foreach(case ISOTROPIC DEVIATORIC)

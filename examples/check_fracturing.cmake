@@ -1,5 +1,5 @@
 # cmake -DSUMMARY=<summary.json of a single-hole case at sigma1 - sigma3 = 16 MPa> -P check_fracturing.cmake
-# The small single-hole case under the 16 MPa difference (README, "Hydraulic fracturing"): the borehole
+# The small single-hole case under the 16 MPa difference (docs/examples.md, "Hydraulic fracturing"): the borehole
 # pressure peaks and falls after the peak by at least 2 % with a main fracture from the hole (the program's
 # breakdown_detected), bonds break
 # during the injection (D_r grows past what the confinement broke), and the longest main fracture lies

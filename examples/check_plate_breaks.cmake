@@ -1,5 +1,5 @@
 # cmake -DSUMMARY=<a Brazilian test's summary.json> -P check_plate_breaks.cmake
-# Flat plates crush the rim of a Brazilian disc before it splits (README, "What sets T"): of the breaks up
+# Flat plates crush the rim of a Brazilian disc before it splits (docs/laboratory.md, "What sets T"): of the breaks up
 # to the peak, more than half lie near the plates, and never more than there are breaks.
 file(READ "${SUMMARY}" text)
 string(JSON breaks GET "${text}" breaks_at_peak)

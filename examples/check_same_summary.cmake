@@ -1,5 +1,5 @@
 # cmake -DSTRAIGHT=<summary.json> -DRESUMED=<summary.json> -P check_same_summary.cmake
-# A case run straight and the same case stopped and resumed (README, "Long runs in pieces") give the
+# A case run straight and the same case stopped and resumed (docs/examples.md, "Long runs in pieces") give the
 # same summary, key for key and to the last digit, but for their wall times.
 foreach(run STRAIGHT RESUMED)
   file(READ "${${run}}" text)

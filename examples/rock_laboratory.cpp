@@ -111,7 +111,7 @@ void usage() {
          "  --lever shear|compressive|radius|contact-radius   what the calibration moves to set UCS / T: S_s / S_t\n"
          "                        (default), S_c / S_t, the bond radius multiplier lambda, or the contact radius\n"
          "                        multiplier lambda_c (the bonding reach; the only lever that moves UCS / T far:\n"
-         "                        README)\n"
+         "                        docs/laboratory.md)\n"
          "  --probe               with --lever contact-radius, measure the lever's effect by a probing run instead\n"
          "                        of starting from the measured d(ln E, ln T, ln UCS/T)/d ln lambda_c = (4.06, 3.50,\n"
          "                        0.5) (Table 2 bonds, small size, lambda_c 1.5 to 1.8)\n"
@@ -127,7 +127,7 @@ void usage() {
          "                        one specimen's peaks scatter by several per cent); default 1\n"
          "  --brazilian-specimens M   how many of those specimens (the first M) also get the Brazilian test, in\n"
          "                        [1, N]; default N. A disc costs three to five cylinders, and T scatters more from\n"
-         "                        seed to seed than the UCS (about 14 % against 6 %, README): the mean T is the\n"
+         "                        seed to seed than the UCS (about 14 % against 6 %, docs/laboratory.md): the mean T is the\n"
          "                        least certain figure of an evaluation\n"
          "  --jobs J              tests run at once on threads (each on one OpenMP thread when J > 1), in [1, 64];\n"
          "                        default the smaller of 2 N and the hardware's threads\n"
@@ -138,7 +138,7 @@ void usage() {
          "                        at --size small: packed against its walls, a cylinder's wall layers are looser than\n"
          "                        its core, so at one overall porosity a small cylinder's core is denser than the\n"
          "                        full one's (stiffer by 15 %); at 0.41 the small cylinder's E is within 3.1 % of\n"
-         "                        the full-size one (README)\n"
+         "                        the full-size one (docs/laboratory.md)\n"
          "  --density-scale F     mass scaling factor in [1, 100]; default 1 (none)\n"
          "  --speed V             plate closing speed in m/s, in (0, 1]; default 0.1 (the study's)\n"
          "  --bond-youngs E, --tensile S, --shear S, --compressive S   bond Young's modulus and mean strengths\n"
@@ -147,7 +147,7 @@ void usage() {
          "  --particle-youngs E   the particles' Young's modulus in Pa, in [1e6, 1e12], replacing the table's (40\n"
          "                        GPa); it sets the Hertz-Mindlin contacts of unbonded and broken pairs. With --calibrate it\n"
          "                        keeps its ratio to the bond modulus: with every modulus scaled together each force\n"
-         "                        at a given strain scales, so E follows E_b (test_lab's similarity test, README)\n"
+         "                        at a given strain scales, so E follows E_b (test_lab's similarity test, docs/laboratory.md)\n"
          "  --sliding-friction M, --rolling-friction M   the particle-particle coefficients of sliding friction, in\n"
          "                        [0, 2], and of rolling friction (type A), in [0, 1], replacing the table's (0.5 and\n"
          "                        0.5); they act only where a bond has broken or never was (particle-plate ones stay)\n"
@@ -453,7 +453,7 @@ json write_test(const std::filesystem::path& dir, io::PvdSeries& series, const s
     j["poisson"] = r.poisson_ratio;
   } else {
     j["tensile_MPa"] = r.peak_stress / 1e6;
-    // Where the disc broke before it split: flat plates crush the rim they press on first (README).
+    // Where the disc broke before it split: flat plates crush the rim they press on first (docs/laboratory.md).
     constexpr double near = 0.6;  // of the radius, from the centre along the loading axis (x)
     const auto breaks = sim.breaks();
     std::size_t near_plates = 0;

@@ -166,7 +166,7 @@ TEST_CASE("mass scaling by 25 against none: what it changes in E, T and the UCS 
               100 * du, t1.peak_stress / 1e6, t25.peak_stress / 1e6, 100 * dt, u1.steps, u25.steps);
   // Measured here: E -0.08 %, UCS +2.8 %, T +9.8 %. E, from strains measured on the specimen, meets
   // the 2 % asked of it; the two peaks do not: a failing specimen's peak scatters by a few per
-  // cent under any perturbation, round-off included (README, "Specimens and the virtual laboratory"),
+  // cent under any perturbation, round-off included (docs/laboratory.md, "Specimens and the virtual laboratory"),
   // so the bounds on them are what this factor is known to keep.
   CHECK(u25.steps * 4 < u1.steps);  // the step grew by sqrt(25)
   CHECK(std::abs(de) < 0.02);
@@ -182,7 +182,7 @@ TEST_CASE("stiffness similarity: every modulus and strength times 4, plates twic
   // configurations. With k = 4 every scaled operation rounds exactly as the unscaled one, so the stresses
   // are 4 times as large to the last bit: a constant with a unit hidden anywhere in the laboratory would
   // break it. (The second rock was started from the first with its particle and bond moduli scaled by one
-  // factor and its strengths by another: README, "The second rock as the first one scaled".)
+  // factor and its strengths by another: docs/laboratory.md, "The second rock as the first one scaled".)
   const specimen::Cylinder shape(Vec3(0, 0, 0), 0.01, 0.04);
   const specimen::Packing pk = small_specimen(shape, 5, 0.42);
   const RockParameters rock = study_table2();
@@ -215,7 +215,7 @@ TEST_CASE("stiffness similarity: every modulus and strength times 4, plates twic
 
 TEST_CASE("the small UCS cylinder stands for the study's full-size one: E within 10 %") {
   // Full size, Phi 100 x 200 mm at porosity 0.397, Table 2's bonds, mass scaling 25: E 11.29 GPa
-  // (`rock_laboratory --rock table2 --size full --density-scale 25`, 84,926 particles, 5,133 s; README).
+  // (`rock_laboratory --rock table2 --size full --density-scale 25`, 84,926 particles, 5,133 s; docs/laboratory.md).
   // A cylinder packed against its walls has looser wall layers and so, at one overall porosity, a
   // denser core the smaller it is: at 0.397 the Phi 30 x 60 mm cylinder gave 13.01 GPa (+15 %). At 0.41
   // its core matches the full-size one's, and `rock_laboratory --size small` packs it so.

@@ -89,7 +89,7 @@ struct CalibrationOptions {
   /// d ln(UCS/T) / d ln E_b in the first Jacobian, in [-2, 2]. The scalings take 0: the ratio independent
   /// of the bond modulus. A bonded-particle rock departs from that where the contacts that act after
   /// the bonds break (Hertz-Mindlin, set by the particles' modulus) carry part of the peak: the stiffer
-  /// the bonds against the particles, the smaller their share and the lower UCS / T (README).
+  /// the bonds against the particles, the smaller their share and the lower UCS / T (docs/laboratory.md).
   double ratio_per_bond_youngs = 0.0;
 };
 
@@ -224,7 +224,7 @@ template <class Measure>
   const auto evaluate = [&](const Vec& u, const std::string& purpose) {
     CalibrationRun run;
     // The start exactly as given: through logarithms its values would move by round-off, and a
-    // failing specimen's peak answers even that (by a few per cent: see README).
+    // failing specimen's peak answers even that (by a few per cent: see docs/laboratory.md).
     run.bond = result.runs.empty() ? start : parameters(u);
     run.measured = measure(run.bond);
     const Measurement& m = run.measured;
@@ -290,14 +290,14 @@ template <class Measure>
     // max_log_step per run). This holds even where the failure modes at the peaks say otherwise: at
     // lambda_c 1.571 the disc broke twice the cylinder's share of bonds in compression (10 % against
     // 4.6 %), yet halving S_c / S_t took UCS / T from 8.29 to 6.20, as the cylinder then failed in
-    // compression (README).
+    // compression (docs/laboratory.md).
     jacobian(2, 2) = std::max(jacobian(2, 2), 0.05);
     Vec step;
     const double ratio_gap = goal[2] - y[2];  // ln(target UCS/T / measured UCS/T)
     if (std::abs(ratio_gap) <= band) {
       // UCS / T is near enough: aim T at target x sqrt(measured ratio / target ratio)^-1, so that UCS and T
       // miss by the same factor on either side, and hold the lever. A lever whose effect is small
-      // against the scatter of the peaks (lambda_c near 1.7, README) is then not asked to settle the last
+      // against the scatter of the peaks (lambda_c near 1.7, docs/laboratory.md) is then not asked to settle the last
       // per cent it cannot resolve.
       // What E_b and S_t themselves do to the ratio (ratio_per_bond_youngs, Broyden) is part of the gap
       // that T splits: T row + half the ratio row's change = the T target moved by half the gap.

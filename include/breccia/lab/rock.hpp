@@ -81,9 +81,9 @@ namespace detail {
 /// Table 2's rock calibrated to the study's Table 1 (UCS 45.24 MPa, T 5.12 MPa, E 15.64 GPa). The study's
 /// own bonding geometry (lambda_c 1.1, lambda 1) cannot give its UCS / T of 8.84 (5.4 on the small
 /// cylinder, 3.8 at full size); a bonding reach lambda_c = 1.571 with a bond radius multiplier lambda = 1.8
-/// comes near it (8.30, README "Towards 3 % on the means"), and a particle-particle sliding friction of
+/// comes near it (8.30, docs/laboratory.md "Towards 3 % on the means"), and a particle-particle sliding friction of
 /// 0.37 instead of Table 2's 0.5 brings it there: friction sets T (the crushed rim under each plate is
-/// held by friction alone) and hardly the UCS (README, "The particles' friction sets T"). Calibrated by
+/// held by friction alone) and hardly the UCS (docs/laboratory.md, "The particles' friction sets T"). Calibrated by
 /// `rock_laboratory --calibrate` in two runs on the means of 4 UCS cylinders (Phi 30 x 60 mm at porosity
 /// 0.41, seeds 1-4) and 4 discs (Phi 50 x 25 mm at 0.397, seeds 1-4), without mass scaling: UCS 45.02 +-
 /// 0.84 MPa (-0.5 %), T 5.09 +- 0.36 MPa (-0.6 %), E 15.62 +- 0.36 GPa (-0.1 %). With the discs of seeds
@@ -102,7 +102,7 @@ namespace detail {
 /// calibrated_table2's figures), with its particle-particle sliding friction 0.37. Every modulus (the
 /// plates' too) and strength scaled by one factor, with the plates' speed by its square root, scales
 /// every stress exactly (test_lab's similarity test); with two factors the strengths grow against the
-/// moduli by 1.319, which lowers UCS / T (README, "The second rock calibrated"). `rock_laboratory --rock
+/// moduli by 1.319, which lowers UCS / T (docs/laboratory.md, "The second rock calibrated"). `rock_laboratory --rock
 /// table4 --size small --calibrate --lever radius` on the means of 4 UCS cylinders (Phi 30 x 60 mm at
 /// porosity 0.41, seeds 1-4) and 4 discs (Phi 50 x 25 mm at 0.397, seeds 1-4), without mass scaling, met
 /// all three targets with this start: UCS 153.05 +- 5.03 MPa (+0.7 %), T 19.02 +- 1.42 MPa (+2.6 %), E
