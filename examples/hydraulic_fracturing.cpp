@@ -676,6 +676,31 @@ class CaseRun {
     j["longest_fracture_angle_to_sigma1_deg"] =
         fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
                                                         : json(nullptr);
+    // where the rock first broke: the first ten bonds broken in the injection within 10 mm of a hole's wall
+    const lab::FirstBreaks first = lab::first_breaks(sim.breaks(), holes_, injection_start_);
+    if (first.count > 0) {
+      json modes = json::object();
+      for (const auto& [code, n] : first.modes) {
+        modes[code == lab::FracturingSimulation::cut_mode ? std::string("cut")
+                                             : std::string(bond::to_string(static_cast<bond::BeamFailure>(code)))] = n;
+      }
+      double off = std::remainder(first.axis - sigma1_azimuth_, pi);  // acute angle between the two axes
+      off = std::abs(off);
+      j["first_breaks"] = {{"count", first.count},
+                           {"hole", first.hole},
+                           {"axis_azimuth_deg", first.axis * 180 / pi},
+                           {"axis_angle_to_sigma1_deg", off * 180 / pi},
+                           {"concentration", first.concentration},
+                           {"depth_behind_wall_mm", {{"min", first.depth_min * 1e3}, {"mean", first.depth_mean * 1e3},
+                                                     {"max", first.depth_max * 1e3}}},
+                           {"modes", modes},
+                           {"first_time_ms", (first.first_time - injection_start_) * 1e3},
+                           {"first_pressure_MPa", pressure_at(first.first_time - injection_start_) / 1e6},
+                           {"last_time_ms", (first.last_time - injection_start_) * 1e3},
+                           {"last_pressure_MPa", pressure_at(first.last_time - injection_start_) / 1e6}};
+    } else {
+      j["first_breaks"] = nullptr;
+    }
     j["reached_edge"] = reached_edge_;
     if (reached_edge_) {
       j["edge_reached_ms"] = edge_time_ * 1e3;
@@ -705,6 +730,14 @@ class CaseRun {
                 "breakdown, %.1f %% (%.2f MPa) through the whole injection (the largest departure of a control "
                 "interval's mean)\n",
                 100.0 * intact, 100.0 * before, 100.0 * confinement_.excursion(), confinement_.departure() / 1e6);
+    if (first.count > 0) {
+      const json& f = j["first_breaks"];
+      std::printf("  first breaks: %zu within 10 mm of a wall from %.2f to %.2f MPa, %.1f-%.1f mm behind it, on the "
+                  "axis at %.0f deg (%.0f deg to sigma1, R %.2f)\n",
+                  first.count, f["first_pressure_MPa"].get<double>(), f["last_pressure_MPa"].get<double>(),
+                  first.depth_min * 1e3, first.depth_max * 1e3, first.axis * 180 / pi,
+                  f["axis_angle_to_sigma1_deg"].get<double>(), first.concentration);
+    }
     std::printf("  D_r %.4f, %zu main fractures", j["damage_ratio"].get<double>(), fractures.fractures.size());
     for (const lab::Fracture& f : fractures.fractures) {
       std::printf(" [%.0f mm at %.0f deg to sigma1]", f.length * 1e3, f.angle_to_sigma1 * 180 / pi);
@@ -741,6 +774,21 @@ class CaseRun {
   }
 
   /// The boreholes' mean pressure (Pa).
+  /// The borehole pressure t s into the injection, interpolated between the recorded samples.
+  [[nodiscard]] double pressure_at(double t) const {
+    const auto later = std::lower_bound(samples_.begin(), samples_.end(), t,
+                                        [](const Sample& s, double time) { return s.time < time; });
+    if (later == samples_.begin()) {
+      return samples_.empty() ? 0.0 : later->pressure;
+    }
+    if (later == samples_.end()) {
+      return samples_.back().pressure;
+    }
+    const Sample& before = *(later - 1);
+    const double f = later->time > before.time ? (t - before.time) / (later->time - before.time) : 1.0;
+    return before.pressure + f * (later->pressure - before.pressure);
+  }
+
   [[nodiscard]] double mean_hole_pressure(const lab::FracturingSimulation& sim) const {
     double p = 0.0;
     for (std::size_t h = 0; h < holes_.size(); ++h) {

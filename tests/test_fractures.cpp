@@ -8,8 +8,10 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 using namespace breccia;
@@ -167,4 +169,73 @@ TEST_CASE("the average-stress breakdown: Kirsch and Lame averaged over d from th
                        doctest::Contains("average_stress_breakdown radius = -0.01"), InputError);
   CHECK_THROWS_WITH_AS((void)lab::average_stress_breakdown(s1, s3, t, a, -d),
                        doctest::Contains("average_stress_breakdown distance = -0.0025"), InputError);
+}
+
+namespace {
+
+struct Break {  // the three fields first_breaks reads of a Simulation's BondBreak
+  double time;
+  Vec3 midpoint;
+  std::uint8_t mode;
+};
+
+/// A break at distance `depth` behind the wall of a hole (x, y, radius a), at azimuth `az`.
+Break at(double time, double x, double y, double a, double az, double depth, std::uint8_t mode = 1) {
+  return {time, Vec3(x + (a + depth) * std::cos(az), y + (a + depth) * std::sin(az), 5e-3), mode};
+}
+
+}  // namespace
+
+TEST_CASE("first breaks: their axis on doubled angles, R = cos 2 delta, depths behind the wall, modes") {
+  const std::vector<specimen::Hole> holes{{0.0, 0.0, 10e-3}, {60e-3, 0.0, 10e-3}};
+  const double axis = 60 * deg, delta = 20 * deg;
+  std::vector<Break> b;
+  // ten breaks at the first hole: five each side of the axis by delta, on both wings (60 and -120 deg)
+  for (int k = 0; k < 10; ++k) {
+    const double az = axis + (k % 2 == 0 ? delta : -delta) + (k % 4 < 2 ? 0.0 : pi);
+    b.push_back(at(1e-3 + 1e-5 * k, 0.0, 0.0, 10e-3, az, 1e-3 + 0.5e-3 * k, k < 7 ? 1 : 3));
+  }
+  // left out: one before `since`, one 15 mm behind the wall, one after the first ten (by time, though listed first)
+  b.insert(b.begin(), at(5e-3, 0.0, 0.0, 10e-3, 0.0, 1e-3));
+  b.push_back(at(0.5e-3, 0.0, 0.0, 10e-3, 0.0, 1e-3));
+  b.push_back(at(1.02e-3, 0.0, 0.0, 10e-3, 0.0, 15e-3));
+  const lab::FirstBreaks r = lab::first_breaks(b, holes, 0.9e-3);
+  CHECK(r.count == 10);
+  CHECK(r.hole == 0);
+  CHECK(r.first_time == doctest::Approx(1e-3));
+  CHECK(r.last_time == doctest::Approx(1.09e-3));
+  CHECK(r.axis == doctest::Approx(axis).epsilon(1e-12));
+  CHECK(r.concentration == doctest::Approx(std::cos(2 * delta)).epsilon(1e-12));
+  CHECK(r.depth_min == doctest::Approx(1e-3));
+  CHECK(r.depth_max == doctest::Approx(5.5e-3));
+  CHECK(r.depth_mean == doctest::Approx(3.25e-3));
+  REQUIRE(r.modes.size() == 2);
+  CHECK(r.modes[0] == std::pair<std::uint8_t, std::size_t>{1, 7});
+  CHECK(r.modes[1] == std::pair<std::uint8_t, std::size_t>{3, 3});
+
+  // spread evenly round the wall: no axis (R = 0); each break goes with its nearest hole
+  std::vector<Break> round;
+  for (int k = 0; k < 8; ++k) {
+    round.push_back(at(1e-3 + 1e-6 * k, 60e-3, 0.0, 10e-3, k * 22.5 * deg, 2e-3));
+  }
+  const lab::FirstBreaks e = lab::first_breaks(round, holes, 0.0, 8);
+  CHECK(e.count == 8);
+  CHECK(e.hole == 1);
+  CHECK(e.concentration < 1e-12);
+  CHECK(e.depth_mean == doctest::Approx(2e-3));
+  // an axis near -90 degrees is reported at +90: (-pi/2, pi/2]
+  const std::vector<Break> down{at(1e-3, 0.0, 0.0, 10e-3, -90 * deg, 1e-3)};
+  CHECK(lab::first_breaks(down, holes, 0.0).axis == doctest::Approx(pi / 2));
+  // fewer than asked: all of them; none: count 0
+  CHECK(lab::first_breaks(down, holes, 0.0, 5).count == 1);
+  CHECK(lab::first_breaks(down, holes, 2e-3).count == 0);
+}
+
+TEST_CASE("first breaks: bad input is named") {
+  const std::vector<specimen::Hole> holes{{0.0, 0.0, 10e-3}};
+  const std::vector<Break> none;
+  CHECK_THROWS_WITH_AS((void)lab::first_breaks(none, {}, 0.0), doctest::Contains("holes"), InputError);
+  CHECK_THROWS_WITH_AS((void)lab::first_breaks(none, holes, 0.0, 0), doctest::Contains("count = 0"), InputError);
+  CHECK_THROWS_WITH_AS((void)lab::first_breaks(none, holes, 0.0, 10, 0.0), doctest::Contains("reach = 0"), InputError);
+  CHECK_THROWS_WITH_AS((void)lab::first_breaks(none, holes, std::nan(""), 10), doctest::Contains("since"), InputError);
 }

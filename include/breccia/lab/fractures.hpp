@@ -25,9 +25,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <span>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace breccia::lab {
@@ -208,6 +210,100 @@ class DisjointSets {
     report.fractures.insert(report.fractures.end(), found.begin(), found.end());
   }
   return report;
+}
+
+/// Where the rock first broke round its holes: the first `count` bonds (by time) broken at or after
+/// `since` whose midpoints lie within `reach` of a hole's wall, each taken with the hole whose wall is
+/// nearest. Their axis is the mean of their azimuths about that hole's centre on doubled angles (a
+/// crack through a hole has two wings half a turn apart and one axis); the mean resultant length R of
+/// the doubled angles says how closely they gather on it: 1 when all lie on one axis, cos 2 delta when
+/// they lie delta either side of it, about 0 when they are spread round the wall.
+struct FirstBreaks {
+  std::size_t count = 0;                                      ///< breaks found (at most the number asked for)
+  std::size_t hole = 0;                                       ///< the hole of the first of them
+  double first_time = 0.0;                                    ///< s, the first one's time
+  double last_time = 0.0;                                     ///< s, the last one's time
+  double axis = 0.0;                                          ///< their axis, from +x towards +y (rad), (-pi/2, pi/2]
+  double concentration = 0.0;                                 ///< R, in [0, 1]
+  double depth_min = 0.0, depth_mean = 0.0, depth_max = 0.0;  ///< their distance behind the wall (m)
+  std::vector<std::pair<std::uint8_t, std::size_t>> modes;    ///< each failure code and its count, by code
+};
+
+/// The first breaks (FirstBreaks) among `breaks`, records with `time` (s), `midpoint` (m; z is ignored)
+/// and `mode` (a failure code), such as Simulation::breaks().
+template <class Breaks>
+[[nodiscard]] FirstBreaks first_breaks(const Breaks& breaks, std::span<const specimen::Hole> holes, double since,
+                                       std::size_t count = 10, double reach = 10e-3) {
+  if (holes.empty()) {
+    throw InputError("breccia: first_breaks: holes is empty; give at least one hole");
+  }
+  require_finite("since", since);
+  require_positive("reach", reach);
+  if (count == 0) {
+    breccia::detail::fail_range("count", 0.0, "[1, inf)");
+  }
+  struct Near {
+    double time;
+    std::size_t index, hole;
+    double depth, azimuth;
+    std::uint8_t mode;
+  };
+  std::vector<Near> near;
+  std::size_t index = 0;
+  for (const auto& b : breaks) {
+    const double x = b.midpoint.x(), y = b.midpoint.y();
+    std::size_t best = 0;
+    double depth = std::numeric_limits<double>::infinity();
+    for (std::size_t h = 0; h < holes.size(); ++h) {
+      const double d = std::hypot(x - holes[h].x, y - holes[h].y) - holes[h].radius;
+      if (d < depth) {
+        depth = d;
+        best = h;
+      }
+    }
+    if (b.time >= since && depth <= reach) {
+      near.push_back({b.time, index, best, std::max(depth, 0.0), std::atan2(y - holes[best].y, x - holes[best].x),
+                      static_cast<std::uint8_t>(b.mode)});
+    }
+    ++index;
+  }
+  const std::size_t n = std::min(count, near.size());
+  std::partial_sort(
+      near.begin(), near.begin() + static_cast<std::ptrdiff_t>(n), near.end(),
+      [](const Near& a, const Near& b) { return a.time < b.time || (a.time == b.time && a.index < b.index); });
+  FirstBreaks r;
+  r.count = n;
+  if (n == 0) {
+    return r;
+  }
+  double c = 0.0, s = 0.0, depth = 0.0;
+  r.hole = near[0].hole;
+  r.first_time = near[0].time;
+  r.last_time = near[n - 1].time;
+  r.depth_min = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < n; ++k) {
+    c += std::cos(2.0 * near[k].azimuth);
+    s += std::sin(2.0 * near[k].azimuth);
+    depth += near[k].depth;
+    r.depth_min = std::min(r.depth_min, near[k].depth);
+    r.depth_max = std::max(r.depth_max, near[k].depth);
+    const auto m = std::find_if(r.modes.begin(), r.modes.end(), [&](const auto& e) { return e.first == near[k].mode; });
+    if (m == r.modes.end()) {
+      r.modes.emplace_back(near[k].mode, 1);
+    } else {
+      ++m->second;
+    }
+  }
+  std::sort(r.modes.begin(), r.modes.end());
+  c /= static_cast<double>(n);
+  s /= static_cast<double>(n);
+  r.depth_mean = depth / static_cast<double>(n);
+  r.concentration = std::min(1.0, std::hypot(c, s));
+  r.axis = 0.5 * std::atan2(s, c);
+  if (r.axis <= -0.5 * std::numbers::pi) {
+    r.axis += std::numbers::pi;
+  }
+  return r;
 }
 
 }  // namespace breccia::lab
