@@ -312,6 +312,14 @@ TEST_CASE("Lame: a pressurised hole in unbreakable bonded rock, and the same wit
     CHECK(by_wall == testing::Relative(expected).epsilon(0.10));
     CHECK(by_liquid == testing::Relative(by_wall).epsilon(0.05));  // the liquid adds no second load
   }
+  // nearer the wall, where the first bonds break: printed, not checked (docs/fluid.md)
+  for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{inner, a + 4e-3}, {a + 4e-3, 1.5 * a}}) {
+    const double expected = lame_hoop(a, inner, outer, r1, r2);
+    const double by_wall = ring_mean(dry.hoop, r1, r2) / dry.pressure;
+    std::printf("Lame, near the wall %.1f-%.1f mm: hoop stress per MPa in the hole %.4f by the wall's loads against "
+                "Lame's for the skeleton %.4f (%+.1f %%; not checked)\n",
+                (r1 - a) * 1e3, (r2 - a) * 1e3, by_wall, expected, 100.0 * (by_wall / expected - 1.0));
+  }
 }
 
 namespace {
@@ -501,6 +509,16 @@ TEST_CASE("Kirsch: the hoop stress round a hole in bonded rock under unequal far
                   axis == &on_x ? "x" : "y", r1 / a, r2 / a, measured / 1e6, expected / 1e6,
                   100.0 * (measured / expected - 1.0), plate / 1e6);
       CHECK(measured == testing::Relative(expected).epsilon(0.10));
+    }
+    // nearer the wall, where a pressurised hole's first bonds break (2-6 mm behind it): printed, not
+    // checked (docs/fluid.md, "Where the rock first breaks")
+    for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{inner, a + 4e-3}, {a + 4e-3, 1.5 * a}}) {
+      const double measured = ring_mean(h, r1, r2);
+      const double expected = mean_over([&](double r, double t) { return disc.hoop(r, t); }, r1, r2, *axis);
+      std::printf("Kirsch, on the %s axis, near the wall %.1f-%.1f mm: sigma_theta %.3f MPa against the disc's %.3f "
+                  "(%+.1f %%; not checked)\n",
+                  axis == &on_x ? "x" : "y", (r1 - a) * 1e3, (r2 - a) * 1e3, measured / 1e6, expected / 1e6,
+                  100.0 * (measured / expected - 1.0));
     }
   }
 }
