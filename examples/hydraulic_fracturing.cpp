@@ -325,8 +325,20 @@ class CaseRun {
     pp.max_radius = c_.radius_max;
     const lab::RockParameters rock = rock_named(c_.rock);
     pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
-    specimen::Packing pk = specimen::pack(box, pp);
-    const std::size_t carved = specimen::carve_holes(pk.spheres, holes_);
+    // slab.holes_packed: the holes are walls of the container, as the box's faces are, and nothing is cut
+    specimen::Packing pk = [&] {
+      if (!c_.holes_packed) {
+        return specimen::pack(box, pp);
+      }
+      std::vector<specimen::BoxWithHoles::Hole> walls;
+      for (const specimen::Hole& h : holes_) {
+        walls.push_back({h.x, h.y, h.radius});
+      }
+      return specimen::pack(specimen::BoxWithHoles(box.lower(), box.upper(), walls), pp);
+    }();
+    // a packed hole's lining touches its wall within the packer's overlap allowance, as the faces' do:
+    // nothing to cut
+    const std::size_t carved = c_.holes_packed ? 0 : specimen::carve_holes(pk.spheres, holes_);
     const std::size_t weak_lining = specimen::remove_weak_lining(pk.spheres, holes_, rock.bond.contact_radius_multiplier,
                                                             c_.lining_min_bonds, c_.lining_depth);
     const std::size_t floaters = specimen::remove_floaters(pk.spheres, rock.bond.contact_radius_multiplier);
@@ -617,6 +629,7 @@ class CaseRun {
     }
     j["hole_lining_particles"] = lining;
     j["weak_lining_removed"] = weak_lining;  // spheres removed by slab.lining_min_bonds before bonding
+    j["holes_packed"] = c_.holes_packed;  // slab.holes_packed: packed round the holes, or cut from the packing
     j["injection_velocity_m_s"] = c_.injection_velocity;
     j["flow"] = c_.flow;
     j["inlet"] = c_.inlet;

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -296,4 +297,55 @@ TEST_CASE("a jammed container is given up on long before max_iterations") {
   // The same container at a porosity it can reach still packs.
   p.porosity = 0.46;
   CHECK(pack(Cylinder(Vec3::Zero(), 0.01, 0.01), p).report.porosity == doctest::Approx(0.46).epsilon(0.01));
+}
+
+TEST_CASE("a slab packed round its hole: the hole's wall a wall of the packing, its lining on it") {
+  // the box with holes alone: volume, samples outside the holes, a hole's wall, bad holes named
+  const BoxWithHoles shape(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01), {{0.03, 0.03, 0.01}});
+  CHECK(shape.volume() == doctest::Approx(0.06 * 0.06 * 0.01 - std::numbers::pi * 1e-4 * 0.01).epsilon(1e-12));
+  CHECK(shape.narrowest() == doctest::Approx(0.01));  // the box's thickness; the ligaments are 20 mm
+  std::mt19937_64 rng(7);
+  bool outside = true;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 x = shape.sample(rng);
+    outside = outside && std::hypot(x.x() - 0.03, x.y() - 0.03) >= 0.01;
+  }
+  CHECK(outside);
+  int touches = 0;  // a sphere of radius 1 mm centred 0.5 mm from the hole's wall, on its +y side, mid-thickness
+  shape.walls(Vec3(0.03, 0.0405, 0.005), 1e-3, [&](double overlap, const Vec3& normal) {
+    ++touches;
+    CHECK(overlap == doctest::Approx(0.5e-3).epsilon(1e-9));
+    CHECK(normal.y() == doctest::Approx(1.0));
+  });
+  CHECK(touches == 1);
+  CHECK_THROWS_WITH_AS(BoxWithHoles(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01), {{0.055, 0.03, 0.01}}),
+                       doctest::Contains("BoxWithHoles hole 0 x"), InputError);
+  CHECK_THROWS_WITH_AS(BoxWithHoles(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01), {{0.03, 0.03, 0.0}}),
+                       doctest::Contains("BoxWithHoles hole 0 radius"), InputError);
+
+  // packed: the porosity of the holed volume, no sphere into the hole past the overlap allowed, and
+  // the wall lined: more spheres touch it than touch the same hole cut from a packing of the whole box
+  PackingParameters p;
+  p.porosity = 0.42;
+  p.seed = 4;
+  const Packing pk = pack(shape, p);
+  const Check c = check(pk.spheres, shape, p.min_radius, p.max_radius);
+  const auto touching = [](const std::vector<Sphere>& set) {
+    std::size_t n = 0;
+    for (const Sphere& s : set) {
+      n += std::hypot(s.centre.x() - 0.03, s.centre.y() - 0.03) - s.radius - 0.01 < 0.05 * s.radius ? 1 : 0;
+    }
+    return n;
+  };
+  Packing whole = pack(Box(Vec3(0, 0, 0), Vec3(0.06, 0.06, 0.01)), p);
+  const std::vector<Hole> holes{{0.03, 0.03, 0.01}};
+  carve_holes(whole.spheres, holes);
+  const std::size_t lined = touching(pk.spheres), cut = touching(whole.spheres);
+  std::printf("slab 60 x 60 x 10 mm packed round a 20 mm hole: %zu spheres, porosity %.4f, largest overlap %.4f "
+              "(pairs) %.4f (walls); %zu spheres on the hole's wall, against %zu on the same hole cut\n",
+              pk.spheres.size(), c.porosity, c.max_pair_overlap, c.max_wall_overlap, lined, cut);
+  CHECK(c.porosity == doctest::Approx(p.porosity).epsilon(5e-3));
+  CHECK(c.max_pair_overlap < 0.0105);  // the packer's final allowance, 0.01 of the smaller radius
+  CHECK(c.max_wall_overlap < 0.0105);
+  CHECK(lined > 2 * cut);
 }

@@ -32,7 +32,8 @@
 // longer of the slab's P-wave transit and the edge controller's time constant. "rock_flow" (rock only)
 // may leave out any key. "lining_min_bonds" removes, before bonding, the spheres within "lining_depth"
 // of a hole's wall that would hold fewer bonds (specimen::remove_weak_lining); 0 (the default) keeps
-// the carved wall as it is.
+// the carved wall as it is. "holes_packed": true packs the slab round its holes (their walls are walls
+// of the packing, as the box's faces are: specimen::BoxWithHoles) instead of cutting them from it.
 // read_fracturing_case checks every field (type, unit, range), the geometry across fields (radii, holes
 // inside the slab and apart, cells at least as large as the largest radius), and rejects unknown keys
 // with the nearest valid name (examples/common/input.hpp).
@@ -61,6 +62,7 @@ struct FracturingCase {
   std::uint64_t seed = 1;
   int lining_min_bonds = 0;     ///< a wall sphere with fewer would-be bonds is removed; 0: none
   double lining_depth = 4e-3;   ///< m from a hole's wall within which lining_min_bonds applies
+  bool holes_packed = false;    ///< the slab packed round its holes (their walls the packing's) or, false, cut
   std::vector<Hole> holes;
   double sigma_x = 0.0, sigma_y = 0.0;  ///< confining stresses, Pa (compression positive)
   double fluid_density = 1000.0;        ///< kg/m^3
@@ -100,6 +102,7 @@ struct FracturingCase {
   c.seed = static_cast<std::uint64_t>(slab.integer("seed", 0, 1'000'000'000'000LL, 1));
   c.lining_min_bonds = static_cast<int>(slab.integer("lining_min_bonds", 0, 20, 0));
   c.lining_depth = slab.quantity("lining_depth", length, between(0.0, 0.05), 4e-3);
+  c.holes_packed = slab.flag("holes_packed", false);
   slab.finish();
   if (!(c.radius_max >= c.radius_min)) {
     slab.fail(slab.path() + ".radius_max", "= " + breccia::detail::format_number(c.radius_max * 1e3) +

@@ -1,17 +1,22 @@
 #ifndef BRECCIA_SPECIMEN_SHAPES_HPP
 #define BRECCIA_SPECIMEN_SHAPES_HPP
 
-/// The containers a specimen is packed in: a box (the study's slab is a thin box) and an upright
-/// cylinder (the UCS specimen; a short one is the Brazilian disc). Each tells the packer its volume, its
+/// The containers a specimen is packed in: a box (the study's slab is a thin box), a box with upright
+/// holes through it (a slab packed round its boreholes) and an upright cylinder (the UCS specimen; a
+/// short one is the Brazilian disc). Each tells the packer its volume, its
 /// bounding box, a uniform random point inside it, and by how much a sphere pokes through its walls.
 
 #include "breccia/core/error.hpp"
 #include "breccia/core/types.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <numbers>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace breccia::specimen {
 
@@ -110,6 +115,74 @@ class Cylinder {
   Vec3 base_;
   double radius_;
   double height_;
+};
+
+/// A box with upright circular holes through it along z (the slab of a borehole test packed round its
+/// holes, so that the holes' walls are walls of the packing as the box's faces are, rather than cut
+/// through it afterwards). `holes` are (x, y, radius) in m; each must lie inside the box in x and y.
+class BoxWithHoles {
+ public:
+  struct Hole {
+    double x = 0.0, y = 0.0, radius = 0.0;
+  };
+  BoxWithHoles(const Vec3& lo, const Vec3& hi, std::vector<Hole> holes) : box_(lo, hi), holes_(std::move(holes)) {
+    for (std::size_t h = 0; h < holes_.size(); ++h) {
+      const Hole& c = holes_[h];
+      const std::string name = "BoxWithHoles hole " + std::to_string(h);
+      require_positive(name + " radius", c.radius);
+      require_in_range(name + " x", c.x, lo.x() + c.radius, hi.x() - c.radius, false, false);
+      require_in_range(name + " y", c.y, lo.y() + c.radius, hi.y() - c.radius, false, false);
+    }
+  }
+  [[nodiscard]] double volume() const noexcept {
+    double v = box_.volume();
+    for (const Hole& c : holes_) {
+      v -= std::numbers::pi * c.radius * c.radius * (box_.upper().z() - box_.lower().z());
+    }
+    return v;
+  }
+  [[nodiscard]] const Vec3& lower() const noexcept { return box_.lower(); }
+  [[nodiscard]] const Vec3& upper() const noexcept { return box_.upper(); }
+  /// The smallest extent: the box's, or the narrowest ligament between a hole and a face.
+  [[nodiscard]] double narrowest() const noexcept {
+    double n = box_.narrowest();
+    for (const Hole& c : holes_) {
+      n = std::min({n, c.x - c.radius - lower().x(), upper().x() - c.x - c.radius, c.y - c.radius - lower().y(),
+                    upper().y() - c.y - c.radius});
+    }
+    return n;
+  }
+  [[nodiscard]] const std::vector<Hole>& holes() const noexcept { return holes_; }
+
+  /// A uniform point of the box outside every hole (by rejection).
+  template <class Rng>
+  [[nodiscard]] Vec3 sample(Rng& rng) const {
+    while (true) {
+      const Vec3 x = box_.sample(rng);
+      if (std::none_of(holes_.begin(), holes_.end(),
+                       [&](const Hole& c) { return std::hypot(x.x() - c.x, x.y() - c.y) < c.radius; })) {
+        return x;
+      }
+    }
+  }
+
+  /// The box's faces, and each hole's wall the sphere (x, r) pokes into (normal away from its axis).
+  template <class Touch>
+  void walls(const Vec3& x, double r, Touch&& touch) const {
+    box_.walls(x, r, touch);
+    for (const Hole& c : holes_) {
+      const Vec3 radial(x.x() - c.x, x.y() - c.y, 0.0);
+      const double rho = radial.norm();
+      const double in = c.radius + r - rho;
+      if (in > 0.0) {
+        touch(in, rho > 0.0 ? Vec3(radial / rho) : Vec3(Vec3::UnitX()));
+      }
+    }
+  }
+
+ private:
+  Box box_;
+  std::vector<Hole> holes_;
 };
 
 }  // namespace breccia::specimen
