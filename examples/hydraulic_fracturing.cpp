@@ -330,11 +330,7 @@ class CaseRun {
       if (!c_.holes_packed) {
         return specimen::pack(box, pp);
       }
-      std::vector<specimen::BoxWithHoles::Hole> walls;
-      for (const specimen::Hole& h : holes_) {
-        walls.push_back({h.x, h.y, h.radius});
-      }
-      return specimen::pack(specimen::BoxWithHoles(box.lower(), box.upper(), walls), pp);
+      return specimen::pack(specimen::BoxWithHoles(box.lower(), box.upper(), holes_), pp);
     }();
     // a packed hole's lining touches its wall within the packer's overlap allowance, as the faces' do:
     // nothing to cut

@@ -130,13 +130,6 @@ struct PackingProgress {
   const PackingStage* resume = nullptr;
 };
 
-/// A circular hole through the thickness (along z), centre (x, y) (m) and radius (m).
-struct Hole {
-  double x = 0.0;
-  double y = 0.0;
-  double radius = 0.0;
-};
-
 namespace detail {
 
 /// Pairs within reach, from a uniform cell grid over the bounding box. reach(i, j) is the largest

@@ -117,14 +117,18 @@ class Cylinder {
   double height_;
 };
 
+/// A circular hole through the thickness (along z), centre (x, y) (m) and radius (m).
+struct Hole {
+  double x = 0.0;
+  double y = 0.0;
+  double radius = 0.0;
+};
+
 /// A box with upright circular holes through it along z (the slab of a borehole test packed round its
 /// holes, so that the holes' walls are walls of the packing as the box's faces are, rather than cut
 /// through it afterwards). `holes` are (x, y, radius) in m; each must lie inside the box in x and y.
 class BoxWithHoles {
  public:
-  struct Hole {
-    double x = 0.0, y = 0.0, radius = 0.0;
-  };
   BoxWithHoles(const Vec3& lo, const Vec3& hi, std::vector<Hole> holes) : box_(lo, hi), holes_(std::move(holes)) {
     for (std::size_t h = 0; h < holes_.size(); ++h) {
       const Hole& c = holes_[h];
