@@ -325,16 +325,16 @@ class CaseRun {
     pp.max_radius = c_.radius_max;
     const lab::RockParameters rock = rock_named(c_.rock);
     pp.contact_radius_multiplier = rock.bond.contact_radius_multiplier;
-    // slab.holes_packed: the holes are walls of the container, as the box's faces are, and nothing is cut
-    specimen::Packing pk = [&] {
-      if (!c_.holes_packed) {
-        return specimen::pack(box, pp);
-      }
-      return specimen::pack(specimen::BoxWithHoles(box.lower(), box.upper(), holes_), pp);
-    }();
-    // a packed hole's lining touches its wall within the packer's overlap allowance, as the faces' do:
-    // nothing to cut
-    const std::size_t carved = c_.holes_packed ? 0 : specimen::carve_holes(pk.spheres, holes_);
+    // slab.holes_packed: the holes are walls of the container, as the box's faces are, and their lining
+    // touches them within the packer's overlap allowance: nothing to cut
+    specimen::Packing pk;
+    std::size_t carved = 0;
+    if (c_.holes_packed) {
+      pk = specimen::pack(specimen::BoxWithHoles(box.lower(), box.upper(), holes_), pp);
+    } else {
+      pk = specimen::pack(box, pp);
+      carved = specimen::carve_holes(pk.spheres, holes_);
+    }
     const std::size_t weak_lining = specimen::remove_weak_lining(pk.spheres, holes_, rock.bond.contact_radius_multiplier,
                                                             c_.lining_min_bonds, c_.lining_depth);
     const std::size_t floaters = specimen::remove_floaters(pk.spheres, rock.bond.contact_radius_multiplier);
@@ -686,15 +686,16 @@ class CaseRun {
         fractures.longest() < fractures.fractures.size() ? json(fractures.fractures[fractures.longest()].angle_to_sigma1 * 180 / pi)
                                                         : json(nullptr);
     // where the rock first broke: the first ten bonds broken in the injection within 10 mm of a hole's wall
-    const lab::FirstBreaks first = lab::first_breaks(sim.breaks(), holes_, injection_start_);
+    constexpr std::size_t first_count = 10;
+    constexpr double first_reach = 10e-3;
+    const lab::FirstBreaks first = lab::first_breaks(sim.breaks(), holes_, injection_start_, first_count, first_reach);
     if (first.count > 0) {
       json modes = json::object();
       for (const auto& [code, n] : first.modes) {
         modes[code == lab::FracturingSimulation::cut_mode ? std::string("cut")
                                              : std::string(bond::to_string(static_cast<bond::BeamFailure>(code)))] = n;
       }
-      double off = std::remainder(first.axis - sigma1_azimuth_, pi);  // acute angle between the two axes
-      off = std::abs(off);
+      const double off = std::abs(std::remainder(first.axis - sigma1_azimuth_, pi));  // acute angle between the axes
       j["first_breaks"] = {{"count", first.count},
                            {"hole", first.hole},
                            {"axis_azimuth_deg", first.axis * 180 / pi},
@@ -741,9 +742,9 @@ class CaseRun {
                 100.0 * intact, 100.0 * before, 100.0 * confinement_.excursion(), confinement_.departure() / 1e6);
     if (first.count > 0) {
       const json& f = j["first_breaks"];
-      std::printf("  first breaks: %zu within 10 mm of a wall from %.2f to %.2f MPa, %.1f-%.1f mm behind it, on the "
-                  "axis at %.0f deg (%.0f deg to sigma1, R %.2f)\n",
-                  first.count, f["first_pressure_MPa"].get<double>(), f["last_pressure_MPa"].get<double>(),
+      std::printf("  first breaks: %zu within %.0f mm of a wall from %.2f to %.2f MPa, %.1f-%.1f mm behind it, on "
+                  "the axis at %.0f deg (%.0f deg to sigma1, R %.2f)\n",
+                  first.count, first_reach * 1e3, f["first_pressure_MPa"].get<double>(), f["last_pressure_MPa"].get<double>(),
                   first.depth_min * 1e3, first.depth_max * 1e3, first.axis * 180 / pi,
                   f["axis_angle_to_sigma1_deg"].get<double>(), first.concentration);
     }
@@ -782,7 +783,6 @@ class CaseRun {
     return rock_flow_ ? sim.fluid().nodes()[h].pressure : boreholes_[h].pressure(sim.fluid());
   }
 
-  /// The boreholes' mean pressure (Pa).
   /// The borehole pressure t s into the injection, interpolated between the recorded samples.
   [[nodiscard]] double pressure_at(double t) const {
     const auto later = std::lower_bound(samples_.begin(), samples_.end(), t,
@@ -798,6 +798,7 @@ class CaseRun {
     return before.pressure + f * (later->pressure - before.pressure);
   }
 
+  /// The boreholes' mean pressure (Pa).
   [[nodiscard]] double mean_hole_pressure(const lab::FracturingSimulation& sim) const {
     double p = 0.0;
     for (std::size_t h = 0; h < holes_.size(); ++h) {

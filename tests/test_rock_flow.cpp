@@ -198,6 +198,12 @@ double skin(const lab::HoopProfile& h, double wall, double depth, double from, d
   return thickness;
 }
 
+/// Rings (r1, r2) round a hole of radius a whose bonded skeleton begins at `inner`: two near the wall
+/// (inner to a + 4 mm, and on to 1.5 a), then 1.5-2, 2-2.5 and 2.5-3 a, where Lame and Kirsch are checked.
+std::vector<std::pair<double, double>> near_and_checked_rings(double a, double inner) {
+  return {{inner, a + 4e-3}, {a + 4e-3, 1.5 * a}, {1.5 * a, 2.0 * a}, {2.0 * a, 2.5 * a}, {2.5 * a, 3.0 * a}};
+}
+
 struct Pressurised {
   double pressure = 0.0;
   lab::HoopProfile hoop;  // 0.25 mm bins from the hole's wall to the rim, 72 cuts
@@ -298,27 +304,24 @@ TEST_CASE("Lame: a pressurised hole in unbreakable bonded rock, and the same wit
   CHECK(inner < a + 4e-3);  // within two of the largest radii
   CHECK(outer < b);
   CHECK(outer > b - 4e-3);
-  const std::vector<std::pair<double, double>> rings{{1.5 * a, 2.0 * a}, {2.0 * a, 2.5 * a}, {2.5 * a, 3.0 * a}};
-  for (const auto& [r1, r2] : rings) {
+  // the rings from 1.5 a are checked; the two nearer the wall, where the first bonds break, are printed,
+  // not checked (docs/fluid.md, "The wall's skin")
+  for (const auto& [r1, r2] : near_and_checked_rings(a, inner)) {
     const double expected = lame_hoop(a, inner, outer, r1, r2);  // per pascal in the hole: the load p a
     const double nominal = lame_hoop(a, a, b, r1, r2);
     const double by_wall = ring_mean(dry.hoop, r1, r2) / dry.pressure;
     const double by_liquid = ring_mean(wet.hoop, r1, r2) / wet.pressure;
-    std::printf("Lame, ring %.1f-%.1f a: hoop stress per MPa in the hole %.4f by the wall's loads, %.4f with the "
-                "liquid (borehole %.4f MPa), against Lame's for the skeleton %.4f (%+.1f %%, %+.1f %%) and for the "
-                "carved hole and rim %.4f (%+.1f %%)\n",
-                r1 / a, r2 / a, by_wall, by_liquid, wet.pressure / 1e6, expected, 100.0 * (by_wall / expected - 1.0),
-                100.0 * (by_liquid / expected - 1.0), nominal, 100.0 * (by_wall / nominal - 1.0));
-    CHECK(by_wall == testing::Relative(expected).epsilon(0.10));
-    CHECK(by_liquid == testing::Relative(by_wall).epsilon(0.05));  // the liquid adds no second load
-  }
-  // nearer the wall, where the first bonds break: printed, not checked (docs/fluid.md)
-  for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{inner, a + 4e-3}, {a + 4e-3, 1.5 * a}}) {
-    const double expected = lame_hoop(a, inner, outer, r1, r2);
-    const double by_wall = ring_mean(dry.hoop, r1, r2) / dry.pressure;
-    std::printf("Lame, near the wall %.1f-%.1f mm: hoop stress per MPa in the hole %.4f by the wall's loads against "
-                "Lame's for the skeleton %.4f (%+.1f %%; not checked)\n",
-                (r1 - a) * 1e3, (r2 - a) * 1e3, by_wall, expected, 100.0 * (by_wall / expected - 1.0));
+    const bool checked = r1 >= 1.5 * a;
+    std::printf("Lame, ring %.2f-%.2f a (%.1f-%.1f mm behind the wall): hoop stress per MPa in the hole %.4f by the "
+                "wall's loads, %.4f with the liquid (borehole %.4f MPa), against Lame's for the skeleton %.4f (%+.1f "
+                "%%, %+.1f %%%s) and for the carved hole and rim %.4f (%+.1f %%)\n",
+                r1 / a, r2 / a, (r1 - a) * 1e3, (r2 - a) * 1e3, by_wall, by_liquid, wet.pressure / 1e6, expected,
+                100.0 * (by_wall / expected - 1.0), 100.0 * (by_liquid / expected - 1.0), checked ? "" : "; not checked",
+                nominal, 100.0 * (by_wall / nominal - 1.0));
+    if (checked) {
+      CHECK(by_wall == testing::Relative(expected).epsilon(0.10));
+      CHECK(by_liquid == testing::Relative(by_wall).epsilon(0.05));  // the liquid adds no second load
+    }
   }
 }
 
@@ -500,25 +503,20 @@ TEST_CASE("Kirsch: the hoop stress round a hole in bonded rock under unequal far
   std::printf("Kirsch: the bonded skeleton spans %.2f - %.2f mm\n", inner * 1e3, outer * 1e3);
   for (const auto* axis : {&on_x, &on_y}) {
     const lab::HoopProfile& h = axis == &on_x ? hx : hy;
-    for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{1.5 * a, 2.0 * a}, {2.0 * a, 2.5 * a}, {2.5 * a, 3.0 * a}}) {
+    // the rings from 1.5 a are checked; the two nearer the wall, where a pressurised hole's first bonds
+    // break (2-6 mm behind it), are printed, not checked (docs/fluid.md, "The wall's skin")
+    for (const auto& [r1, r2] : near_and_checked_rings(a, inner)) {
       const double measured = ring_mean(h, r1, r2);
       const double expected = mean_over([&](double r, double t) { return disc.hoop(r, t); }, r1, r2, *axis);
       const double plate = mean_over(kirsch, r1, r2, *axis);
-      std::printf("Kirsch, on the %s axis, ring %.1f-%.1f a: sigma_theta %.3f MPa against the disc's %.3f (%+.1f %%) "
-                  "and the infinite plate's %.3f\n",
-                  axis == &on_x ? "x" : "y", r1 / a, r2 / a, measured / 1e6, expected / 1e6,
-                  100.0 * (measured / expected - 1.0), plate / 1e6);
-      CHECK(measured == testing::Relative(expected).epsilon(0.10));
-    }
-    // nearer the wall, where a pressurised hole's first bonds break (2-6 mm behind it): printed, not
-    // checked (docs/fluid.md, "Where the rock first breaks")
-    for (const auto& [r1, r2] : std::vector<std::pair<double, double>>{{inner, a + 4e-3}, {a + 4e-3, 1.5 * a}}) {
-      const double measured = ring_mean(h, r1, r2);
-      const double expected = mean_over([&](double r, double t) { return disc.hoop(r, t); }, r1, r2, *axis);
-      std::printf("Kirsch, on the %s axis, near the wall %.1f-%.1f mm: sigma_theta %.3f MPa against the disc's %.3f "
-                  "(%+.1f %%; not checked)\n",
-                  axis == &on_x ? "x" : "y", (r1 - a) * 1e3, (r2 - a) * 1e3, measured / 1e6, expected / 1e6,
-                  100.0 * (measured / expected - 1.0));
+      const bool checked = r1 >= 1.5 * a;
+      std::printf("Kirsch, on the %s axis, ring %.2f-%.2f a (%.1f-%.1f mm behind the wall): sigma_theta %.3f MPa "
+                  "against the disc's %.3f (%+.1f %%%s) and the infinite plate's %.3f\n",
+                  axis == &on_x ? "x" : "y", r1 / a, r2 / a, (r1 - a) * 1e3, (r2 - a) * 1e3, measured / 1e6,
+                  expected / 1e6, 100.0 * (measured / expected - 1.0), checked ? "" : "; not checked", plate / 1e6);
+      if (checked) {
+        CHECK(measured == testing::Relative(expected).epsilon(0.10));
+      }
     }
   }
 }
