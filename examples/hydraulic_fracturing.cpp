@@ -1,7 +1,8 @@
 // hydraulic_fracturing: the study's hydraulic-fracturing cases (its sections 3.2.2, 4.1 and 4.2). A
 // slab of bonded rock (300 x 300 x 10 mm, radii uniform in [0.5, 2] mm) with one or two holes through
-// its thickness is confined by frictionless walls on its four edges, moved by a stress controller to
-// sigma_x, sigma_y, between two fixed frictionless walls on its faces; then water is injected into the
+// its thickness is confined on its four edges to sigma_x, sigma_y (the case's confinement.edges:
+// frictionless walls moved by a stress controller, or flat jacks that load the edges' particles), between
+// two fixed frictionless walls on its faces; then water is injected into the
 // holes at the inlet velocity through a fluid grid coupled to the particles, the slab's edges drained.
 // The case's "flow" picks the liquid's model (docs/fluid.md): "rock" (the default) keeps the liquid out
 // of intact rock (matrix permeability), makes each borehole one compressible node with the injection
@@ -267,7 +268,7 @@ class CaseRun {
     a(s.phase_, s.confinement_done_, s.confinement_, s.walls_, s.sx_, s.sy_,
       s.broken_in_confinement_, s.injection_start_, s.samples_, s.series_, s.csv_rows_, s.fluid_rows_, s.next_picture_,
       s.frames_, s.reached_edge_, s.edge_time_, s.initiated_, s.initiation_time_, s.initiation_pressure_,
-      s.wall_at_checkpoint_);
+      s.cavitated_at_, s.wall_at_checkpoint_);
     if (s.rock_flow_) {
       a(*s.rock_flow_);
     }
@@ -370,7 +371,9 @@ class CaseRun {
         sim,
         lab::ConfinementParameters{.sigma_x = c_.sigma_x, .sigma_y = c_.sigma_y, .width = width_, .height = height_,
                                    .thickness = c_.thickness, .youngs_modulus = modulus_, .time_constant = tau_,
-                                   .max_speed = o_.servo_speed, .integral_time = 4.0 * tau_},
+                                   .max_speed = o_.servo_speed, .integral_time = 4.0 * tau_,
+                                   .hold = c_.edges == "jacks" ? lab::EdgeHold::jacks : lab::EdgeHold::walls,
+                                   .ramp_time = 0.5 * confinement_time_},
         lab::smooth_wall_material);
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
@@ -524,6 +527,9 @@ class CaseRun {
       }
       record(sim, t, fractures, *csv);
       fluid_history->write(sim.fluid());
+      if (cavitated_at_ < 0.0 && std::ranges::any_of(sim.fluid().nodes(), [](const fluid::Node& n) { return n.vapour > 0.0; })) {
+        cavitated_at_ = t;  // a borehole's liquid first cavitated (its pressure held at the cavitation pressure)
+      }
       const bool last = (c_.stop_at_edge && reached_edge_ && t >= std::max(edge_time_, peak_time()) + edge_tail - 0.5 * dt) ||
                         sim.time() >= max_time_ - 0.5 * dt;
       if (t >= next_picture_ - 0.5 * dt || last) {
@@ -625,6 +631,7 @@ class CaseRun {
     }
     j["hole_lining_particles"] = lining;
     j["weak_lining_removed"] = weak_lining;  // spheres removed by slab.lining_min_bonds before bonding
+    j["edges"] = c_.edges;  // confinement.edges: walls under a controller, or flat jacks
     j["holes_packed"] = c_.holes_packed;  // slab.holes_packed: packed round the holes, or cut from the packing
     j["injection_velocity_m_s"] = c_.injection_velocity;
     j["flow"] = c_.flow;
@@ -643,6 +650,8 @@ class CaseRun {
       j["borehole_injected_m3"] = node.injected;
       j["borehole_stored_m3"] = node.stored;
       j["borehole_leaked_m3"] = node.leaked;
+      j["borehole_vapour_m3"] = node.vapour;  // injected = stored + leaked - vapour
+      j["borehole_cavitated_ms"] = cavitated_at_ >= 0.0 ? json(cavitated_at_ * 1e3) : json(nullptr);
     }
     j["injection_rate_m3_s"] = sim.fluid().history().empty() ? 0.0 : sim.fluid().history().back().inflow;
     j["breakdown_pressure_MPa"] = breakdown / 1e6;
@@ -735,6 +744,11 @@ class CaseRun {
       std::printf("  initiation (the first main fracture from a hole, 10 mm): %.2f MPa at %.3f ms; the pressure's "
                   "lowest after the peak %.2f MPa at %.3f ms\n",
                   initiation_pressure_ / 1e6, initiation_time_ * 1e3, after / 1e6, j["fall_time_ms"].get<double>());
+    }
+    if (cavitated_at_ >= 0.0) {
+      std::printf("  the borehole's liquid cavitated at %.3f ms of injection (its pressure held at %.2f MPa while the "
+                  "fractures' volume outgrew the inflow)\n",
+                  cavitated_at_ * 1e3, sim.fluid().parameters().cavitation_pressure / 1e6);
     }
     std::printf("  edge stresses within %.1f %% of their targets while the rock was intact, %.1f %% up to the "
                 "breakdown, %.1f %% (%.2f MPa) through the whole injection (the largest departure of a control "
@@ -1072,7 +1086,8 @@ class CaseRun {
   bool reached_edge_ = false;
   double edge_time_ = 0.0;  // s of injection, when a fracture first reached the edge
   bool initiated_ = false;
-  double initiation_time_ = 0.0, initiation_pressure_ = 0.0;  // when the first main fracture (10 mm) appeared
+  double initiation_time_ = 0.0, initiation_pressure_ = 0.0;
+  double cavitated_at_ = -1.0;  // s of injection when a borehole first cavitated; -1: never  // when the first main fracture (10 mm) appeared
   double wall_at_checkpoint_ = 0.0, wall_before_ = 0.0;  // s of wall time before this process's piece
   std::optional<io::ProgressLine> progress_;
   double width_ = 0.0, height_ = 0.0, confinement_time_ = 0.0, max_time_ = 0.0;

@@ -86,6 +86,66 @@ TEST_CASE("sealed compressible borehole in rigid impermeable rock: dp/dt = K_f Q
   CHECK(std::abs(last.injected - last.stored - last.drained) <= 1e-6 * last.injected);
 }
 
+TEST_CASE("a sealed borehole's liquid cavitates: held at the cavitation pressure while vapour fills what it loses") {
+  // the sealed node of the test above, at 1 MPa, drained at Q for 2 ms and then fed at Q for 2 ms: its
+  // pressure falls at K_f Q / V to the cavitation pressure (0) at t_c = p_0 V / (K_f Q), stays there while
+  // vapour grows at Q (Q (2 ms - t_c) at 2 ms), and once fed, the vapour goes first (by 4 ms - t_c) and
+  // the pressure is back at p_0 at 4 ms, the liquid all returned
+  const double h = 2e-3, t = 0.01, a = 12.5e-3, p0 = 1e6;
+  fluid::GridParameters g = slab(31, h, t);
+  g.initial_pressure = p0;
+  fluid::Grid grid(g);
+  std::vector<std::size_t> hole = lab::borehole_node_cells(grid, specimen::Hole{0.0, 0.0, a});
+  std::vector<fluid::CellFlow> flow = rock(grid, 1e-30, 0.01);
+  for (const std::size_t c : hole) {
+    flow[c] = fluid::CellFlow{};
+  }
+  grid.set_cell_flow(flow);
+  const double extra = 2e-4, q = 1e-4, half = 2e-3;
+  const std::size_t node = grid.add_node(hole, extra);
+  grid.set_inlet(hole, [=](double time) { return time <= half ? -q : q; });
+  ParticleStore none;
+  const double v = static_cast<double>(hole.size()) * grid.cell_volume() + extra;
+  const double k_f = grid.parameters().fluid.bulk_modulus;
+  const double t_c = p0 * v / (k_f * q);
+  grid.solve_now(none, drag::Gidaspow{}, 0.0);
+  const int solves = 400;
+  double largest_held = 0.0, vapour_at_half = 0.0, lowest = p0;
+  double vapour_gone = -1.0, worst_balance = 0.0;
+  for (int k = 1; k <= solves; ++k) {
+    const double now = 2.0 * half * k / solves;
+    grid.solve_now(none, drag::Gidaspow{}, now);
+    const fluid::Node& n = grid.nodes()[node];
+    lowest = std::min(lowest, n.pressure);
+    if (n.vapour > 0.0) {
+      largest_held = std::max(largest_held, std::abs(n.pressure));
+    }
+    if (std::abs(now - half) < 1e-12) {
+      vapour_at_half = n.vapour;
+    }
+    if (now > half && n.vapour == 0.0 && vapour_gone < 0.0) {
+      vapour_gone = now;
+    }
+    worst_balance = std::max(worst_balance, std::abs(n.injected - n.stored - n.leaked + n.vapour) / (q * half));
+  }
+  const fluid::Node& n = grid.nodes()[node];
+  std::printf("cavitating borehole: held at %.3g Pa at most while vapour was left (lowest %.3g Pa); vapour %.6g m^3 at "
+              "2 ms against Q (2 ms - t_c) = %.6g (t_c %.4f ms); gone by %.3f ms against %.3f; back at %.6f MPa at 4 ms "
+              "(p_0 1); balance to %.2g of Q 2 ms\n",
+              largest_held, lowest, vapour_at_half, q * (half - t_c), t_c * 1e3, vapour_gone * 1e3,
+              (2.0 * half - t_c) * 1e3, n.pressure / 1e6, worst_balance);
+  CHECK(t_c < 0.6 * half);
+  CHECK(largest_held < 1e-6 * p0);   // at the cavitation pressure, 0
+  CHECK(lowest > -1e-6 * p0);        // never below it
+  CHECK(vapour_at_half == testing::Relative(q * (half - t_c)).epsilon(0.01));
+  CHECK(vapour_gone == testing::Relative(2.0 * half - t_c).epsilon(0.01));
+  CHECK(n.vapour == 0.0);
+  CHECK(n.pressure == testing::Relative(p0).epsilon(0.01));
+  CHECK(worst_balance < 1e-6);
+  const fluid::CouplingRecord& last = grid.history().back();
+  CHECK(std::abs(last.injected - last.stored - last.drained + last.vapour) <= 1e-6 * q * half);
+}
+
 TEST_CASE("steady radial Darcy flow from a borehole through intact rock: p = p_w ln(R/r) / ln(R/a)") {
   const int n = 161;
   const double h = 1e-3, t = 0.01, a = 10e-3, outer = 70e-3, k = 1e-15;
@@ -428,4 +488,124 @@ TEST_CASE("EdgeConfinement's integral term brings the edges back while the boreh
   CHECK(pi_run.at_end < 0.25 * p_only.at_end);
   lab::EdgeConfinement<lab::FracturingSimulation> bad = held;
   CHECK_THROWS_WITH_AS(bad.set_integral_time(-1.0), doctest::Contains("integral_time"), InputError);
+}
+
+TEST_CASE("EdgeConfinement's flat jacks: each edge's loads are its target times its area, and the slab carries them") {
+  // holed_slab() between two fixed frictionless faces, its edges under jacks at sigma_x 2 and sigma_y 4 MPa
+  // ramped over 4 tau (tau four P-wave transits of the half-width), at half the critical step, damped 0.7
+  lab::FracturingSimulation sim = holed_slab();
+  const double sx = 2e6, sy = 4e6, t = 0.01, side = 0.04, a = 6e-3;
+  const double tau = 4.0 * 0.02 / std::sqrt(15.64e9 / (2650.0 * 0.58));
+  lab::EdgeConfinement<lab::FracturingSimulation> edges(
+      sim,
+      lab::ConfinementParameters{.sigma_x = sx, .sigma_y = sy, .width = side, .height = side, .thickness = t,
+                                 .hold = lab::EdgeHold::jacks, .ramp_time = 4.0 * tau},
+      lab::smooth_wall_material);
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, 0), Vec3::UnitZ(), lab::smooth_wall_material));
+  sim.add_wall(PlaneWall::fixed(Vec3(0, 0, t), -Vec3::UnitZ(), lab::smooth_wall_material));
+  const double dt = 0.5 * sim.timestep_limits().critical();
+  sim.set_timestep(dt);
+  sim.integrator().set_global_damping(0.7);
+  edges.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau / 20.0 / dt))));
+  CHECK(sim.walls().size() == 2);  // the faces only: jacks are loads
+  std::size_t carriers = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    double area = 0.0;
+    for (const auto& j : edges.jacks(k)) {
+      area += j.area;
+    }
+    CHECK(area == testing::Relative(side * t).epsilon(1e-12));
+    carriers += edges.jacks(k).size();
+  }
+  const auto run = [&](double time, const auto& each) {
+    for (auto k = static_cast<std::uint64_t>(std::ceil(time / dt)); k > 0; --k) {
+      each(sim.time());
+      sim.step();
+      edges.after_step(sim);
+    }
+  };
+  const auto nothing = [](double) {};
+  run(12.0 * tau, nothing);
+  std::printf("EdgeConfinement's jacks: %zu particles carry the four edges; after 12 tau sigma_x %.6f MPa (target 2), "
+              "sigma_y %.6f MPa (target 4)\n",
+              carriers, edges.stress(0) / 1e6, edges.stress(1) / 1e6);
+  CHECK(edges.stress(0) == testing::Relative(sx).epsilon(1e-12));
+  CHECK(edges.stress(1) == testing::Relative(sy).epsilon(1e-12));
+  // what the slab carries across its midlines x = 0 and y = 0 (both halves of each), compression positive
+  const std::vector<double> along_y{0.5 * pi, 1.5 * pi}, along_x{0.0, pi};
+  const auto carried = [&](const std::vector<double>& cuts) {
+    return -2.0 * lab::hoop_profile(sim, 0, 0, 0.0, 0.03, 30, cuts, t).force_per_thickness(0, 0.03) / side;
+  };
+  const double at_rest_x = carried(along_y), at_rest_y = carried(along_x);
+  std::printf("  the slab carries sigma_x %.4f MPa across x = 0, sigma_y %.4f MPa across y = 0 (the jacks: 2, 4)\n",
+              at_rest_x / 1e6, at_rest_y / 1e6);
+  CHECK(at_rest_x == testing::Relative(sx).epsilon(0.01));
+  CHECK(at_rest_y == testing::Relative(sy).epsilon(0.01));
+
+  // The hole pressurised to 8 MPa over 10 tau and held 4 tau: each half of the slab is held by its jack
+  // against the pressure on its half of the wall, so a midline carries sigma H - 2 p a (per thickness);
+  // the jacks stay at their targets.
+  const lab::BoreholeWall<lab::FracturingSimulation> wall(sim, specimen::Hole{0.0, 0.0, a}, 0.0, t);
+  edges.watch();
+  const double p_end = 8e6, start = sim.time(), ramp = 10.0 * tau;
+  run(14.0 * tau, [&](double now) { wall.press(sim, p_end * std::min(1.0, (now - start) / ramp), false); });
+  const double expect_x = sx - 2.0 * p_end * a / side, expect_y = sy - 2.0 * p_end * a / side;
+  const double pressed_x = carried(along_y), pressed_y = carried(along_x);
+  std::printf("  the hole at 8 MPa: the slab carries %.4f MPa across x = 0 (sigma_x - 2 p a / H = %.4f), %.4f across "
+              "y = 0 (%.4f); the jacks departed at most %.2g %% from their targets; %zu bonds broken\n",
+              pressed_x / 1e6, expect_x / 1e6, pressed_y / 1e6, expect_y / 1e6, 100.0 * edges.excursion(),
+              sim.bonds().size() - sim.intact_bond_count());
+  CHECK(sim.bonds().size() == sim.intact_bond_count());
+  CHECK(edges.excursion() < 1e-12);
+  CHECK(std::abs(pressed_x - expect_x) < 0.02 * sx);
+  CHECK(std::abs(pressed_y - expect_y) < 0.02 * sy);
+
+  // a grain that comes off the slab: a jack lets go of a particle that lost all its bonds, and the
+  // edge's other jacks take its area
+  const auto index = sim.particles().index_by_id();
+  const ParticleId loose = sim.loads()[edges.jacks(0).front().load].id;
+  const Vec3 at = sim.particles().position()[index[loose]];
+  const std::size_t cut = sim.break_bonds([&](const Vec3& xi, const Vec3& xj) { return xi == at || xj == at; });
+  CHECK(cut > 0);
+  for (int k = 0; k < 2 * static_cast<int>(std::lround(tau / 20.0 / dt)) + 2; ++k) {
+    sim.step();
+    edges.after_step(sim);
+  }
+  double worst = 0.0;  // each edge's areas against its own
+  for (std::size_t k = 0; k < 4; ++k) {
+    double held = 0.0;
+    for (const auto& j : edges.jacks(k)) {
+      held += j.area;
+      if (sim.loads()[j.load].id == loose) {
+        CHECK(j.area == 0.0);
+        CHECK(sim.loads()[j.load].force.norm() == 0.0);
+      }
+    }
+    worst = std::max(worst, std::abs(held / (side * t) - 1.0));
+  }
+  std::printf("  a particle of the -x edge cut loose (%zu bonds): %zu jacks let go (its own and any it leaves without a "
+              "bond), its load %.3g N; each edge's jacks carry its area to %.2g\n",
+              cut, edges.released(), sim.loads()[edges.jacks(0).front().load].force.norm(), worst);
+  CHECK(edges.released() >= 1);
+  CHECK(worst < 1e-12);
+  CHECK(edges.stress(0) == testing::Relative(sx).epsilon(1e-12));
+
+  // bad input is named
+  CHECK_THROWS_WITH_AS((void)edges.wall(0), doctest::Contains("jacks"), InputError);
+  lab::ConfinementParameters bad{.sigma_x = sx, .sigma_y = sy, .width = 0.2, .height = side, .thickness = t,
+                                 .hold = lab::EdgeHold::jacks};
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("no particle lies within"), InputError);
+  bad.width = side;
+  bad.ramp_time = -1.0;
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("ConfinementParameters.ramp_time"), InputError);
+  bad.ramp_time = 0.0;
+  bad.patch = 0.0;
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("ConfinementParameters.patch"), InputError);
+  bad.patch = 1e-3;
+  bad.hold = static_cast<lab::EdgeHold>(7);
+  CHECK_THROWS_WITH_AS(lab::EdgeConfinement<lab::FracturingSimulation>(sim, bad, lab::smooth_wall_material),
+                       doctest::Contains("ConfinementParameters.hold = 7"), InputError);
 }

@@ -1,5 +1,5 @@
 // Input files (examples/common/input.hpp, fracturing_case.hpp): a valid case is read in SI units, and
-// each of 46 malformed ones is refused with a message that names the file, the key's path, the value
+// each of 47 malformed ones is refused with a message that names the file, the key's path, the value
 // and what is allowed (or the nearest valid key).
 #include "common/fracturing_case.hpp"
 
@@ -69,12 +69,15 @@ TEST_CASE("a valid case is read with every value in SI units, and optional block
   CHECK(d.lining_min_bonds == 0);  // the carved wall kept as it is
   CHECK(d.lining_depth == doctest::Approx(4e-3));
   CHECK_FALSE(d.holes_packed);  // the holes cut from the packing
+  CHECK(d.edges == "walls");     // the edges held by walls under a controller
   json lined = json::parse(verification);
   lined["slab"]["lining_min_bonds"] = 6;
   lined["slab"]["lining_depth"] = "3 mm";
   lined["slab"]["holes_packed"] = true;
+  lined["confinement"]["edges"] = "jacks";
   const FracturingCase e = read_fracturing_case(lined, "case.json");
   CHECK(e.holes_packed);
+  CHECK(e.edges == "jacks");
   CHECK(e.lining_min_bonds == 6);
   CHECK(e.lining_depth == doctest::Approx(3e-3));
   CHECK(std::isnan(e.study_breakdown_pressure));  // no study block: no figures to set beside
@@ -85,7 +88,7 @@ TEST_CASE("a valid case is read with every value in SI units, and optional block
   CHECK(f.laboratory_breakdown_pressure == doctest::Approx(11.48e6));
 }
 
-TEST_CASE("46 malformed cases, each refused with the key's path, the value and what is allowed") {
+TEST_CASE("47 malformed cases, each refused with the key's path, the value and what is allowed") {
   struct Bad {
     std::function<void(json&)> edit;
     std::string expected;
@@ -136,6 +139,7 @@ TEST_CASE("46 malformed cases, each refused with the key's path, the value and w
       {[](json& j) { j["study"]["laboratory_breakdown_pressure"] = "0 MPa"; }, "study.laboratory_breakdown_pressure = \"0 MPa\" is outside the allowed range (0 MPa, 1000 MPa]"},
       {[](json& j) { j["run"]["stop_at_edge"] = "yes"; }, "run.stop_at_edge = \"yes\" (string) must be true or false"},
       {[](json& j) { j["slab"]["holes_packed"] = 1; }, "slab.holes_packed = 1 (number) must be true or false"},
+      {[](json& j) { j["confinement"]["edges"] = "jack"; }, "confinement.edges = \"jack\" is not one of"},
       {[](json& j) { j = json::array(); }, "case.json: the top level must be an object {...}, not [] (array)"},
   };
   const json good = json::parse(verification);

@@ -11,7 +11,7 @@
 //              "radius_min": "0.5 mm", "radius_max": "2 mm", "seed": 1,
 //              "lining_min_bonds": 0, "lining_depth": "4 mm"},
 //     "holes": [{"x": "0 mm", "y": "0 mm", "diameter": "25 mm"}],
-//     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa"},
+//     "confinement": {"sigma_x": "2 MPa", "sigma_y": "4 MPa", "edges": "walls"},
 //     "fluid": {"density": "1000 kg/m^3", "viscosity": "1 mPa s", "bulk_modulus": "2.2 GPa", "cell": "6.6 mm"},
 //     "injection": {"velocity": "16 m/s", "inlet": "section", "system_volume": "20 l"},
 //     "flow": "rock",
@@ -34,6 +34,9 @@
 // of a hole's wall that would hold fewer bonds (specimen::remove_weak_lining); 0 (the default) keeps
 // the carved wall as it is. "holes_packed": true packs the slab round its holes (their walls are walls
 // of the packing, as the box's faces are: specimen::BoxWithHoles) instead of cutting them from it.
+// "edges" holds the slab's edges by "walls" (the default: frictionless walls under a stress controller)
+// or by "jacks" (flat jacks: the target stresses as loads on the edges' particles, ramped over the first
+// half of the confinement; lab::EdgeConfinement).
 // read_fracturing_case checks every field (type, unit, range), the geometry across fields (radii, holes
 // inside the slab and apart, cells at least as large as the largest radius), and rejects unknown keys
 // with the nearest valid name (examples/common/input.hpp).
@@ -65,6 +68,7 @@ struct FracturingCase {
   bool holes_packed = false;    ///< the slab packed round its holes (their walls the packing's) or, false, cut
   std::vector<Hole> holes;
   double sigma_x = 0.0, sigma_y = 0.0;  ///< confining stresses, Pa (compression positive)
+  std::string edges = "walls";          ///< walls (moved by a stress controller) or jacks (loads on the edges)
   double fluid_density = 1000.0;        ///< kg/m^3
   double fluid_viscosity = 1e-3;        ///< Pa s
   double fluid_bulk_modulus = 2.2e9;    ///< Pa
@@ -142,6 +146,7 @@ struct FracturingCase {
   InputObject confinement = root.object("confinement");
   c.sigma_x = confinement.quantity("sigma_x", stress, between(0.0, 500e6));
   c.sigma_y = confinement.quantity("sigma_y", stress, between(0.0, 500e6));
+  c.edges = confinement.choice("edges", {"walls", "jacks"}, "walls");
   confinement.finish();
 
   InputObject fluid = root.object("fluid", false);

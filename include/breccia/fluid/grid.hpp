@@ -54,6 +54,11 @@
 ///    neighbouring cell takes from their common face: the drop from the node's pressure to the rock's at
 ///    the wall is the wall's load (the wall's particles carry it; lab/borehole.hpp), and is not counted a
 ///    second time as a seepage force.
+///  - A node's liquid cavitates: where a solve would take its pressure below cavitation_pressure (the
+///    volume the node gains, by a crack opening or a withdrawal, outgrowing the liquid's expansion), the
+///    node is held at that pressure and the deficit is vapour (Node::vapour). While vapour is left, the
+///    node stays there, the liquid that comes in fills it first, and the pressure rises again once it
+///    is gone. Unsteady solves only. The balance: injected = stored + leaked - vapour.
 
 #include "breccia/core/archive.hpp"
 #include "breccia/core/concepts.hpp"
@@ -114,7 +119,8 @@ struct GridParameters {
   double min_fluid_fraction = 0.05;      ///< alpha_l is clipped here (overlapping particles)
   double initial_pressure = 0.0;         ///< Pa
   bool steady = false;                   ///< drop storage and porosity change (needs a fixed pressure)
-  /// Pa: cracks opening in matrix cells at or below this pressure fill with vapour, not liquid (CellFlow)
+  /// Pa: cracks opening in matrix cells at or below this pressure fill with vapour, not liquid (CellFlow);
+  /// a node's pressure does not fall below it (its liquid cavitates: Node::vapour)
   double cavitation_pressure = 0.0;
   /// Whether a matrix cell's cracks draw liquid as they open (CellFlow::crack_volume's growth). Off by
   /// default: the opening of a cell's cracks then changes its pressure by K_f dV / (phi_m V), a spring
@@ -154,9 +160,12 @@ struct Node {
   double injected = 0.0;      ///< cumulative inflow (m^3)
   double leaked = 0.0;        ///< cumulative leak (m^3)
   double stored = 0.0;        ///< cumulative: compression of the node's liquid and of V_x, plus its gain of volume (m^3)
+  /// The vapour in it now (m^3): while above 0 its pressure is GridParameters::cavitation_pressure.
+  /// injected = stored + leaked - vapour.
+  double vapour = 0.0;
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.cells, s.extra_volume, s.pressure, s.inflow, s.leak_rate, s.injected, s.leaked, s.stored);
+    a(s.cells, s.extra_volume, s.pressure, s.inflow, s.leak_rate, s.injected, s.leaked, s.stored, s.vapour);
   }
 };
 
@@ -172,12 +181,13 @@ struct CouplingRecord {
   double injected = 0.0;        ///< cumulative (m^3)
   double drained = 0.0;         ///< cumulative outflow (m^3)
   double stored = 0.0;          ///< cumulative: compression of the liquid plus gain of pore volume (m^3)
+  double vapour = 0.0;          ///< in the nodes now (m^3): injected = stored + drained - vapour
   int picard_iterations = 0;
 
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.time, s.interval, s.inlet_pressure, s.inflow, s.outflow, s.face_outflow, s.fixed_cell_outflow, s.injected,
-      s.drained, s.stored, s.picard_iterations);
+      s.drained, s.stored, s.vapour, s.picard_iterations);
   }
 };
 
@@ -1002,6 +1012,16 @@ class Grid {
         diagonal[node_index_[k]] += storage;
         rhs[static_cast<Eigen::Index>(node_index_[k])] += storage * old_pressure[nodes_[k].cells.front()];
       }
+      // a cavitated node: held at the cavitation pressure by a penalty 1e8 times its row's weight, whose
+      // term penalty (p_c - p) is then the vapour's growth (m^3/s); vapour gone within the step is
+      // liquid the node takes in
+      for (std::size_t k = 0; k < nodes_.size() && k < cavitated_.size(); ++k) {
+        const auto row = static_cast<Eigen::Index>(node_index_[k]);
+        rhs[row] -= refilled_[k] / dt_f;
+        penalty_[k] = cavitated_[k] != 0 ? 1e8 * diagonal[node_index_[k]] : 0.0;
+        diagonal[node_index_[k]] += penalty_[k];
+        rhs[row] += penalty_[k] * p_.cavitation_pressure;
+      }
     }
     for (std::size_t fc = 0; fc < free_count_; ++fc) {
       entries.emplace_back(static_cast<int>(fc), static_cast<int>(fc), diagonal[fc]);
@@ -1141,27 +1161,59 @@ class Grid {
     int iterations = 0;
     coefficients(particles, drag);  // at the slips of the last solve
     std::vector<Vec3> used;
-    for (int it = 1;; ++it) {
-      outflow = linear_solve(dt_f, inflow, old_pressure);
-      iterations = it;
-      for (std::size_t p = 0; p < particles.size(); ++p) {
-        if (weights_[p].count[0] == 0) {
-          continue;
+    // the nodes whose vapour is left stay at the cavitation pressure
+    cavitated_.assign(nodes_.size(), 0);
+    refilled_.assign(nodes_.size(), 0.0);
+    penalty_.assign(nodes_.size(), 0.0);
+    for (std::size_t k = 0; k < nodes_.size(); ++k) {
+      cavitated_[k] = nodes_[k].vapour > 0.0 ? 1 : 0;
+    }
+    const auto picard = [&] {
+      for (int it = 1;; ++it) {
+        outflow = linear_solve(dt_f, inflow, old_pressure);
+        iterations = it;
+        for (std::size_t p = 0; p < particles.size(); ++p) {
+          if (weights_[p].count[0] == 0) {
+            continue;
+          }
+          const double fresh = (interpolate(weights_[p], velocity_) - v[p]).norm();
+          slip_[p] = slip_[p] > 0.0 && fresh > 0.0 ? std::sqrt(slip_[p] * fresh) : fresh;
         }
-        const double fresh = (interpolate(weights_[p], velocity_) - v[p]).norm();
-        slip_[p] = slip_[p] > 0.0 && fresh > 0.0 ? std::sqrt(slip_[p] * fresh) : fresh;
+        if (it == p_.picard_iterations) {
+          break;
+        }
+        used = mobility_;
+        coefficients(particles, drag);
+        double change = 0.0;
+        for (std::size_t c = 0; c < cell_count(); ++c) {
+          change = std::max(change, ((mobility_[c] - used[c]).cwiseAbs().cwiseQuotient(used[c])).maxCoeff());
+        }
+        if (change <= p_.picard_tolerance) {
+          break;  // the solve just made used mobilities within the tolerance of these
+        }
       }
-      if (it == p_.picard_iterations) {
+    };
+    // Picard passes; after each, a node that fell below the cavitation pressure is held there, and one
+    // whose vapour the step would more than fill lets go (its vapour taken in as liquid): then again
+    for (int pass = 0; pass < 3; ++pass) {
+      picard();
+      if (p_.steady) {
         break;
       }
-      used = mobility_;
-      coefficients(particles, drag);
-      double change = 0.0;
-      for (std::size_t c = 0; c < cell_count(); ++c) {
-        change = std::max(change, ((mobility_[c] - used[c]).cwiseAbs().cwiseQuotient(used[c])).maxCoeff());
+      bool changed = false;
+      for (std::size_t k = 0; k < nodes_.size(); ++k) {
+        const double p_now = pressure_[nodes_[k].cells.front()];
+        if (cavitated_[k] == 0 && refilled_[k] == 0.0 && p_now < p_.cavitation_pressure) {
+          cavitated_[k] = 1;
+          changed = true;
+        } else if (cavitated_[k] != 0 && nodes_[k].vapour + penalty_[k] * (p_.cavitation_pressure - p_now) * dt_f < 0.0) {
+          cavitated_[k] = 0;
+          refilled_[k] = nodes_[k].vapour;
+          changed = true;
+        }
       }
-      if (change <= p_.picard_tolerance) {
-        break;  // the solve just made used mobilities within the tolerance of these
+      if (!changed) {
+        break;
       }
     }
     // book the step
@@ -1200,6 +1252,12 @@ class Grid {
         node_stored[k] += node.extra_volume / p_.fluid.bulk_modulus * (p_new - node.pressure);
         stored += node.extra_volume / p_.fluid.bulk_modulus * (p_new - node.pressure);
       }
+      if (cavitated_[k] != 0) {
+        node.vapour = std::max(0.0, node.vapour + penalty_[k] * (p_.cavitation_pressure - p_new) * dt_f);
+      } else if (refilled_[k] > 0.0) {
+        node.vapour = 0.0;
+      }
+      r.vapour += node.vapour;
       node.pressure = p_new;
       node.inflow = node_inflow[k];
       node.injected += node_inflow[k] * dt_f;
@@ -1270,6 +1328,9 @@ class Grid {
   std::vector<CellFlow> cell_flow_;
   std::vector<std::uint32_t> node_of_;
   std::vector<Node> nodes_;
+  // one solve's: each node held at the cavitation pressure (1), its penalty, its vapour refilled as liquid
+  std::vector<char> cavitated_;
+  std::vector<double> penalty_, refilled_;
   std::vector<std::uint8_t> fixed_, old_matrix_;
   std::vector<std::array<double, 6>> face_flux_, face_pressure_;  // scratch of fluxes(), kept between passes
   std::vector<std::size_t> inlet_cells_, free_index_, node_index_;
