@@ -192,7 +192,8 @@ class EdgeConfinement {
       return false;
     }
     const double interval = static_cast<double>(since_) * sim.timestep();
-    if (jacks && (ramping_ || let_go(sim))) {  // in steps of one interval (a load changed makes the forces new)
+    const bool released = jacks && let_go(sim);  // also while the loads ramp up
+    if (jacks && (ramping_ || released)) {  // in steps of one interval (a load changed makes the forces new)
       ramping_ = ramp(sim) < 1.0;
       press(sim);
     }
