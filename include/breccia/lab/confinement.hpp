@@ -154,15 +154,10 @@ class EdgeConfinement {
         }
       }
       if constexpr (requires { sim.breaks(); sim.bonds(); }) {
-        std::map<ParticleId, bool> bonded;
-        for (const auto& b : sim.bonds()) {
-          if (b.intact) {
-            bonded[b.id_i] = bonded[b.id_j] = true;
-          }
-        }
+        std::map<ParticleId, bool> bonded = held_by_bonds(sim);
         for (Edge& e : edges_) {
           for (Jack& j : e.jacks) {
-            j.bonded = bonded.contains(sim.loads()[j.load].id);
+            j.bonded = bonded[sim.loads()[j.load].id];
           }
         }
         breaks_seen_ = sim.breaks().size();
@@ -310,21 +305,7 @@ class EdgeConfinement {
         return false;
       }
       breaks_seen_ = sim.breaks().size();
-      std::map<ParticleId, bool> bonded;  // the jacks' particles: whether any intact bond holds them
-      for (const Edge& e : edges_) {
-        for (const Jack& j : e.jacks) {
-          bonded[sim.loads()[j.load].id] = false;
-        }
-      }
-      for (const auto& b : sim.bonds()) {
-        if (b.intact) {
-          for (const ParticleId id : {b.id_i, b.id_j}) {
-            if (const auto it = bonded.find(id); it != bonded.end()) {
-              it->second = true;
-            }
-          }
-        }
-      }
+      std::map<ParticleId, bool> bonded = held_by_bonds(sim);
       bool changed = false;
       for (Edge& e : edges_) {
         double held = 0.0;
@@ -348,15 +329,35 @@ class EdgeConfinement {
     }
   }
 
+  /// The jacks' particles (by id): whether an intact bond holds each.
+  [[nodiscard]] std::map<ParticleId, bool> held_by_bonds(const Sim& sim) const {
+    std::map<ParticleId, bool> bonded;
+    for (const Edge& e : edges_) {
+      for (const Jack& j : e.jacks) {
+        bonded[sim.loads()[j.load].id] = false;
+      }
+    }
+    for (const auto& b : sim.bonds()) {
+      if (b.intact) {
+        for (const ParticleId id : {b.id_i, b.id_j}) {
+          if (const auto it = bonded.find(id); it != bonded.end()) {
+            it->second = true;
+          }
+        }
+      }
+    }
+    return bonded;
+  }
+
   /// The jacks' share of their targets now: the ramp's.
   [[nodiscard]] double ramp(const Sim& sim) const {
     return p_.ramp_time > 0.0 ? std::clamp((sim.time() - ramp_start_) / p_.ramp_time, 0.0, 1.0) : 1.0;
   }
   void press(Sim& sim) const {
-    const double share = ramp(sim);
+    const double fraction = ramp(sim);
     for (const Edge& e : edges_) {
       for (const Jack& j : e.jacks) {
-        sim.set_load(j.load, share * e.target * j.area * e.inward);
+        sim.set_load(j.load, fraction * e.target * j.area * e.inward);
       }
     }
   }
@@ -413,8 +414,7 @@ class EdgeConfinement {
     }
     // A patch whose ray meets no particle (a pore open to the edge) is shared by all the edge's particles
     // in proportion to what they carry: their patches' areas are scaled by the edge's area over the
-    // patches met. (Handing it to the nearest particle instead loads a small grain beside a pore with
-    // several patches, which squeezes it out of the slab.)
+    // patches met, so no grain beside a pore takes a pore's load alone.
     std::map<std::size_t, double> area_of;  // by particle, in storage order
     double met = 0.0;
     for (const std::size_t m : hit_of) {
