@@ -274,6 +274,115 @@ TEST_CASE("a matrix cell's particles carry its whole seepage force, and nothing 
   CHECK(grid.pressure_gradient()[middle].norm() == 0.0);
 }
 
+// The drag model A's momentum balance gives a packing cell's particles, K V_cell u_l with alpha_l u_l =
+// -lambda grad p (particles at rest): -(lambda K / alpha_l) V_cell grad p, from the cell's own gradient.
+Vec3 drag_of_own_gradient(const fluid::Grid& grid, std::size_t c) {
+  return -(grid.mobility()[c].x() * grid.drag_coefficient()[c] / grid.fluid_fraction()[c]) * grid.cell_volume() *
+         grid.pressure_gradient()[c];
+}
+
+TEST_CASE("a borehole's and its neighbours' particles are dragged by their cells' own gradients, not by the leak") {
+  // 7 x 7 packing cells of 4 mm, one fixed grain in each; a node in the middle cell, fed at a steady rate
+  const double h = 4e-3, t = 4e-3;
+  fluid::GridParameters g = slab(7, h, t);
+  g.smoothing_passes = 0;
+  g.picard_iterations = 60;
+  g.picard_tolerance = 1e-12;
+  g.faces[static_cast<std::size_t>(fluid::Face::x_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  fluid::Grid grid(g);
+  ParticleStore store = one_grain_per_cell(grid);
+  const std::size_t middle = grid.cell_of(Vec3::Zero() + Vec3(0, 0, 0.5 * t));
+  grid.add_node({middle}, 1e-6);
+  grid.set_inlet({middle}, [](double) { return 1e-6; });
+  for (int k = 0; k <= 4; ++k) {
+    grid.solve_now(store, drag::Gidaspow{}, 1e-3 * k);
+  }
+  const auto fluid = grid.particle_fluid(store);
+  // In the node the gradient is zero, so the liquid does not slip past the particle, whatever leaves it.
+  const double leak_speed = grid.velocity()[middle].norm();
+  std::printf("borehole's particle: drag %.3g N, seepage %.3g N; the leak's mean speed in its cell %.4g m/s\n",
+              fluid[middle].drag.norm(), fluid[middle].seepage.norm(), leak_speed);
+  CHECK(leak_speed > 1e-3);
+  CHECK(fluid[middle].drag.norm() == 0.0);
+  CHECK(fluid[middle].seepage.norm() == 0.0);
+  // Across the wall, the drop from the node's pressure to the neighbour's is the wall's load: the
+  // neighbour's drag is the one its own gradient pays for, a fraction of the flux's.
+  const std::size_t right = middle + 1;
+  const Vec3 expected = drag_of_own_gradient(grid, right);
+  const Vec3 by_flux = grid.drag_coefficient()[right] * grid.cell_volume() * grid.velocity()[right];
+  std::printf("the wall's neighbour: drag %.6g N against -(lambda K / alpha) V grad p = %.6g N; the flux's "
+              "velocity would drag it with %.6g N\n",
+              fluid[right].drag.x(), expected.x(), by_flux.x());
+  CHECK(fluid[right].drag.x() == testing::Relative(expected.x()).epsilon(1e-9));
+  CHECK((fluid[right].drag - expected).norm() <= 1e-9 * expected.norm());
+  CHECK(by_flux.x() > 1.5 * expected.x());
+  // away from the node the flux's velocity and the gradient's agree
+  const std::size_t far = right + 1;
+  CHECK((fluid[far].drag - drag_of_own_gradient(grid, far)).norm() <= 1e-9 * fluid[far].drag.norm());
+}
+
+TEST_CASE("a crack that runs into rock come apart hands its liquid to the packing in series") {
+  // three cells along x: cracked rock | a packing with one grain | cracked rock, 1 MPa across
+  const double h = 4e-3;
+  fluid::GridParameters g;
+  g.lower = Vec3::Zero();
+  g.upper = Vec3(3 * h, h, h);
+  g.cells = {3, 1, 1};
+  g.steady = true;
+  g.smoothing_passes = 0;
+  g.picard_iterations = 60;
+  g.picard_tolerance = 1e-12;
+  const double dp = 1e6;
+  g.faces[static_cast<std::size_t>(fluid::Face::x_minus)] = {fluid::FaceCondition::fixed_pressure, dp};
+  g.faces[static_cast<std::size_t>(fluid::Face::x_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  fluid::Grid grid(g);
+  const double k_m = 1e-17, k_f = 1e-8;
+  fluid::CellFlow cracked{.matrix_permeability = k_m, .matrix_porosity = 0.01,
+                          .fracture_permeability = Vec3(k_f, k_f, 0.0)};
+  grid.set_cell_flow({cracked, fluid::CellFlow{}, cracked});
+  MaterialTable table;
+  table.add({.name = "grain", .youngs_modulus = 1e9, .poisson_ratio = 0.25, .density = 2500.0});
+  ParticleStore store;  // a grain in each cell: the rock's carry its cell's seepage force
+  for (std::size_t c = 0; c < 3; ++c) {
+    store.add({.position = grid.centre(c), .radius = 1.5e-3, .motion = Motion::fixed}, table);
+  }
+  grid.solve_now(store, drag::Gidaspow{}, 0.0);
+  grid.solve_now(store, drag::Gidaspow{}, 1.0);
+  // the column's resistance: half a cell of rock at each end, and the two faces between unlike cells
+  // each the series of half a cell of each: h (2 / lambda_rock + 1 / lambda_packing) / A
+  const double rock_mobility = (k_m + k_f) / water_viscosity;
+  const double packing_mobility = grid.mobility()[1].x();
+  const double area = h * h;
+  const double series = area * dp / (h * (2.0 / rock_mobility + 1.0 / packing_mobility));
+  const double q = grid.face_flux()[0][1];
+  const auto fluid = grid.particle_fluid(store);
+  const Vec3 expected = drag_of_own_gradient(grid, 1);
+  std::printf("crack into a packing: Q %.6g m^3/s against the series h (2 / lambda_r + 1 / lambda_p) = %.6g "
+              "(lambda_r %.3g, lambda_p %.3g); the grain's drag %.6g N against -(lambda K / alpha) V grad p = "
+              "%.6g N\n",
+              q, series, rock_mobility, packing_mobility, fluid[1].drag.x(), expected.x());
+  CHECK(q == testing::Relative(series).epsilon(1e-6));
+  CHECK(grid.face_flux()[1][1] == testing::Relative(series).epsilon(1e-6));
+  CHECK(fluid[1].drag.x() == testing::Relative(expected.x()).epsilon(1e-6));
+  // momentum: the solid takes what the liquid loses across the column, A dp, less the liquid's own
+  // friction at the scale of a cell (R, under 1 % of K in the packing)
+  double pushed = 0.0;
+  for (const auto& f : fluid) {
+    pushed += f.force().x();
+  }
+  std::printf("  the grains' fluid forces add up to %.6g N; A dp = %.6g N\n", pushed, area * dp);
+  CHECK(pushed == testing::Relative(area * dp).epsilon(1e-2));
+  CHECK(pushed <= area * dp);
+  // with the crack's mobility in parallel across the two faces (the rule inside rock), the crack would
+  // carry the packing's liquid past the packing's resistance: a larger flux, which the grain's drag,
+  // taken at its speed, would not be paid for by
+  const double matrix_only = k_m / water_viscosity;
+  const double bypass = 2.0 * matrix_only * packing_mobility / (matrix_only + packing_mobility) + 0.5 * k_f / water_viscosity;
+  std::printf("  the faces' mobility in series %.4g, with the crack's in parallel %.4g\n",
+              2.0 * rock_mobility * packing_mobility / (rock_mobility + packing_mobility), bypass);
+  CHECK(bypass > 1.5 * 2.0 * rock_mobility * packing_mobility / (rock_mobility + packing_mobility));
+}
+
 TEST_CASE("a matrix cell's cracks draw its liquid step by step: dp = -K_f dV / (S V), down to the cavitation pressure") {
   // 7 x 7 sealed cells of 4 mm of tight rock at 10 MPa, one fixed particle at each cell's centre. The
   // middle cell's cracks grow between solves: its pressure falls at once by K_f dV / (S V), S = phi_m +

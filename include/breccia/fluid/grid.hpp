@@ -47,13 +47,18 @@
 ///    liquid). Its particles feel no drag; they carry the whole seepage force of the cell, -V_cell grad p,
 ///    shared by their volume (V_p / V_solid of the cell: Terzaghi's effective stress, Biot coefficient 1),
 ///    so the force is the one the flux that flows through the cell needs, and the drag law is not asked.
+///    A face between two matrix cells adds the mean of their fracture mobilities to the harmonic mean of
+///    their matrices' (a band of cracked cells carries its flow in parallel); a face between a matrix
+///    cell and a packing takes the harmonic mean of the two whole mobilities (a crack hands its liquid
+///    to the packing, in series).
 ///  - A node is a set of cells with one pressure: a borehole, whose liquid is one compressible volume,
 ///    with an extra volume V_x stored at the same pressure (the injection system's lines and pump):
 ///      (V_liquid + V_x) / K_f dp/dt = Q_in - Q_out - dV_liquid/dt,
 ///    one unknown of the implicit solve. Its pressure gradient is zero, and so is the gradient a
 ///    neighbouring cell takes from their common face: the drop from the node's pressure to the rock's at
 ///    the wall is the wall's load (the wall's particles carry it; lab/borehole.hpp), and is not counted a
-///    second time as a seepage force.
+///    second time as a seepage force. Nor as a drag: the liquid velocity the drag sees in a node's
+///    cells and across its wall is the cells' own momentum balance's (the particles' in the node).
 ///  - A node's liquid cavitates: where a solve would take its pressure below cavitation_pressure (the
 ///    volume the node gains, by a crack opening or a withdrawal, outgrowing the liquid's expansion), the
 ///    node is held at that pressure and the deficit is vapour (Node::vapour). While vapour is left, the
@@ -849,13 +854,14 @@ class Grid {
   /// The liquid's velocity that a particle's drag sees: interpolated over its packing cells alone, with
   /// their weights made up to one (0 where it has none). A matrix cell's liquid flows through the rock's
   /// pores and cracks, and pushes on the rock through the cell's seepage force; its velocity (a crack's
-  /// flux over the packing's pore space) is not a stream the particles stand in.
+  /// flux over the packing's pore space) is not a stream the particles stand in. By a node's wall the
+  /// cell's own gradient sets it (drag_field_), not its faces' flux.
   [[nodiscard]] Vec3 drag_velocity(const Weights& w) const {
     Vec3 value = Vec3::Zero();
     double share = 0.0;
     for_cells(w, [&](std::size_t c, double weight) {
       if (!cell_flow_[c].matrix()) {
-        value += weight * velocity_[c];
+        value += weight * drag_field_[c];
         share += weight;
       }
     });
@@ -1087,7 +1093,16 @@ class Grid {
   /// series of two media), plus the mean of their fracture mobilities. Cracks are smeared over a band of
   /// cells along them, and a band carries its flow in parallel, not in series: the harmonic mean of a
   /// band's varying fracture mobilities would choke an oblique band at every step of its staircase.
+  /// Between a matrix cell and a packing outside a node the two are in series, cracks and all: a crack
+  /// that runs into rock come apart hands its liquid to the packing, whose drag resists it. In parallel,
+  /// the crack's mobility would carry the packing's liquid at a crack's speed past the packing's own
+  /// resistance, and its particles' drag, taken at that speed, would be a force no pressure drop pays
+  /// for (the energy that shattered the flat jacks' slabs; docs/fluid.md).
   [[nodiscard]] double face_mobility(std::size_t c, std::size_t n, int axis) const noexcept {
+    if (cell_flow_[c].matrix() != cell_flow_[n].matrix() && node_of_[c] == no_node && node_of_[n] == no_node) {
+      const double l = mobility_[c][axis], r = mobility_[n][axis];
+      return 2.0 * l * r / (l + r);
+    }
     const double fc = fracture_mobility(c, axis), fn = fracture_mobility(n, axis);
     const double l = mobility_[c][axis] - fc, r = mobility_[n][axis] - fn;
     return 2.0 * l * r / (l + r) + 0.5 * (fc + fn);
@@ -1244,6 +1259,12 @@ class Grid {
     for (Node& node : nodes_) {
       node.leak_rate = 0.0;
     }
+    auto& by_node_wall = by_node_wall_;  // a node's cells and those across its wall
+    by_node_wall.assign(cell_count(), 0);
+    for (std::size_t c = 0; c < cell_count(); ++c) {
+      by_node_wall[c] = node_of_[c] != no_node ? 1 : 0;
+    }
+    drag_field_.resize(cell_count());
     const double rho = p_.fluid.density;
     for (std::size_t c = 0; c < cell_count(); ++c) {
       const auto at = ijk(c);
@@ -1268,6 +1289,8 @@ class Grid {
             fixed_cell_outflow_ += fixed_[n] != 0 ? flux : -flux;
           }
           if (node_of_[c] != node_of_[n]) {  // a node's wall: each side keeps its own pressure
+            by_node_wall[c] = 1;
+            by_node_wall[n] = 1;
             if (node_of_[c] != no_node) {
               nodes_[node_of_[c]].leak_rate += flux;
             }
@@ -1310,6 +1333,17 @@ class Grid {
       }
       velocity_[c] = flux_density / fluid_fraction_[c];
       gradient_[c] = gradient;
+      // The drag's liquid velocity. Away from a node it is the flux's: face pressures from flux
+      // continuity make the mean of a cell's face fluxes its own momentum balance's. A node's wall keeps
+      // each side's pressure, so the drop across it (the wall's load, lab/borehole.hpp) is in the flux but
+      // not in either side's gradient; there the cell's momentum balance, alpha_l u_l = chi alpha_l v_s -
+      // lambda (grad p - rho_l g), with the gradient it has, gives the velocity its drag is paid for by
+      // (in a node, where grad p = 0, the particles' own: no slip). The flux's velocity would drag the
+      // lining with the leak's speed on top of the wall's load, a force no pressure drop pays for.
+      drag_field_[c] = by_node_wall[c] != 0 && !cell_flow_[c].matrix()
+                           ? Vec3((carry_[c] - mobility_[c].cwiseProduct(gradient - rho * p_.gravity)) /
+                                  fluid_fraction_[c])
+                           : velocity_[c];
     }
     return outflow;
   }
@@ -1524,6 +1558,8 @@ class Grid {
   std::vector<Weights> weights_;
   std::vector<Carried> carried_;
   std::vector<double> slip_;
+  std::vector<Vec3> drag_field_;     ///< per cell: the liquid's velocity the drag sees (fluxes(); not state)
+  std::vector<std::uint8_t> by_node_wall_;  ///< fluxes()' scratch
   std::vector<double> crack_speed_;  ///< per cell: the mean speed of the liquid in a matrix cell's cracks (m/s)
   std::vector<Vec3> crack_gradient_;  ///< set_crack_volumes' room for the gradients' change (not state)
   std::vector<CouplingRecord> history_;
