@@ -381,6 +381,10 @@ class CaseRun {
     sim.add_wall(PlaneWall::fixed(Vec3(0, 0, c_.thickness), -Vec3::UnitZ(), lab::smooth_wall_material));
     const double dt = o_.timestep_fraction * sim.timestep_limits().critical();
     sim.set_timestep(dt);
+    // The energy audit: a run whose particles gain more than the edges, the hole's loads and the liquid
+    // (its compression and the pump's work) gave them stops, naming the particle and the step. The speed
+    // bound alone let a slab shattered by a drag no pressure drop paid for finish as a fracture.
+    sim.set_energy_check({.interval = 1000, .factor = 1.5});
     // the controller's stress is averaged over a twentieth of its time constant
     confinement_.set_control_steps(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(tau_ / 20.0 / dt))));
     std::printf("  %zu bonds (%.2f per particle), %zu x %zu fluid cells, time step %.3g s\n", bonding.bonds,

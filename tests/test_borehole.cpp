@@ -95,6 +95,15 @@ TEST_CASE("sealed compressible borehole in rigid impermeable rock: dp/dt = K_f Q
   }
   const fluid::CouplingRecord& last = grid.history().back();
   CHECK(std::abs(last.injected - last.stored - last.drained) <= 1e-6 * last.injected);
+  // The energy books: the inlet's work, sum p_n Q dt over the solves, is the compression energy
+  // p^2 (V_hole + V_x) / (2 K_f) the liquid holds, and more by backward Euler's one step in the solves
+  // (a factor 1 + 1/N); the rock's pores hold the little else.
+  const double held = n.pressure * n.pressure * (v_hole + extra) / (2.0 * k_f);
+  std::printf("  the inlet's work %.6g J, the liquid's compression energy %.6g J, p^2 (V_hole + V_x) / (2 K_f) = "
+              "%.6g J\n",
+              grid.supplied_work(), grid.compression_energy(), held);
+  CHECK(grid.compression_energy() == testing::Relative(held).epsilon(1e-9));
+  CHECK(grid.supplied_work() == testing::Relative(held * (1.0 + 1.0 / solves)).epsilon(1e-9));
 }
 
 TEST_CASE("a sealed borehole's liquid cavitates: held at the cavitation pressure while vapour fills what it loses") {
@@ -227,6 +236,9 @@ TEST_CASE("the outflow of each face of the box apart: a column driven by a press
   for (std::size_t c = 0; c + 1 < grid.cell_count(); ++c) {
     CHECK(grid.face_flux()[c][1] == testing::Relative(darcy).epsilon(1e-9));
   }
+  // the energy books: over the steady second, the inflow face does Q dp of work (all of it viscous loss)
+  std::printf("  supplied work %.6g J over 1 s against Q dp = %.6g J\n", r.supplied_work, darcy * 1e5);
+  CHECK(r.supplied_work == testing::Relative(darcy * 1e5).epsilon(1e-9));
 }
 
 TEST_CASE("a matrix cell's particles carry its whole seepage force, and nothing crosses a borehole's wall") {

@@ -552,3 +552,88 @@ TEST_CASE("fluid grid: bad input is named") {
   CHECK_THROWS_WITH_AS(singular.solve_now(none, drag::Gidaspow{}, 1.0), doctest::Contains("GridParameters.steady"),
                        InputError);
 }
+
+namespace {
+
+// A fluid model with a defect: the grid, and a force along each particle's velocity that nothing pays
+// for (F = c v), as a drag taken at the wrong speed would be. Its energy books are the grid's.
+struct EnergyCreatingGrid : fluid::Grid {
+  using fluid::Grid::Grid;
+  double c = 0.0;  // N s/m
+  template <class Drag>
+  void couple(ParticleStore& particles, const Drag& drag, double time, double dt, bool advance) {
+    fluid::Grid::couple(particles, drag, time, dt, advance);
+    for (std::size_t p = 0; p < particles.size(); ++p) {
+      particles.force()[p] += c * particles.velocity()[p];
+    }
+  }
+};
+
+template <class Fluid>
+using PumpedSim = Simulation<contact::None, bond::None, drag::Gidaspow, integrate::SymplecticEuler, Fluid>;
+
+// 40 grains of 1 mm in a column of liquid fed from its floor at 2e-6 m^3/s and open at its top.
+template <class Fluid>
+PumpedSim<Fluid> pumped_column(Fluid grid) {
+  grid.set_inlet(std::vector<std::size_t>{0}, [](double) { return 2e-6; });
+  PumpedSim<Fluid> sim(one_material(), {}, {}, drag::Gidaspow{}, integrate::SymplecticEuler{}, std::move(grid));
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> at(0.0025, 0.0075);
+  for (int k = 0; k < 40; ++k) {
+    sim.add_particle({.position = Vec3(at(random), at(random), 0.002 + 0.0005 * k), .radius = 5e-4});
+  }
+  sim.set_timestep(2e-6);
+  return sim;
+}
+
+fluid::GridParameters column_parameters() {
+  fluid::GridParameters g;
+  g.lower = Vec3(0, 0, 0);
+  g.upper = Vec3(0.01, 0.01, 0.04);
+  g.cells = {1, 1, 8};
+  g.faces[static_cast<std::size_t>(fluid::Face::z_plus)] = {fluid::FaceCondition::fixed_pressure, 0.0};
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("the energy check books the liquid's work: a pumped column passes, a fluid force that creates energy stops") {
+  // Sound: the inflow drags the grains up the column; all their kinetic energy comes from the inlet's work.
+  auto sound = pumped_column(fluid::Grid(column_parameters()));
+  sound.set_energy_check({.interval = 50, .factor = 1.01});
+  sound.run(20000);
+  const double kinetic = sound.energies().kinetic();
+  const double supplied = sound.fluid().supplied_work();
+  std::printf("pumped column: after %llu steps the grains carry %.4g J; the inlet did %.4g J on the liquid\n",
+              static_cast<unsigned long long>(sound.step_count()), kinetic, supplied);
+  CHECK(sound.step_count() == 20000);
+  CHECK(kinetic > 1e-9);
+  CHECK(kinetic < supplied);
+  // With a force that pushes each grain along its velocity, the audit stops the run and says so.
+  EnergyCreatingGrid defect(column_parameters());
+  defect.c = 2e-4;  // the grains' own time m / c = 6.5 ms
+  auto bad = pumped_column(std::move(defect));
+  bad.set_energy_check({.interval = 50, .factor = 1.5});
+  const auto error = [&]() -> std::string {
+    try {
+      bad.run(20000);
+    } catch (const InstabilityError& e) {
+      return e.what();
+    }
+    return "";
+  }();
+  MESSAGE("the defective fluid stopped at step " << bad.step_count() << ": " << error);
+  CHECK(error.find("exceeds what the run was given") != std::string::npos);
+  CHECK(error.find("of the liquid") != std::string::npos);
+  CHECK(bad.step_count() < 20000);
+  // Refused where the books leave out work: the liquid's weight.
+  fluid::GridParameters heavy = column_parameters();
+  heavy.gravity = Vec3(0, 0, -9.81);
+  auto weighed = pumped_column(fluid::Grid(heavy));
+  try {
+    weighed.set_energy_check({});
+    FAIL("the energy check took a liquid whose weight it does not book");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("GridParameters::gravity") != std::string::npos);
+  }
+}

@@ -332,7 +332,8 @@ TEST_CASE("the fluid grid as .vti image data in the particles' .pvd series, and 
   const std::string csv = slurp(history.path());
   CHECK(csv.rfind("time_s,interval_s,inlet_pressure_Pa,inflow_m3_s,outflow_m3_s,injected_m3,drained_m3,stored_m3,"
                   "imbalance_m3,picard_iterations,outflow_x_minus_m3_s,outflow_x_plus_m3_s,outflow_y_minus_m3_s,"
-                  "outflow_y_plus_m3_s,outflow_z_minus_m3_s,outflow_z_plus_m3_s,outflow_fixed_cells_m3_s\n0.001,0.001,",
+                  "outflow_y_plus_m3_s,outflow_z_minus_m3_s,outflow_z_plus_m3_s,outflow_fixed_cells_m3_s,"
+                  "supplied_work_J\n0.001,0.001,",
                   0) == 0);
   // all the outflow leaves through x+, the one drained face
   CHECK(grid.history().back().face_outflow[static_cast<std::size_t>(fluid::Face::x_plus)] == grid.history().back().outflow);
@@ -340,4 +341,10 @@ TEST_CASE("the fluid grid as .vti image data in the particles' .pvd series, and 
   CHECK(as<double>(arrays.at("matrix_permeability_m2")) == std::vector<double>(6, 0.0));
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
   CHECK(grid.history().back().injected == doctest::Approx(1e-9).epsilon(1e-12));
+  // the inlet's work over the booked solve: its rate at its cell's pressure, dt_f Q p (outflow at 0 Pa)
+  const double work = 1e-3 * 1e-6 * grid.pressure()[0];
+  CHECK(grid.history().back().supplied_work == doctest::Approx(work).epsilon(1e-12));
+  CHECK(work > 0.0);
+  const std::string last_row = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  CHECK(std::stod(last_row.substr(last_row.rfind(',') + 1)) == doctest::Approx(work).epsilon(1e-9));
 }

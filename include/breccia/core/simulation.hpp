@@ -124,6 +124,12 @@ struct PairContactLoads {
 /// was given: E at the start of the audit plus the work of gravity, point loads and moving walls since
 /// (W, net; W_in, its positive part). Damping only takes energy out, so a sound run keeps
 /// E <= E_0 + W; the run stops with InstabilityError when E - (E_0 + W) > (factor - 1) (E_0 + W_in).
+/// With a fluid model that keeps energy books (fluid::Grid: supplied_work, compression_energy), E_0
+/// takes in the liquid's compression energy at the start and W the work its inlets and fixed pressures
+/// have done on it since: what the liquid gives the particles cannot exceed these (its viscous and drag
+/// losses only take), so a fluid law that creates energy stops the run too. The bound is loose where
+/// point loads come from the liquid's pressure (a borehole's wall): their work is counted as loads and
+/// again in the liquid's supply.
 struct EnergyCheck {
   std::uint64_t interval = 1000;  ///< steps between checks, >= 1
   double factor = 1.5;            ///< > 1
@@ -232,9 +238,9 @@ class Simulation {
   }
   [[nodiscard]] double speed_limit() const noexcept { return speed_limit_; }
 
-  /// Starts an energy audit now (EnergyCheck). Not with a fluid model (its forces' work is not booked)
-  /// nor with prescribed particles (their driven motion's work is not either): the check throws
-  /// InputError when it meets one.
+  /// Starts an energy audit now (EnergyCheck). With a fluid model only if it keeps energy books
+  /// (fluid::Grid does, without gravity on its liquid); not with prescribed particles (their driven
+  /// motion's work is not booked): the check throws InputError when it meets one.
   void set_energy_check(const EnergyCheck& check) {
     if (check.interval < 1) {
       throw InputError("breccia: energy check interval = 0 is outside the allowed range [1, inf) (steps)");
@@ -243,8 +249,17 @@ class Simulation {
       detail::fail_range("energy check factor", check.factor, "(1, inf)");
     }
     if constexpr (Fluid::enabled) {
-      throw InputError("breccia: set_energy_check: the energy audit does not book the work of a fluid model's "
-                       "forces; it is not available with one");
+      if constexpr (!fluid_keeps_energy_books()) {
+        throw InputError("breccia: set_energy_check: this fluid model keeps no energy books (supplied_work, "
+                         "compression_energy), so the audit cannot book what its forces do; it is not available "
+                         "with it");
+      } else {
+        const std::string omitted = fluid_.energy_books_omit();
+        if (!omitted.empty()) {
+          throw InputError("breccia: set_energy_check: the energy audit cannot book " + omitted +
+                           "; it is not available with it");
+        }
+      }
     }
     audit_ = Audit{};
     audit_.check = check;
@@ -644,6 +659,19 @@ class Simulation {
                  "smallest particle of '" + materials_[ia].name + "' on a wall of '" +
                      materials_[wall.material()].name + "'");
       }
+    }
+  }
+
+  /// Whether the fluid model keeps the energy books the audit needs (fluid::Grid::supplied_work()).
+  static constexpr bool fluid_keeps_energy_books() {
+    if constexpr (Fluid::enabled) {
+      return requires(const Fluid& f) {
+        { f.supplied_work() } -> std::convertible_to<double>;
+        { f.compression_energy() } -> std::convertible_to<double>;
+        { f.energy_books_omit() } -> std::convertible_to<std::string>;
+      };
+    } else {
+      return false;
     }
   }
 
@@ -1099,6 +1127,9 @@ class Simulation {
     double origin = 0.0;       // work (loads, walls) and gravitational energy at the start
     double gravity_start = 0.0;
     double gravity_last = 0.0;
+    double fluid_start = 0.0;    // the liquid's compression energy at the start (J)
+    double fluid_origin = 0.0;   // its supplied work at the start (J)
+    double fluid_last = 0.0;     // its supplied work at the last check (J)
     // at a check's step, before it: the velocities, the contact energy and the work and gravitational
     // energy of x_n (symplectic Euler)
     std::vector<Vec3> velocity, spin;
@@ -1198,19 +1229,30 @@ class Simulation {
         }
       }
     }
+    double supplied = 0.0;  // the liquid's supplied work (fluid models that keep energy books)
+    if constexpr (fluid_keeps_energy_books()) {
+      supplied = fluid_.supplied_work();
+    }
     if (!audit_.started) {
       audit_.started = true;
       audit_.start = energy;
       audit_.origin = work;
       audit_.gravity_start = audit_.gravity_last = gravity;
       audit_.work_in = 0.0;
+      if constexpr (fluid_keeps_energy_books()) {
+        audit_.fluid_start = fluid_.compression_energy();
+      }
+      audit_.fluid_origin = audit_.fluid_last = supplied;
       return;
     }
     audit_.work_in += std::max(audit_.gravity_last - gravity, 0.0);  // gravity's work is the fall of its potential
     audit_.gravity_last = gravity;
-    const double given = work - audit_.origin - (gravity - audit_.gravity_start);
+    audit_.work_in += std::max(supplied - audit_.fluid_last, 0.0);
+    audit_.fluid_last = supplied;
+    const double given = work - audit_.origin - (gravity - audit_.gravity_start) + audit_.fluid_start +
+                         (supplied - audit_.fluid_origin);
     const double excess = energy - (audit_.start + given);
-    const double allowed = (audit_.check.factor - 1.0) * (audit_.start + audit_.work_in);
+    const double allowed = (audit_.check.factor - 1.0) * (audit_.start + audit_.fluid_start + audit_.work_in);
     if (excess > allowed) {
       std::size_t fastest = 0;
       double most = -1.0;
@@ -1226,7 +1268,11 @@ class Simulation {
           "breccia: unstable run: the kinetic and elastic energy " + detail::format_number(energy) + " J at step " +
               std::to_string(step_) + " (t = " + detail::format_number(time_) + " s) exceeds what the run was given, " +
               detail::format_number(audit_.start) + " J at the start of the energy check plus " +
-              detail::format_number(given) + " J of work by gravity, loads and walls, by " +
+              detail::format_number(given) + " J of work by gravity, loads and walls" +
+              (fluid_keeps_energy_books() ? std::string(" and of the liquid (its compression at the start and its "
+                                                        "inlets' and fixed pressures' work)")
+                                          : std::string()) +
+              ", by " +
               detail::format_number(excess) + " J, more than the allowed (factor - 1) x " +
               detail::format_number(audit_.start + audit_.work_in) + " J = " + detail::format_number(allowed) +
               " J; the most energetic particle is " + std::to_string(id) + " (kinetic energy " +

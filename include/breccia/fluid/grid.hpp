@@ -198,12 +198,17 @@ struct CouplingRecord {
   double drained = 0.0;         ///< cumulative outflow (m^3)
   double stored = 0.0;          ///< cumulative: compression of the liquid plus gain of pore volume (m^3)
   double vapour = 0.0;          ///< in the nodes now (m^3): injected = stored + drained - vapour
+  /// cumulative work of the inlets and the fixed pressures on the liquid (J): the sum over the solves of
+  /// dt_f (sum_c Q_c p_c - sum p_b q_out), the inflow at its cells' pressures less the outflow at the
+  /// pressures it leaves at (fixed-pressure faces and fixed cells). All the energy the liquid can give
+  /// the particles comes from it and from its compression at the start (Grid::compression_energy).
+  double supplied_work = 0.0;
   int picard_iterations = 0;
 
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.time, s.interval, s.inlet_pressure, s.inflow, s.outflow, s.face_outflow, s.fixed_cell_outflow, s.injected,
-      s.drained, s.stored, s.vapour, s.picard_iterations);
+      s.drained, s.stored, s.vapour, s.supplied_work, s.picard_iterations);
   }
 };
 
@@ -544,6 +549,34 @@ class Grid {
   [[nodiscard]] std::span<const std::uint8_t> fixed_cells() const noexcept { return fixed_; }
   [[nodiscard]] std::span<const std::size_t> inlet_cells() const noexcept { return inlet_cells_; }
   [[nodiscard]] const std::vector<CouplingRecord>& history() const noexcept { return history_; }
+
+  /// The liquid's energy books, for Simulation::set_energy_check. supplied_work(): the inlets' and fixed
+  /// pressures' work on the liquid since the start (J; CouplingRecord::supplied_work of the last solve).
+  /// compression_energy(): the elastic energy of the liquid now, sum over the free cells of
+  /// S V p^2 / (2 K_f) (S: the share that stores liquid) and over the nodes of V_x p^2 / (2 K_f) (J).
+  /// What the liquid gives the particles, over any span, is at most the work supplied over it plus the
+  /// compression energy at its start: viscous and drag losses only take from it.
+  [[nodiscard]] double supplied_work() const noexcept { return history_.empty() ? 0.0 : history_.back().supplied_work; }
+  [[nodiscard]] double compression_energy() const noexcept {
+    double e = 0.0;
+    const double k2 = 2.0 * p_.fluid.bulk_modulus;
+    for (std::size_t c = 0; c < pressure_.size() && c < fixed_.size(); ++c) {
+      if (fixed_[c] == 0) {
+        e += cell_volume() * stored_fraction(c) * pressure_[c] * pressure_[c] / k2;
+      }
+    }
+    for (const Node& node : nodes_) {
+      e += node.extra_volume * node.pressure * node.pressure / k2;
+    }
+    return e;
+  }
+  /// What the energy books leave out, in a sentence ("" when nothing): the liquid's weight, whose work
+  /// (buoyancy, the liquid's own fall) they do not book.
+  [[nodiscard]] std::string energy_books_omit() const {
+    return p_.gravity.squaredNorm() > 0.0 ? std::string("the liquid's weight (GridParameters::gravity), whose work the "
+                                                        "fluid grid's energy books do not hold")
+                                          : std::string();
+  }
   /// What the liquid does to one particle, as the grid applies it between solves.
   struct ParticleFluid {
     bool coupled = false;            ///< its centre lies in the grid (otherwise all below are zero)
@@ -1256,6 +1289,7 @@ class Grid {
     double outflow = 0.0;
     face_outflow_.fill(0.0);
     fixed_cell_outflow_ = 0.0;
+    drain_power_ = 0.0;
     for (Node& node : nodes_) {
       node.leak_rate = 0.0;
     }
@@ -1287,6 +1321,7 @@ class Grid {
           if (fixed_[c] != fixed_[n]) {
             outflow += fixed_[n] != 0 ? flux : -flux;
             fixed_cell_outflow_ += fixed_[n] != 0 ? flux : -flux;
+            drain_power_ += fixed_[n] != 0 ? flux * pressure_[n] : -flux * pressure_[c];
           }
           if (node_of_[c] != node_of_[n]) {  // a node's wall: each side keeps its own pressure
             by_node_wall[c] = 1;
@@ -1317,6 +1352,7 @@ class Grid {
         face_pressure[c][2 * axis + (sign > 0 ? 1 : 0)] = node_of_[c] != no_node ? pressure_[c] : pb;
         if (fixed_[c] == 0) {
           outflow += flux;
+          drain_power_ += flux * pb;
           face_outflow_[2 * axis + (sign > 0 ? 1 : 0)] += flux;
           if (node_of_[c] != no_node) {
             nodes_[node_of_[c]].leak_rate += flux;
@@ -1440,7 +1476,7 @@ class Grid {
     r.face_outflow = face_outflow_;
     r.fixed_cell_outflow = fixed_cell_outflow_;
     r.picard_iterations = iterations;
-    double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0;
+    double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0, inlet_power = 0.0;
     const double cell = cell_volume();
     std::vector<double> node_stored(nodes_.size(), 0.0), node_inflow(nodes_.size(), 0.0);
     for (std::size_t c = 0; c < cell_count(); ++c) {
@@ -1458,6 +1494,7 @@ class Grid {
       if (inlet_share_[c] > 0.0) {
         share_sum += inlet_share_[c];
         inlet_pressure += inlet_share_[c] * pressure_[c];
+        inlet_power += inflow * inlet_share_[c] * pressure_[c];
       }
     }
     for (std::size_t k = 0; k < nodes_.size(); ++k) {
@@ -1484,6 +1521,7 @@ class Grid {
     r.injected = previous.injected + inflow * dt_f;
     r.drained = previous.drained + outflow * dt_f;
     r.stored = previous.stored + stored;
+    r.supplied_work = previous.supplied_work + (inlet_power - drain_power_) * dt_f;
     history_.push_back(r);
     // what the particles carry until the next solve
     for (std::size_t p = 0; p < particles.size(); ++p) {
@@ -1553,6 +1591,7 @@ class Grid {
   std::vector<std::size_t> inlet_cells_, free_index_, node_index_;
   std::array<double, 6> face_outflow_{};
   double fixed_cell_outflow_ = 0.0;
+  double drain_power_ = 0.0;  ///< fluxes()': sum p_b q_out over the fixed-pressure faces and fixed cells (W)
   std::size_t free_count_ = 0;
   std::function<double(double)> rate_;
   std::vector<Weights> weights_;

@@ -14,7 +14,8 @@
 /// CSV columns: time_s, interval_s, inlet_pressure_Pa, inflow_m3_s, outflow_m3_s, injected_m3, drained_m3,
 /// stored_m3, imbalance_m3 (injected - drained - stored), picard_iterations, then the outflow through
 /// each face of the box (outflow_x_minus_m3_s ... outflow_z_plus_m3_s) and into fixed cells
-/// (outflow_fixed_cells_m3_s).
+/// (outflow_fixed_cells_m3_s), and the work the inlets and fixed pressures have done on the liquid
+/// (supplied_work_J, cumulative).
 
 #include "breccia/core/error.hpp"
 #include "breccia/core/particles.hpp"
@@ -103,7 +104,7 @@ class FluidHistory {
       csv_.write_row({r.time, r.interval, r.inlet_pressure, r.inflow, r.outflow, r.injected, r.drained, r.stored,
                       r.injected - r.drained - r.stored, static_cast<double>(r.picard_iterations), r.face_outflow[0],
                       r.face_outflow[1], r.face_outflow[2], r.face_outflow[3], r.face_outflow[4], r.face_outflow[5],
-                      r.fixed_cell_outflow});
+                      r.fixed_cell_outflow, r.supplied_work});
     }
   }
   [[nodiscard]] const std::filesystem::path& path() const noexcept { return csv_.path(); }
@@ -113,7 +114,7 @@ class FluidHistory {
     return {"time_s",        "interval_s",           "inlet_pressure_Pa",    "inflow_m3_s",          "outflow_m3_s",
             "injected_m3",   "drained_m3",           "stored_m3",            "imbalance_m3",         "picard_iterations",
             "outflow_x_minus_m3_s", "outflow_x_plus_m3_s", "outflow_y_minus_m3_s", "outflow_y_plus_m3_s",
-            "outflow_z_minus_m3_s", "outflow_z_plus_m3_s", "outflow_fixed_cells_m3_s"};
+            "outflow_z_minus_m3_s", "outflow_z_plus_m3_s", "outflow_fixed_cells_m3_s", "supplied_work_J"};
   }
 
  private:
