@@ -1274,7 +1274,8 @@ class Simulation {
                                           : std::string()) +
               ", by " +
               detail::format_number(excess) + " J, more than the allowed (factor - 1) x " +
-              detail::format_number(audit_.start + audit_.work_in) + " J = " + detail::format_number(allowed) +
+              detail::format_number(audit_.start + audit_.fluid_start + audit_.work_in) + " J = " +
+              detail::format_number(allowed) +
               " J; the most energetic particle is " + std::to_string(id) + " (kinetic energy " +
               detail::format_number(0.5 * most) + " J); a law, a load or the time step creates energy",
           step_, id);
