@@ -560,7 +560,7 @@ class Grid {
   [[nodiscard]] double compression_energy() const noexcept {
     double e = 0.0;
     const double k2 = 2.0 * p_.fluid.bulk_modulus;
-    for (std::size_t c = 0; c < pressure_.size() && c < fixed_.size(); ++c) {
+    for (std::size_t c = 0; c < cell_count(); ++c) {
       if (fixed_[c] == 0) {
         e += cell_volume() * stored_fraction(c) * pressure_[c] * pressure_[c] / k2;
       }
@@ -1130,7 +1130,7 @@ class Grid {
   /// that runs into rock come apart hands its liquid to the packing, whose drag resists it. In parallel,
   /// the crack's mobility would carry the packing's liquid at a crack's speed past the packing's own
   /// resistance, and its particles' drag, taken at that speed, would be a force no pressure drop pays
-  /// for (the energy that shattered the flat jacks' slabs; docs/fluid.md).
+  /// for (grains dragged with 60 kN in the flat jacks' runs; docs/fluid.md).
   [[nodiscard]] double face_mobility(std::size_t c, std::size_t n, int axis) const noexcept {
     if (cell_flow_[c].matrix() != cell_flow_[n].matrix() && node_of_[c] == no_node && node_of_[n] == no_node) {
       const double l = mobility_[c][axis], r = mobility_[n][axis];
@@ -1139,6 +1139,22 @@ class Grid {
     const double fc = fracture_mobility(c, axis), fn = fracture_mobility(n, axis);
     const double l = mobility_[c][axis] - fc, r = mobility_[n][axis] - fn;
     return 2.0 * l * r / (l + r) + 0.5 * (fc + fn);
+  }
+
+  /// Whether c is a node's cell or shares a face with a node's cell it is not one of (a node's wall).
+  [[nodiscard]] bool by_node_wall(std::size_t c) const noexcept {
+    if (node_of_[c] != no_node) {
+      return true;
+    }
+    const auto at = ijk(c);
+    for (int a = 0; a < 3; ++a) {
+      const auto axis = static_cast<std::size_t>(a);
+      const std::size_t step = neighbour(c, a) - c;  // the index step along axis
+      if ((at[axis] > 0 && node_of_[c - step] != no_node) || (at[axis] + 1 < n_[axis] && node_of_[c + step] != no_node)) {
+        return true;
+      }
+    }
+    return false;
   }
 
   /// Flux from c to its + neighbour n along axis, split into T (p_c - p_n) + constant.
@@ -1293,11 +1309,6 @@ class Grid {
     for (Node& node : nodes_) {
       node.leak_rate = 0.0;
     }
-    auto& by_node_wall = by_node_wall_;  // a node's cells and those across its wall
-    by_node_wall.assign(cell_count(), 0);
-    for (std::size_t c = 0; c < cell_count(); ++c) {
-      by_node_wall[c] = node_of_[c] != no_node ? 1 : 0;
-    }
     drag_field_.resize(cell_count());
     const double rho = p_.fluid.density;
     for (std::size_t c = 0; c < cell_count(); ++c) {
@@ -1324,8 +1335,6 @@ class Grid {
             drain_power_ += fixed_[n] != 0 ? flux * pressure_[n] : -flux * pressure_[c];
           }
           if (node_of_[c] != node_of_[n]) {  // a node's wall: each side keeps its own pressure
-            by_node_wall[c] = 1;
-            by_node_wall[n] = 1;
             if (node_of_[c] != no_node) {
               nodes_[node_of_[c]].leak_rate += flux;
             }
@@ -1376,7 +1385,7 @@ class Grid {
       // lambda (grad p - rho_l g), with the gradient it has, gives the velocity its drag is paid for by
       // (in a node, where grad p = 0, the particles' own: no slip). The flux's velocity would drag the
       // lining with the leak's speed on top of the wall's load, a force no pressure drop pays for.
-      drag_field_[c] = by_node_wall[c] != 0 && !cell_flow_[c].matrix()
+      drag_field_[c] = by_node_wall(c) && !cell_flow_[c].matrix()
                            ? Vec3((carry_[c] - mobility_[c].cwiseProduct(gradient - rho * p_.gravity)) /
                                   fluid_fraction_[c])
                            : velocity_[c];
@@ -1476,7 +1485,7 @@ class Grid {
     r.face_outflow = face_outflow_;
     r.fixed_cell_outflow = fixed_cell_outflow_;
     r.picard_iterations = iterations;
-    double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0, inlet_power = 0.0;
+    double stored = 0.0, share_sum = 0.0, inlet_pressure = 0.0;
     const double cell = cell_volume();
     std::vector<double> node_stored(nodes_.size(), 0.0), node_inflow(nodes_.size(), 0.0);
     for (std::size_t c = 0; c < cell_count(); ++c) {
@@ -1494,7 +1503,6 @@ class Grid {
       if (inlet_share_[c] > 0.0) {
         share_sum += inlet_share_[c];
         inlet_pressure += inlet_share_[c] * pressure_[c];
-        inlet_power += inflow * inlet_share_[c] * pressure_[c];
       }
     }
     for (std::size_t k = 0; k < nodes_.size(); ++k) {
@@ -1521,7 +1529,8 @@ class Grid {
     r.injected = previous.injected + inflow * dt_f;
     r.drained = previous.drained + outflow * dt_f;
     r.stored = previous.stored + stored;
-    r.supplied_work = previous.supplied_work + (inlet_power - drain_power_) * dt_f;
+    // the inlets' work: Q_c = Q s_c at p_c, so sum_c Q_c p_c = Q sum_c s_c p_c
+    r.supplied_work = previous.supplied_work + (inflow * inlet_pressure - drain_power_) * dt_f;
     history_.push_back(r);
     // what the particles carry until the next solve
     for (std::size_t p = 0; p < particles.size(); ++p) {
@@ -1598,7 +1607,6 @@ class Grid {
   std::vector<Carried> carried_;
   std::vector<double> slip_;
   std::vector<Vec3> drag_field_;     ///< per cell: the liquid's velocity the drag sees (fluxes(); not state)
-  std::vector<std::uint8_t> by_node_wall_;  ///< fluxes()' scratch
   std::vector<double> crack_speed_;  ///< per cell: the mean speed of the liquid in a matrix cell's cracks (m/s)
   std::vector<Vec3> crack_gradient_;  ///< set_crack_volumes' room for the gradients' change (not state)
   std::vector<CouplingRecord> history_;
